@@ -1,0 +1,32 @@
+# virtualwheel: the two commands of the README.
+#   make run   installs into .venv and presses the default sample into ./out/
+#   make test  installs into .venv and runs the test suite
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+THREADS ?= 2
+
+.PHONY: install run test validate bench clean
+
+$(VENV)/.installed: pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+install: $(VENV)/.installed
+
+run: install
+	$(VENV)/bin/virtualwheel press A46K5V --levels-of-max 0,25,50,75,100 --threads $(THREADS) --out out
+
+test: install
+	$(PY) -m pytest -q
+
+validate: install
+	$(PY) benchmarks/convergence.py --out benchmarks/out
+
+bench: install
+	$(PY) benchmarks/throughput.py --threads 1 2
+
+clean:
+	rm -rf out benchmarks/out .pytest_cache

@@ -1,0 +1,353 @@
+"""Compression: the press (MODEL.md §5, the paper's Figure 8).
+
+A horizontal plate, a frictional wall under the same contact law, starts just
+above the drained bed and moves down at a constant quasi-static speed. At every
+record the plate height h, the mean plate and floor forces over the interval, the
+compression c = (h0 - h)/h0, the pressure p = F/L², the inertial number and the
+share of particles whose grain core is reached are written down. h0 is the bed
+height at first contact: the top of the highest particle when the press starts.
+
+The press stops at the earliest of the target compression, the pressure limit
+(35 N/mm²) and the maximum feasible compression: the first record at which more
+than 0.5 % of the particles have a contact whose plane lies closer to the
+particle's centre than its grain radius. Snapshots are taken at requested levels,
+given in absolute % or in % of the maximum feasible compression; for the latter
+the press keeps candidate states every ``keep_every_percent`` of compression and
+picks, once the maximum is known, the first state at or beyond each level.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineSettings, Simulation,
+                         stable_time_step)
+from .packing import PackingResult
+from .progress import Progress, silent
+from .units import N_PER_MM2
+
+__all__ = [
+    "CompressionSettings",
+    "CompressionRecord",
+    "CompressionResult",
+    "Snapshot",
+    "CompressionError",
+    "press",
+    "core_contact_share",
+    "contact_plane_distances",
+    "make_snapshot",
+    "touching_pairs",
+]
+
+DEFAULT_PRESSURE_LIMIT = 35.0 * N_PER_MM2
+"""Maximum particle compression pressure, the paper's Table 1 (35 N/mm², ~5000 PSI)."""
+DEFAULT_CORE_SHARE_LIMIT = 0.005
+"""Share of particles with a contact inside the grain core that ends the press (0.5 %)."""
+MIN_RECORD_STEPS = 20
+"""Fewest steps between records (the record's contact analysis costs about one step)."""
+INERTIAL_NUMBER_LIMIT = 1e-3
+"""Quasi-static when the inertial number stays below this (MODEL.md §5)."""
+
+
+class CompressionError(RuntimeError):
+    """The press could not run as asked."""
+
+
+@dataclass(frozen=True)
+class CompressionSettings:
+    """Settings of the press."""
+
+    inertial_number: float = 2e-4
+    """Target inertial number I = (v/h) d sqrt(rho/p) of the plate: the plate speed
+    follows the pressure, v = I h sqrt(p/rho) / d, within the bounds below. Five
+    times below the quasi-static limit 1e-3 (MODEL.md §5)."""
+    min_plate_speed: float = 0.05
+    """Plate speed while the pressure is still too low to set it (m/s); the loose top
+    of the bed is flattened at this speed."""
+    max_plate_speed: float = 1.0
+    """Upper bound of the plate speed (m/s)."""
+    time_step_fraction: float = DEFAULT_TIME_STEP_FRACTION
+    """Time step / Rayleigh time of the smallest particle."""
+    skin_fraction: float = 0.05
+    """Verlet skin in mean particle diameters (slow motion: small skin, short lists)."""
+    record_every_percent: float = 0.02
+    """Compression between records (% of h0)."""
+    keep_every_percent: float = 0.05
+    """Compression between candidate states kept for levels in % of the maximum."""
+    start_gap_fraction: float = 0.02
+    """Gap between the bed's top and the plate at the start, in mean diameters."""
+    pressure_limit: float = DEFAULT_PRESSURE_LIMIT
+    """Pa; the press stops when the plate pressure reaches it."""
+    core_share_limit: float = DEFAULT_CORE_SHARE_LIMIT
+    """Share of particles with a core contact that marks the maximum feasible compression."""
+    target_percent: float | None = None
+    """Stop at this compression (%); None: press to the maximum feasible compression."""
+    levels_percent: tuple[float, ...] = ()
+    """Snapshot levels in % compression."""
+    levels_of_max_percent: tuple[float, ...] = ()
+    """Snapshot levels in % of the maximum feasible compression."""
+    max_compression_percent: float = 60.0
+    """A press that passes this without reaching any stop is an error."""
+    frame_every_percent: float = 0.25
+    """Compression between frames of the ParaView series of the press (%)."""
+
+    def __post_init__(self) -> None:
+        if not 0 < self.min_plate_speed <= self.max_plate_speed:
+            raise ValueError(f"plate speeds must satisfy 0 < min_plate_speed <= max_plate_speed, "
+                             f"got {self.min_plate_speed!r}, {self.max_plate_speed!r} m/s")
+        for name in ("inertial_number", "record_every_percent", "keep_every_percent", "pressure_limit",
+                     "core_share_limit", "time_step_fraction"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} {v!r} must be positive")
+        for lv in self.levels_percent:
+            if not 0.0 <= lv < 100.0:
+                raise ValueError(f"compression level {lv!r} % must lie in [0, 100)")
+        for lv in self.levels_of_max_percent:
+            if not 0.0 <= lv <= 100.0:
+                raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
+        if self.target_percent is not None and not 0 < self.target_percent < 100:
+            raise ValueError(f"target compression {self.target_percent!r} % must lie in (0, 100)")
+
+
+@dataclass(frozen=True)
+class CompressionRecord:
+    """The press curve: one entry per record, SI units (arrays of equal length)."""
+
+    time: np.ndarray  # s since the press started
+    plate_height: np.ndarray  # m
+    compression_percent: np.ndarray  # %
+    plate_speed: np.ndarray  # m/s during the interval
+    plate_force: np.ndarray  # N, mean over the record interval
+    floor_force: np.ndarray  # N
+    pressure: np.ndarray  # Pa = plate force / L²
+    inertial_number: np.ndarray  # -
+    core_share: np.ndarray  # share of particles with a contact in the grain core
+    max_overlap_ratio: np.ndarray  # largest overlap / particle radius
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The bed at one compression level, SI units. Contacts are pairs of particle
+    indices into the arrays here (i < j), with the two contact-plane distances."""
+
+    label: str
+    requested_percent: float | None
+    requested_of_max_percent: float | None
+    compression_percent: float
+    pressure: float  # Pa
+    plate_height: float  # m
+    side: float  # mould side L (m)
+    ids: np.ndarray  # (N,)
+    positions: np.ndarray  # (N, 3) m
+    radii: np.ndarray  # (N,) m
+    grain_radii: np.ndarray  # (N,) m
+    contacts: np.ndarray  # (M, 2) int
+    plane_distances: np.ndarray  # (M, 2) m: centre of i / of j to the contact plane
+
+    @property
+    def count(self) -> int:
+        return len(self.ids)
+
+    def contact_counts(self) -> np.ndarray:
+        return np.bincount(self.contacts.ravel(), minlength=self.count)
+
+
+@dataclass(frozen=True)
+class CompressionResult:
+    settings: CompressionSettings
+    record: CompressionRecord
+    snapshots: tuple[Snapshot, ...]
+    h0: float  # m
+    side: float  # m
+    stop_reason: str
+    max_feasible_percent: float | None  # None if the press stopped before it
+    max_feasible_pressure: float | None  # Pa
+    particle_count: int
+    time_step: float
+    steps: int
+    wall_seconds: float
+    frames: tuple = field(default_factory=tuple)
+
+
+def contact_plane_distances(r: np.ndarray, ri: np.ndarray, rj: np.ndarray) -> np.ndarray:
+    """Distances of the two centres from the radical plane of their contact (m).
+
+    d_i = (r² + R_i² - R_j²) / (2 r), d_j = r - d_i (MODEL.md §6).
+    """
+    d_i = (r * r + ri * ri - rj * rj) / (2.0 * r)
+    return np.stack([d_i, r - d_i], axis=1)
+
+
+def core_contact_share(sim: Simulation) -> tuple[float, float]:
+    """(share of particles with a contact inside their grain core, max overlap / R)."""
+    i, j, r = sim.contact_pairs()
+    hit = np.zeros(sim.count, dtype=bool)
+    worst = 0.0
+    if len(i):
+        d = contact_plane_distances(r, sim.radius[i], sim.radius[j])
+        hit[i[d[:, 0] < sim.core_radius[i]]] = True
+        hit[j[d[:, 1] < sim.core_radius[j]]] = True
+        worst = float(np.max((sim.radius[i] + sim.radius[j] - r) / np.minimum(
+            sim.radius[i], sim.radius[j])))
+    p, _, dist = sim.wall_contacts()
+    if len(p):
+        hit[p[dist < sim.core_radius[p]]] = True
+        worst = max(worst, float(np.max(1.0 - dist / sim.radius[p])))
+    return float(hit.mean()) if sim.count else 0.0, worst
+
+
+def touching_pairs(positions: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (M, 2), i < j, of overlapping spheres and their centre distances (m)."""
+    from scipy.spatial import cKDTree
+
+    if len(radii) < 2:
+        return np.zeros((0, 2), np.int64), np.zeros(0)
+    tree = cKDTree(positions)
+    pairs = tree.query_pairs(2.0 * float(radii.max()), output_type="ndarray").astype(np.int64)
+    r = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+    touch = r < radii[pairs[:, 0]] + radii[pairs[:, 1]]
+    pairs, r = pairs[touch], r[touch]
+    o = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[o], r[o]
+
+
+@dataclass(frozen=True)
+class _Kept:
+    """A candidate state for a level in % of the maximum: positions by id."""
+
+    compression_percent: float
+    pressure: float
+    plate_height: float
+    positions: np.ndarray
+
+
+def make_snapshot(label: str, req: float | None, req_max: float | None, c: float, p: float,
+                  plate_height: float, side: float, ids: np.ndarray, positions: np.ndarray,
+                  radii: np.ndarray, grain_radii: np.ndarray) -> Snapshot:
+    """A :class:`Snapshot`, its contacts found from the geometry."""
+    pairs, r = touching_pairs(positions, radii)
+    d = contact_plane_distances(r, radii[pairs[:, 0]], radii[pairs[:, 1]])
+    return Snapshot(
+        label=label, requested_percent=req, requested_of_max_percent=req_max,
+        compression_percent=c, pressure=p, plate_height=plate_height, side=side,
+        ids=ids, positions=positions, radii=radii, grain_radii=grain_radii,
+        contacts=pairs, plane_distances=d)
+
+
+def press(packing: PackingResult, settings: CompressionSettings = CompressionSettings(),
+          threads: int = 1, progress: Progress = silent) -> CompressionResult:
+    """Press the drained bed of ``packing``; see the module docstring."""
+    t_wall = time.perf_counter()
+    mix = packing.mix
+    side = packing.side
+    d_p = mix.mean_particle_diameter
+    rho = mix.particle_density
+    law = mix.law
+    r_min = float(packing.checkpoint.radii.min())
+    dt = stable_time_step(r_min, rho, law, settings.time_step_fraction)
+    box = Box(lx=side, ly=side, ceiling=packing.fill_height * 4)
+    sim = Simulation(box, law, rho, dt,
+                     EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
+    sim.restore(packing.checkpoint)
+    h0 = float(np.max(sim.x[:, 2] + sim.radius))
+    speed = settings.min_plate_speed
+    sim.set_plate(h0 + settings.start_gap_fraction * d_p, -speed)
+    area = side * side
+
+    def steps_per_record(v: float) -> int:
+        return max(int(round(settings.record_every_percent / 100 * h0 / (v * dt))),
+                   MIN_RECORD_STEPS)
+    target = settings.target_percent
+    levels = sorted(set(settings.levels_percent))
+    levels_max = sorted(set(settings.levels_of_max_percent))
+    ref = sim.state()
+
+    def snap(label, req, req_max, c, p, h, positions):
+        return make_snapshot(label, req, req_max, c, p, h, side, ref.ids, positions,
+                             ref.radii, ref.core_radii)
+
+    rows: list[tuple] = []
+    snaps: list[Snapshot] = []
+    kept: list[_Kept] = []
+    frames = []
+    next_keep = 0.0
+    next_frame = 0.0
+    steps = 0
+    stop = ""
+    max_c = max_p = None
+    t_press = 0.0
+    progress("press", 0.0, f"{sim.count} particles, h0 {h0 * 1e3:.3f} mm, dt {dt:.3g} s, "
+             f"record every {settings.record_every_percent:g} %")
+    while True:
+        st = sim.run(steps_per_record(speed))
+        steps += st.steps
+        t_press += st.steps * dt
+        h = float(sim.plate_height)
+        c = max((h0 - h) / h0 * 100.0, 0.0)
+        p = st.plate_force / area
+        share, worst = core_contact_share(sim)
+        inertial = speed / h * d_p * math.sqrt(rho / p) if p > 0 else math.inf
+        rows.append((t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial, share,
+                     worst))
+        if c >= next_keep and levels_max:
+            kept.append(_Kept(c, p, h, sim.state().positions))
+            next_keep = c + settings.keep_every_percent
+        while levels and c >= levels[0]:
+            lv = levels.pop(0)
+            snaps.append(snap(f"c{lv:g}", lv, None, c, p, h, sim.state().positions))
+        if c >= next_frame:
+            frames.append(sim.frame())
+            next_frame = c + settings.frame_every_percent
+        progress("press", min(c / (target or 20.0), 0.999),
+                 f"c = {c:6.3f} %, p = {p / N_PER_MM2:7.3f} N/mm², core share "
+                 f"{share * 100:.2f} %, I = {inertial:.1e}")
+        if p > 0:
+            speed = min(max(settings.inertial_number * h * math.sqrt(p / rho) / d_p,
+                            settings.min_plate_speed), settings.max_plate_speed)
+            sim.set_plate_velocity(-speed)
+        if share > settings.core_share_limit:
+            stop = "maximum feasible compression"
+            max_c, max_p = c, p
+            break
+        if p >= settings.pressure_limit:
+            stop = "pressure limit"
+            break
+        if target is not None and c >= target:
+            stop = "target compression"
+            break
+        if c > settings.max_compression_percent:
+            raise CompressionError(
+                f"compression passed {settings.max_compression_percent:g} % without reaching "
+                "the maximum feasible compression or the pressure limit")
+    final = snap("max" if max_c is not None else "final", None,
+                 100.0 if max_c is not None else None, c, p, h, sim.state().positions)
+    for lv in levels:
+        progress("press", 1.0, f"level {lv:g} % not reached: the press stopped at {c:.3f} % "
+                 f"({stop})")
+    if levels_max:
+        if max_c is None:
+            progress("press", 1.0, "levels in % of the maximum need the maximum feasible "
+                     f"compression, but the press stopped at {c:.3f} % ({stop})")
+        else:
+            for lv in levels_max:
+                want = lv / 100.0 * max_c
+                k = next((k for k in kept if k.compression_percent >= want), None)
+                if lv >= 100.0 or k is None:
+                    snaps.append(replace(final, label=f"m{lv:g}", requested_of_max_percent=lv))
+                else:
+                    snaps.append(snap(f"m{lv:g}", None, lv, k.compression_percent, k.pressure,
+                                      k.plate_height, k.positions))
+    frames.append(sim.frame())
+    arr = np.array(rows, dtype=float).reshape(-1, 10)
+    record = CompressionRecord(*[arr[:, k].copy() for k in range(10)])
+    progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {steps} steps")
+    return CompressionResult(
+        settings=settings, record=record, snapshots=tuple(snaps) + (final,), h0=h0, side=side,
+        stop_reason=stop, max_feasible_percent=max_c, max_feasible_pressure=max_p,
+        particle_count=sim.count, time_step=dt, steps=steps,
+        wall_seconds=time.perf_counter() - t_wall, frames=tuple(frames))

@@ -1,0 +1,214 @@
+"""The contact law for one pair, on scalars (MODEL.md §4).
+
+Hertz normal force, Mindlin tangential spring with history and a Coulomb limit,
+Tsuji-form viscous damping calibrated to a coefficient of restitution. The same
+law acts between two particles and between a particle and a wall (a wall is a
+body of infinite radius and mass).
+
+For a pair with overlap delta, effective radius R* = R_i R_j / (R_i + R_j), mass
+m* = m_i m_j / (m_i + m_j), E* and G* of the two materials:
+
+    k_n = 4/3 E* sqrt(R* delta)              F_n = k_n delta - eta_n v_n   (>= 0)
+    k_t = 8 G* sqrt(R* delta)                F_t = -k_t xi - eta_t v_t,   |F_t| <= mu F_n
+    eta_n = alpha(e) sqrt(m* k_n)            eta_t = alpha(e) sqrt(2/3 m* k_t)
+
+``alpha(e)`` is solved so that a head-on collision rebounds with exactly the
+restitution e (the damping term scales as delta^(1/4), so e does not depend on the
+impact speed; Tsuji, Tanaka & Ishida, Powder Technol. 71 (1992) 239). LIGGGHTS
+writes the same form as eta_n = -2 sqrt(5/6) beta sqrt(S_n m*), with beta from
+the linear spring; that gives a restitution a few per cent off e for Hertz, which
+the exact calibration here avoids.
+
+Units: SI throughout. Vectors are passed as components so the law inlines into
+the compiled force loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numba
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+__all__ = [
+    "ContactMaterial",
+    "ContactLaw",
+    "tsuji_alpha",
+    "restitution_of_alpha",
+    "rayleigh_time",
+    "hertz_mindlin",
+    "effective_moduli",
+]
+
+DEFAULT_FRICTION = 0.5
+"""Coulomb friction coefficient, MODEL.md §4 (LIGGGHTS' usual default)."""
+DEFAULT_RESTITUTION = 0.5
+"""Coefficient of restitution, MODEL.md §4."""
+
+_TWO_THIRDS_SQRT = math.sqrt(2.0 / 3.0)
+
+FASTMATH = {"contract", "arcp", "nsz", "afn", "reassoc"}
+"""LLVM fast-math flags of the force loop: fused multiply-add, reciprocals,
+re-association. NaN and infinity semantics are kept ("nnan", "ninf" are not
+set), so the engine's non-finite checks stay valid."""
+
+
+@dataclass(frozen=True)
+class ContactMaterial:
+    """Elastic properties of a contacting body (Pa, -)."""
+
+    youngs_modulus: float
+    poisson_ratio: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.youngs_modulus) and self.youngs_modulus > 0):
+            raise ValueError(f"Young's modulus {self.youngs_modulus!r} Pa must be positive")
+        if not -1.0 < self.poisson_ratio < 0.5:
+            raise ValueError(f"Poisson ratio {self.poisson_ratio!r} must lie in (-1, 0.5)")
+
+    @property
+    def shear_modulus(self) -> float:
+        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+
+    def scaled(self, factor: float) -> "ContactMaterial":
+        """The same material with its modulus multiplied by ``factor`` (fast pour)."""
+        return ContactMaterial(self.youngs_modulus * factor, self.poisson_ratio)
+
+
+def effective_moduli(a: ContactMaterial, b: ContactMaterial) -> tuple[float, float]:
+    """E* and G* of a contact between materials a and b (Pa)."""
+    e_star = 1.0 / ((1 - a.poisson_ratio ** 2) / a.youngs_modulus
+                    + (1 - b.poisson_ratio ** 2) / b.youngs_modulus)
+    g_star = 1.0 / (2 * (2 - a.poisson_ratio) * (1 + a.poisson_ratio) / a.youngs_modulus
+                    + 2 * (2 - b.poisson_ratio) * (1 + b.poisson_ratio) / b.youngs_modulus)
+    return e_star, g_star
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """Everything the force loop needs to know about contacts."""
+
+    particle: ContactMaterial
+    wall: ContactMaterial
+    restitution: float = DEFAULT_RESTITUTION
+    friction: float = DEFAULT_FRICTION
+    wall_friction: float = DEFAULT_FRICTION
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.restitution <= 1.0:
+            raise ValueError(f"restitution {self.restitution!r} must lie in (0, 1]")
+        for name in ("friction", "wall_friction"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"{name} {getattr(self, name)!r} must be >= 0")
+
+    @property
+    def alpha(self) -> float:
+        return tsuji_alpha(self.restitution)
+
+    def with_modulus_factor(self, factor: float) -> "ContactLaw":
+        """Both materials' moduli scaled by ``factor`` (the fast pour of MODEL.md §4)."""
+        return ContactLaw(self.particle.scaled(factor), self.wall.scaled(factor),
+                          self.restitution, self.friction, self.wall_friction)
+
+
+def rayleigh_time(radius: float, density: float, material: ContactMaterial) -> float:
+    """T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), MODEL.md §4 (s)."""
+    nu = material.poisson_ratio
+    return math.pi * radius * math.sqrt(density / material.shear_modulus) / (0.1631 * nu + 0.8766)
+
+
+def _rebound(alpha: float) -> tuple[float, float]:
+    """Dimensionless head-on collision x'' = -x^1.5 - alpha x^0.25 x' (force >= 0).
+
+    Starts at x = 0 with x' = 1; returns (restitution, contact time).
+    """
+
+    def rhs(_t, y):
+        x, u = y
+        xp = max(x, 0.0)
+        f = xp ** 1.5 + alpha * xp ** 0.25 * u
+        return [u, -max(f, 0.0)]
+
+    def separated(_t, y):
+        return y[0]
+
+    separated.terminal = True
+    separated.direction = -1
+    sol = solve_ivp(rhs, (0.0, 50.0), [1e-12, 1.0], events=separated,
+                    rtol=1e-10, atol=1e-13, max_step=0.01)
+    if not sol.t_events[0].size:
+        return 0.0, math.inf
+    return float(-sol.y_events[0][0][1]), float(sol.t_events[0][0])
+
+
+def restitution_of_alpha(alpha: float) -> float:
+    """The restitution a damping coefficient ``alpha`` gives for Hertz contact."""
+    return _rebound(alpha)[0]
+
+
+@lru_cache(maxsize=64)
+def tsuji_alpha(restitution: float) -> float:
+    """Damping coefficient alpha giving the restitution ``restitution`` exactly."""
+    if restitution >= 1.0:
+        return 0.0
+    if restitution <= 0.0:
+        raise ValueError("restitution must be positive")
+    return float(brentq(lambda a: restitution_of_alpha(a) - restitution, 0.0, 20.0, xtol=1e-10))
+
+
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
+                  r_eff, m_eff, e_star, g_star, alpha, mu, dt):
+    """Force of the law on body i for one contact (see module docstring).
+
+    ``n`` points from j to i, ``vr`` is the velocity of i's contact point relative
+    to j's, ``s`` the tangential displacement history. Returns the force on i
+    (fx, fy, fz), the normal force magnitude, and the updated history.
+    """
+    sqrt_rd = math.sqrt(r_eff * delta)
+    kn = (4.0 / 3.0) * e_star * sqrt_rd
+    kt = 8.0 * g_star * sqrt_rd
+    eta_n = alpha * math.sqrt(m_eff * kn)
+    eta_t = alpha * _TWO_THIRDS_SQRT * math.sqrt(m_eff * kt)
+    vn = vrx * nx + vry * ny + vrz * nz
+    fn = kn * delta - eta_n * vn
+    if fn < 0.0:
+        fn = 0.0
+    # tangential relative velocity
+    vtx = vrx - vn * nx
+    vty = vry - vn * ny
+    vtz = vrz - vn * nz
+    # keep the history in the tangent plane (projection, as LAMMPS' gran/*/history)
+    sn = sx * nx + sy * ny + sz * nz
+    sx -= sn * nx
+    sy -= sn * ny
+    sz -= sn * nz
+    sx += vtx * dt
+    sy += vty * dt
+    sz += vtz * dt
+    ftx = -kt * sx - eta_t * vtx
+    fty = -kt * sy - eta_t * vty
+    ftz = -kt * sz - eta_t * vtz
+    ft2 = ftx * ftx + fty * fty + ftz * ftz
+    fmax = mu * fn
+    if ft2 > fmax * fmax:
+        if ft2 > 0.0:
+            scale = fmax / math.sqrt(ft2)
+        else:
+            scale = 0.0
+        ftx *= scale
+        fty *= scale
+        ftz *= scale
+        # history consistent with the sliding force (LAMMPS/LIGGGHTS convention)
+        if kt > 0.0:
+            sx = -(ftx + eta_t * vtx) / kt
+            sy = -(fty + eta_t * vty) / kt
+            sz = -(ftz + eta_t * vtz) / kt
+    fx = fn * nx + ftx
+    fy = fn * ny + fty
+    fz = fn * nz + ftz
+    return fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz

@@ -1,0 +1,542 @@
+"""The embedded particle engine: checked Python in front of the compiled kernels.
+
+A :class:`Simulation` owns the mutable work arrays of one DEM run (spheres in a
+box mould with a floor, four side walls and an optional moving plate) and
+advances them with :meth:`Simulation.run`. What leaves it is frozen:
+:meth:`Simulation.state` returns a :class:`ParticleState` copy, :meth:`run` a
+:class:`RunStats`. Units are SI; positions are (N, 3) m with z up, the floor at
+z = 0 and the side walls at x = 0, Lx and y = 0, Ly.
+
+Particles keep their identity through insertion, removal and the spatial
+re-sorting the engine does for memory locality: ``ids`` follows every particle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..units import STANDARD_GRAVITY
+from . import kernels as K
+from .contact import ContactLaw, effective_moduli, rayleigh_time
+from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
+from .neighbours import build_half_list, cell_order, transfer_history
+
+__all__ = ["Box", "Frame", "EngineCheckpoint", "EngineSettings", "ParticleState", "RunStats",
+           "Simulation", "stable_time_step"]
+
+DEFAULT_TIME_STEP_FRACTION = 0.2
+"""Time step as a fraction of the smallest particle's Rayleigh time, MODEL.md §4."""
+MAX_TIME_STEP_FRACTION = 0.5
+"""Above this fraction of the Rayleigh time the engine refuses to run."""
+
+
+@dataclass(frozen=True)
+class Box:
+    """The mould: floor at z = 0, side walls at x = 0, ``lx`` and y = 0, ``ly`` (m).
+
+    ``ceiling`` (m) is the height above which a particle counts as escaped.
+    """
+
+    lx: float
+    ly: float
+    ceiling: float
+    side_walls: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("lx", "ly", "ceiling"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"box {name} = {v!r} m must be positive")
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """Numerical settings of the engine."""
+
+    skin: float
+    """Verlet skin (m): pairs closer than R_i + R_j + skin are listed."""
+    threads: int = 1
+    """Worker threads; also the number of force chunks (results depend on it)."""
+    max_neighbours: int = 64
+    """Partners per particle above which the packing is taken as collapsed."""
+    sort_every: int = 25
+    """Neighbour-list rebuilds between spatial re-sorts of the particle arrays."""
+    gravity: float = STANDARD_GRAVITY
+    """Downward gravitational acceleration (m/s²)."""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.skin) and self.skin > 0):
+            raise ValueError(f"skin {self.skin!r} m must be positive")
+        if not (isinstance(self.threads, int) and 1 <= self.threads <= 256):
+            raise ValueError(f"threads {self.threads!r}: expected an integer 1-256")
+        if self.threads > numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads {self.threads}: this machine allows at most "
+                             f"{numba.config.NUMBA_NUM_THREADS}")
+
+
+@dataclass(frozen=True)
+class ParticleState:
+    """A copy of the particles, ordered by id. Shapes (N, 3) or (N,), SI units."""
+
+    ids: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    radii: np.ndarray
+    core_radii: np.ndarray
+    time: float
+    plate_height: float | None
+
+    @property
+    def count(self) -> int:
+        return len(self.ids)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A light picture of the particles for an animation (float32, ordered by id)."""
+
+    time: float
+    positions: np.ndarray  # (N, 3) m
+    radii: np.ndarray  # (N,) m
+    core_radii: np.ndarray  # (N,) m
+    contact_counts: np.ndarray  # (N,) touching partners and walls
+    plate_height: float | None
+
+
+@dataclass(frozen=True)
+class EngineCheckpoint:
+    """Everything needed to continue a run exactly: arrays in engine order, copied."""
+
+    ids: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    radii: np.ndarray
+    core_radii: np.ndarray
+    wall_shear: np.ndarray
+    forces: np.ndarray
+    torques: np.ndarray
+    nbr_start: np.ndarray
+    nbr: np.ndarray
+    shear: np.ndarray
+    time: float
+    next_id: int
+
+
+@dataclass(frozen=True)
+class RunStats:
+    """What a call of :meth:`Simulation.run` did; forces are means over its steps (N)."""
+
+    steps: int
+    plate_force: float
+    floor_force: float
+    side_wall_vertical_force: float
+    rebuilds: int
+
+
+class Simulation:
+    """One DEM run: particles of one density in a box mould."""
+
+    def __init__(self, box: Box, law: ContactLaw, density: float, dt: float,
+                 settings: EngineSettings):
+        if not (math.isfinite(density) and density > 0):
+            raise ValueError(f"density {density!r} kg/m³ must be positive")
+        self.box = box
+        self.settings = settings
+        self.density = float(density)
+        self.time = 0.0
+        self.plate_height: float | None = None
+        self.plate_velocity = 0.0
+        self.quench = False
+        self._law = law
+        self._dt = float(dt)
+        self._next_id = 0
+        self.rebuild_count = 0
+        n = 0
+        self.ids = np.zeros(n, np.int64)
+        self.x = np.zeros((n, 3))
+        self.v = np.zeros((n, 3))
+        self.w = np.zeros((n, 3))
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.radius = np.zeros(n)
+        self.core_radius = np.zeros(n)
+        self.wall_shear = np.zeros((n, K.N_WALLS, 3))
+        self._nbr_start = np.zeros(1, np.int64)
+        self._nbr = np.zeros(0, np.int64)
+        self._shear = np.zeros((0, 3))
+        self._x_ref = np.zeros((0, 3))
+        self._forces_valid = False
+        self._prm = np.zeros(K.N_PARAMS)
+        self._set_params()
+
+    # ------------------------------------------------------------------ settings
+    @property
+    def law(self) -> ContactLaw:
+        return self._law
+
+    @property
+    def dt(self) -> float:
+        return self._dt
+
+    def set_law(self, law: ContactLaw, dt: float) -> None:
+        """Change the contact law (e.g. restore the real modulus) and the time step."""
+        self._law = law
+        self._dt = float(dt)
+        self._set_params()
+        self._forces_valid = False
+
+    def stable_time_step(self, fraction: float = DEFAULT_TIME_STEP_FRACTION) -> float:
+        """``fraction`` of the Rayleigh time of the smallest particle (s)."""
+        return stable_time_step(float(self.radius.min()), self.density, self._law, fraction)
+
+    def set_plate(self, height: float | None, velocity: float = 0.0) -> None:
+        """Put the plate at ``height`` (m) moving at ``velocity`` (m/s, < 0 down), or remove it."""
+        self.plate_height = None if height is None else float(height)
+        self.plate_velocity = float(velocity)
+        self._set_params()
+        self._forces_valid = False
+
+    def set_plate_velocity(self, velocity: float) -> None:
+        """Change the plate's velocity (m/s, < 0 down); forces stay valid."""
+        if self.plate_height is None:
+            raise ValueError("there is no plate")
+        self.plate_velocity = float(velocity)
+        self._prm[K.P_PLATE_V] = self.plate_velocity
+
+    def _set_params(self) -> None:
+        law = self._law
+        e_star, g_star = effective_moduli(law.particle, law.particle)
+        e_star_w, g_star_w = effective_moduli(law.particle, law.wall)
+        p = self._prm
+        p[K.P_DT] = self._dt
+        p[K.P_ESTAR] = e_star
+        p[K.P_GSTAR] = g_star
+        p[K.P_ALPHA] = law.alpha
+        p[K.P_MU] = law.friction
+        p[K.P_ESTAR_W] = e_star_w
+        p[K.P_GSTAR_W] = g_star_w
+        p[K.P_MU_W] = law.wall_friction
+        p[K.P_GZ] = -self.settings.gravity
+        p[K.P_LX] = self.box.lx
+        p[K.P_LY] = self.box.ly
+        p[K.P_PLATE_ON] = 0.0 if self.plate_height is None else 1.0
+        p[K.P_PLATE_Z] = 0.0 if self.plate_height is None else self.plate_height
+        p[K.P_PLATE_V] = self.plate_velocity
+        p[K.P_SIDES_ON] = 1.0 if self.box.side_walls else 0.0
+        p[K.P_HALF_SKIN] = 0.5 * self.settings.skin
+        p[K.P_ZMAX] = self.box.ceiling
+        p[K.P_QUENCH] = 1.0 if self.quench else 0.0
+
+    # ------------------------------------------------------------------ particles
+    @property
+    def count(self) -> int:
+        return len(self.ids)
+
+    @property
+    def mass(self) -> np.ndarray:
+        return self.density * (4.0 / 3.0) * np.pi * self.radius ** 3
+
+    def add(self, positions: np.ndarray, radii: np.ndarray, core_radii: np.ndarray,
+            velocities: np.ndarray | None = None) -> np.ndarray:
+        """Add particles at rest (or with ``velocities``); returns their ids."""
+        positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+        m = len(positions)
+        radii = np.asarray(radii, dtype=float).reshape(m)
+        core_radii = np.asarray(core_radii, dtype=float).reshape(m)
+        if not (np.all(np.isfinite(positions)) and np.all(radii > 0)
+                and np.all((core_radii > 0) & (core_radii <= radii))):
+            raise ValueError("particles need finite positions, positive radii and "
+                             "0 < core radius <= radius")
+        vel = np.zeros((m, 3)) if velocities is None else np.asarray(velocities, float).reshape(m, 3)
+        new_ids = np.arange(self._next_id, self._next_id + m, dtype=np.int64)
+        self._next_id += m
+        old_n = self.count
+        self.ids = np.concatenate([self.ids, new_ids])
+        self.x = np.concatenate([self.x, positions])
+        self.v = np.concatenate([self.v, vel])
+        self.w = np.concatenate([self.w, np.zeros((m, 3))])
+        self.force = np.concatenate([self.force, np.zeros((m, 3))])
+        self.torque = np.concatenate([self.torque, np.zeros((m, 3))])
+        self.radius = np.concatenate([self.radius, radii])
+        self.core_radius = np.concatenate([self.core_radius, core_radii])
+        self.wall_shear = np.concatenate([self.wall_shear, np.zeros((m, K.N_WALLS, 3))])
+        old_of_new = np.concatenate([np.arange(old_n), -np.ones(m, np.int64)])
+        self._rebuild(old_of_new)
+        self._forces_valid = False
+        return new_ids
+
+    def remove(self, mask: np.ndarray) -> int:
+        """Remove the particles where ``mask`` is true; returns how many."""
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (self.count,):
+            raise ValueError(f"mask of shape {mask.shape} for {self.count} particles")
+        keep = ~mask
+        old_of_new = np.flatnonzero(keep)
+        self._permute(old_of_new)
+        self._forces_valid = False
+        return int(mask.sum())
+
+    def _permute(self, old_of_new: np.ndarray) -> None:
+        for name in ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
+                     "wall_shear"):
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[old_of_new]))
+        self._rebuild(old_of_new)
+
+    def _rebuild(self, old_of_new: np.ndarray | None = None) -> None:
+        """New neighbour list at the current positions, histories carried over."""
+        n = self.count
+        start, nbr = build_half_list(self.x, self.radius, self.settings.skin,
+                                     self.settings.max_neighbours)
+        if old_of_new is None:
+            old_of_new = np.arange(n)
+        self._shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
+                                       old_of_new)
+        self._nbr_start, self._nbr = start, nbr
+        self._x_ref = self.x.copy()
+        self.rebuild_count += 1
+        self._refresh_mass()
+        c = self.settings.threads
+        # balance chunks by work: listed pairs plus a share for integration and walls
+        work = np.diff(start).astype(float) + 2.0
+        cum = np.concatenate([[0.0], np.cumsum(work)])
+        targets = cum[-1] * np.arange(1, c) / c
+        inner = np.searchsorted(cum, targets)
+        self._chunks = np.concatenate([[0], np.clip(inner, 0, n), [n]]).astype(np.int64)
+        # room for the reactions each chunk defers to later chunks
+        owner = np.searchsorted(self._chunks, np.arange(n), side="right") - 1
+        row_owner = np.repeat(owner, np.diff(start))
+        crossing = np.bincount(row_owner[nbr >= self._chunks[row_owner + 1]], minlength=c) \
+            if len(nbr) else np.zeros(c, np.int64)
+        room = int(crossing.max()) if len(crossing) else 0
+        if getattr(self, "_defer_j", None) is None or self._defer_j.shape[1] < room \
+                or self._defer_j.shape[0] != c:
+            self._defer_j = np.zeros((c, room + 16), np.int64)
+            self._defer_f = np.zeros((c, room + 16, 6))
+            self._defer_n = np.zeros(c, np.int64)
+            self._wall_force = np.zeros((c, K.N_WALLS, 3))
+            self._flags = np.zeros((c, 2), np.int64)
+            self._power = np.zeros((c, 5))
+
+    def _sort_spatially(self) -> None:
+        order = cell_order(self.x, self.radius, self.settings.skin)
+        self._permute(order)
+
+    # ------------------------------------------------------------------ running
+    def run(self, nsteps: int) -> RunStats:
+        """Advance ``nsteps`` time steps; the plate moves at its velocity."""
+        if nsteps < 0:
+            raise ValueError(f"cannot run {nsteps} steps")
+        if self.count == 0:
+            self.time += nsteps * self._dt
+            return RunStats(nsteps, 0.0, 0.0, 0.0, 0)
+        self._check_time_step()
+        numba.set_num_threads(self.settings.threads)
+        if self.quench and self._prm[K.P_QUENCH] == 0.0:
+            self._prm[K.P_FIRE_ALPHA] = K.FIRE_ALPHA_START
+            self._prm[K.P_FIRE_POSITIVE] = 0.0
+        self._prm[K.P_QUENCH] = 1.0 if self.quench else 0.0
+        if self.plate_height is not None:
+            self._prm[K.P_PLATE_Z] = self.plate_height
+        if not self._forces_valid:
+            self._compute_forces()
+        stats = np.zeros(K.N_STATS)
+        remaining = nsteps
+        resume = False
+        rebuilds = 0
+        while remaining > 0:
+            status, done = K.run_steps(
+                remaining, resume, self.x, self.v, self.w, self.force, self.torque,
+                self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
+                self._nbr_start, self._nbr, self._shear, self.wall_shear, self._chunks,
+                self._defer_j, self._defer_f, self._defer_n, self._wall_force, self._flags,
+                self._power, self._prm, stats)
+            if status == K.NEED_REBUILD:
+                remaining -= done
+                rebuilds += 1
+                if rebuilds % self.settings.sort_every == 0:
+                    self._sort_spatially()
+                else:
+                    self._rebuild()
+                resume = True
+                continue
+            if status == K.ESCAPED and np.all(np.isfinite(self.x[int(stats[K.S_BAD])])) \
+                    and np.all(np.isfinite(self.v[int(stats[K.S_BAD])])):
+                self._sync_plate()
+                i = int(stats[K.S_BAD])
+                raise ParticleEscapedError(
+                    f"particle {int(self.ids[i])} left the mould at "
+                    f"({', '.join(f'{c * 1e3:.3f}' for c in self.x[i])}) mm after "
+                    f"{self.time + done * self._dt:.4g} s: the time step or the plate "
+                    "speed is too large, or particles were inserted overlapping")
+            if status in (K.NON_FINITE, K.ESCAPED):
+                self._sync_plate()
+                raise NonFiniteStateError(
+                    f"particle {int(self.ids[int(stats[K.S_BAD])])} got a non-finite "
+                    "velocity: the time step is too large for the contact stiffness")
+            remaining -= done
+            resume = False
+        self._sync_plate()
+        self.time += nsteps * self._dt
+        steps = max(int(stats[K.S_STEPS]), 1)
+        return RunStats(
+            steps=int(stats[K.S_STEPS]),
+            plate_force=float(stats[K.S_PLATE_FZ]) / steps,
+            floor_force=-float(stats[K.S_FLOOR_FZ]) / steps,
+            side_wall_vertical_force=-float(stats[K.S_SIDES_FZ]) / steps,
+            rebuilds=rebuilds,
+        )
+
+    def _refresh_mass(self) -> None:
+        """Masses and inverse inertias of the current particle arrays."""
+        self._mass = self.mass
+        self._inv_mass = 1.0 / self._mass
+        self._inv_inertia = 1.0 / (0.4 * self._mass * self.radius ** 2)
+
+    def _sync_plate(self) -> None:
+        if self.plate_height is not None:
+            self.plate_height = float(self._prm[K.P_PLATE_Z])
+
+    def _compute_forces(self) -> None:
+        """Forces at the current state, outside a step: the tangential histories are
+        left as they are (the kernel would advance them by one step)."""
+        numba.set_num_threads(self.settings.threads)
+        shear, wall_shear = self._shear.copy(), self.wall_shear.copy()
+        K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, self._nbr_start,
+                         self._nbr, self._shear, self.wall_shear, self._chunks, self._defer_j,
+                         self._defer_f, self._defer_n, self._wall_force, self.force,
+                         self.torque, self._prm)
+        self._shear, self.wall_shear = shear, wall_shear
+        self._forces_valid = True
+
+    def _check_time_step(self) -> None:
+        limit = stable_time_step(float(self.radius.min()), self.density, self._law,
+                                 MAX_TIME_STEP_FRACTION)
+        if self._dt > limit:
+            raise UnsafeTimeStepError(
+                f"time step {self._dt:.3g} s exceeds {MAX_TIME_STEP_FRACTION} of the Rayleigh "
+                f"time of the smallest particle ({limit:.3g} s) at E = "
+                f"{self._law.particle.youngs_modulus:.3g} Pa")
+
+    def checkpoint(self) -> EngineCheckpoint:
+        """A copy of the full state, tangential histories included."""
+        return EngineCheckpoint(
+            ids=self.ids.copy(), positions=self.x.copy(), velocities=self.v.copy(),
+            angular_velocities=self.w.copy(), radii=self.radius.copy(),
+            core_radii=self.core_radius.copy(), wall_shear=self.wall_shear.copy(),
+            forces=self.force.copy(), torques=self.torque.copy(), nbr_start=self._nbr_start.copy(), nbr=self._nbr.copy(), shear=self._shear.copy(),
+            time=self.time, next_id=self._next_id)
+
+    def restore(self, cp: EngineCheckpoint) -> None:
+        """Continue from ``cp`` (the box, law and settings stay this simulation's)."""
+        self.ids = cp.ids.copy()
+        self.x = cp.positions.copy()
+        self.v = cp.velocities.copy()
+        self.w = cp.angular_velocities.copy()
+        self.radius = cp.radii.copy()
+        self.core_radius = cp.core_radii.copy()
+        self.wall_shear = cp.wall_shear.copy()
+        self.force = cp.forces.copy()
+        self.torque = cp.torques.copy()
+        self._nbr_start = cp.nbr_start.copy()
+        self._nbr = cp.nbr.copy()
+        self._shear = cp.shear.copy()
+        self.time = cp.time
+        self._next_id = cp.next_id
+        self._rebuild()
+        # the saved forces belong to the saved state: valid if the law is the one they
+        # were computed with (a checkpoint is restored into a like simulation)
+        self._forces_valid = bool(np.any(self.force))
+
+    # ------------------------------------------------------------------ measuring
+    def state(self) -> ParticleState:
+        order = np.argsort(self.ids, kind="stable")
+        return ParticleState(
+            ids=self.ids[order].copy(), positions=self.x[order].copy(),
+            velocities=self.v[order].copy(), angular_velocities=self.w[order].copy(),
+            radii=self.radius[order].copy(), core_radii=self.core_radius[order].copy(),
+            time=self.time, plate_height=self.plate_height)
+
+    def frame(self) -> Frame:
+        order = np.argsort(self.ids, kind="stable")
+        i, j, _ = self.contact_pairs()
+        p, _, _ = self.wall_contacts()
+        counts = np.bincount(np.concatenate([i, j, p]), minlength=self.count)
+        return Frame(time=self.time, positions=self.x[order].astype(np.float32),
+                     radii=self.radius[order].astype(np.float32),
+                     core_radii=self.core_radius[order].astype(np.float32),
+                     contact_counts=counts[order].astype(np.int32),
+                     plate_height=self.plate_height)
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy (J)."""
+        m = self.mass
+        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", self.v, self.v)))
+        rot = 0.5 * float(np.sum(0.4 * m * self.radius ** 2 * np.einsum("ij,ij->i", self.w, self.w)))
+        return trans + rot
+
+    def force_residual(self) -> float:
+        """RMS net force (contacts plus gravity) on a particle / mean weight, after
+        the last step: 0 in static equilibrium."""
+        weight = self.mass * self.settings.gravity
+        net = self.force.copy()
+        net[:, 2] -= weight
+        return float(np.sqrt(np.mean(np.einsum("ij,ij->i", net, net))) / np.mean(weight))
+
+    def potential_energy(self) -> float:
+        """Gravitational potential energy above the floor (J)."""
+        return float(np.sum(self.mass * self.settings.gravity * self.x[:, 2]))
+
+    def contact_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Touching pairs (i, j, centre distance) in the engine's current order."""
+        counts = np.diff(self._nbr_start)
+        i = np.repeat(np.arange(self.count), counts)
+        j = self._nbr
+        d = np.linalg.norm(self.x[i] - self.x[j], axis=1)
+        touch = d < self.radius[i] + self.radius[j]
+        return i[touch], j[touch], d[touch]
+
+    def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Particle-wall contacts (particle, wall index, distance centre-wall)."""
+        dist = self.wall_distances()
+        p, wl = np.nonzero(dist < self.radius[:, None])
+        return p, wl, dist[p, wl]
+
+    def wall_distances(self) -> np.ndarray:
+        """(N, 6) distance of every centre from every active wall (inf if inactive)."""
+        n = self.count
+        d = np.full((n, K.N_WALLS), np.inf)
+        d[:, 0] = self.x[:, 2]
+        if self.plate_height is not None:
+            d[:, 1] = self.plate_height - self.x[:, 2]
+        if self.box.side_walls:
+            d[:, 2] = self.x[:, 0]
+            d[:, 3] = self.box.lx - self.x[:, 0]
+            d[:, 4] = self.x[:, 1]
+            d[:, 5] = self.box.ly - self.x[:, 1]
+        return d
+
+    def elastic_energy(self) -> float:
+        """Hertz normal elastic energy of all contacts, 8/15 E* sqrt(R*) delta^2.5 (J)."""
+        law = self._law
+        e_star, _ = effective_moduli(law.particle, law.particle)
+        e_star_w, _ = effective_moduli(law.particle, law.wall)
+        i, j, d = self.contact_pairs()
+        ri, rj = self.radius[i], self.radius[j]
+        delta = ri + rj - d
+        energy = float(np.sum(8.0 / 15.0 * e_star * np.sqrt(ri * rj / (ri + rj)) * delta ** 2.5))
+        p, _, dist = self.wall_contacts()
+        delta_w = self.radius[p] - dist
+        energy += float(np.sum(8.0 / 15.0 * e_star_w * np.sqrt(self.radius[p]) * delta_w ** 2.5))
+        return energy
+
+
+def stable_time_step(smallest_radius: float, density: float, law: ContactLaw,
+                     fraction: float = DEFAULT_TIME_STEP_FRACTION) -> float:
+    """``fraction`` of the Rayleigh time of a particle of ``smallest_radius`` (s)."""
+    return fraction * rayleigh_time(smallest_radius, density, law.particle)

@@ -1,0 +1,449 @@
+"""Compiled kernels of the particle engine. Private: call them through engine.py.
+
+Array conventions (SI): positions, velocities, angular velocities (N, 3) in m,
+m/s, rad/s; radii (N,) m; masses (N,) kg. The neighbour list is a half list in
+compressed rows: the partners j > i of particle i are ``nbr_j[nbr_start[i]:
+nbr_start[i+1]]``; ``shear`` (K, 3) holds each listed pair's tangential history.
+Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
+y = Ly) keep a history per particle in ``wall_shear`` (N, 6, 3).
+
+Every parallel loop runs over a fixed list of chunks of particles (contiguous
+index ranges; the engine sorts particles by cell, so most pairs fall inside one
+chunk). A chunk writes the forces of its own particles; reactions on particles of
+later chunks are deferred and added afterwards in chunk order. The result is the
+same from run to run for a given chunk count (= thread count). One kernel serves
+serial (one chunk) and parallel runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import prange
+
+from .contact import FASTMATH, hertz_mindlin
+
+# indices into the parameter vector ``prm``
+P_DT = 0
+P_ESTAR = 1
+P_GSTAR = 2
+P_ALPHA = 3
+P_MU = 4
+P_ESTAR_W = 5
+P_GSTAR_W = 6
+P_MU_W = 7
+P_GZ = 8
+P_LX = 9
+P_LY = 10
+P_PLATE_Z = 11
+P_PLATE_V = 12
+P_PLATE_ON = 13
+P_SIDES_ON = 14
+P_HALF_SKIN = 15
+P_ZMAX = 16
+P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
+P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
+P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
+N_PARAMS = 20
+
+# FIRE (Bitzek et al., PRL 97 (2006) 170201), at a fixed time step
+FIRE_ALPHA_START = 0.1
+FIRE_F_ALPHA = 0.99
+FIRE_N_MIN = 5
+
+N_WALLS = 6
+
+# status codes returned by run_steps
+DONE = 0
+NEED_REBUILD = 1
+ESCAPED = 2
+NON_FINITE = 3
+
+# indices into the statistics vector returned by run_steps
+S_STEPS = 0
+S_PLATE_FZ = 1  # summed over steps: vertical force of the particles on the plate (N)
+S_FLOOR_FZ = 2  # summed over steps: vertical force of the particles on the floor (N)
+S_SIDES_FZ = 3  # summed over steps: vertical force of the particles on the side walls
+S_BAD = 4  # index of the offending particle for ESCAPED / NON_FINITE
+N_STATS = 5
+
+
+@numba.njit(cache=True, inline="always")
+def _wall_geometry(w, x, y, z, lx, ly, hz):
+    """Distance of a point from wall w and the wall's inward normal."""
+    if w == 0:
+        return z, 0.0, 0.0, 1.0
+    if w == 1:
+        return hz - z, 0.0, 0.0, -1.0
+    if w == 2:
+        return x, 1.0, 0.0, 0.0
+    if w == 3:
+        return lx - x, -1.0, 0.0, 0.0
+    if w == 4:
+        return y, 0.0, 1.0, 0.0
+    return ly - y, 0.0, -1.0, 0.0
+
+
+@numba.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
+                   chunks, defer_j, defer_f, defer_n, wall_force, force, torque, prm):
+    """Contact forces and torques on every particle; wall forces per chunk.
+
+    Chunk c owns particles chunks[c] <= i < chunks[c+1] and writes their forces
+    directly. The reaction on a partner j beyond its range is kept in
+    ``defer_j[c], defer_f[c]`` (count ``defer_n[c]``) and added afterwards, in
+    chunk order. ``wall_force`` (C, 6, 3) receives the force of the particles on
+    each wall, per chunk.
+    """
+    nchunks = chunks.shape[0] - 1
+    dt = prm[P_DT]
+    e_star = prm[P_ESTAR]
+    g_star = prm[P_GSTAR]
+    alpha = prm[P_ALPHA]
+    mu = prm[P_MU]
+    e_star_w = prm[P_ESTAR_W]
+    g_star_w = prm[P_GSTAR_W]
+    mu_w = prm[P_MU_W]
+    lx = prm[P_LX]
+    ly = prm[P_LY]
+    hz = prm[P_PLATE_Z]
+    plate_v = prm[P_PLATE_V]
+    plate_on = prm[P_PLATE_ON] != 0.0
+    sides_on = prm[P_SIDES_ON] != 0.0
+    for c in prange(nchunks):
+        lo = chunks[c]
+        hi = chunks[c + 1]
+        wf = wall_force[c]
+        nd = 0
+        for k in range(N_WALLS):
+            for d in range(3):
+                wf[k, d] = 0.0
+        for i in range(lo, hi):
+            for d in range(3):
+                force[i, d] = 0.0
+                torque[i, d] = 0.0
+        for i in range(lo, hi):
+            xi = x[i, 0]
+            yi = x[i, 1]
+            zi = x[i, 2]
+            ri = radius[i]
+            mi = mass[i]
+            vxi = v[i, 0]
+            vyi = v[i, 1]
+            vzi = v[i, 2]
+            wxi = ri * w[i, 0]
+            wyi = ri * w[i, 1]
+            wzi = ri * w[i, 2]
+            fxi = 0.0
+            fyi = 0.0
+            fzi = 0.0
+            txi = 0.0
+            tyi = 0.0
+            tzi = 0.0
+            for k in range(nbr_start[i], nbr_start[i + 1]):
+                j = nbr_j[k]
+                dx = xi - x[j, 0]
+                dy = yi - x[j, 1]
+                dz = zi - x[j, 2]
+                rj = radius[j]
+                rsum = ri + rj
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= rsum * rsum:
+                    if shear[k, 0] != 0.0 or shear[k, 1] != 0.0 or shear[k, 2] != 0.0:
+                        shear[k, 0] = 0.0
+                        shear[k, 1] = 0.0
+                        shear[k, 2] = 0.0
+                    continue
+                r = math.sqrt(r2)
+                inv_r = 1.0 / r
+                nx = dx * inv_r
+                ny = dy * inv_r
+                nz = dz * inv_r
+                delta = rsum - r
+                # contact-point velocity of i relative to j: v_i - v_j - (R_i w_i + R_j w_j) x n
+                wx = wxi + rj * w[j, 0]
+                wy = wyi + rj * w[j, 1]
+                wz = wzi + rj * w[j, 2]
+                vrx = vxi - v[j, 0] - (wy * nz - wz * ny)
+                vry = vyi - v[j, 1] - (wz * nx - wx * nz)
+                vrz = vzi - v[j, 2] - (wx * ny - wy * nx)
+                mj = mass[j]
+                r_eff = ri * rj / rsum
+                m_eff = mi * mj / (mi + mj)
+                fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
+                    delta, nx, ny, nz, vrx, vry, vrz, shear[k, 0], shear[k, 1], shear[k, 2],
+                    r_eff, m_eff, e_star, g_star, alpha, mu, dt)
+                shear[k, 0] = sx
+                shear[k, 1] = sy
+                shear[k, 2] = sz
+                fxi += fx
+                fyi += fy
+                fzi += fz
+                # torque on i: (-R_i n) x F_t ; on j: (R_j n) x (-F_t) = -R_j n x F_t
+                cx = ny * ftz - nz * fty
+                cy = nz * ftx - nx * ftz
+                cz = nx * fty - ny * ftx
+                txi -= ri * cx
+                tyi -= ri * cy
+                tzi -= ri * cz
+                if j < hi:
+                    force[j, 0] -= fx
+                    force[j, 1] -= fy
+                    force[j, 2] -= fz
+                    torque[j, 0] -= rj * cx
+                    torque[j, 1] -= rj * cy
+                    torque[j, 2] -= rj * cz
+                else:
+                    defer_j[c, nd] = j
+                    defer_f[c, nd, 0] = -fx
+                    defer_f[c, nd, 1] = -fy
+                    defer_f[c, nd, 2] = -fz
+                    defer_f[c, nd, 3] = -rj * cx
+                    defer_f[c, nd, 4] = -rj * cy
+                    defer_f[c, nd, 5] = -rj * cz
+                    nd += 1
+            # walls
+            for wl in range(N_WALLS):
+                if wl == 1 and not plate_on:
+                    continue
+                if wl >= 2 and not sides_on:
+                    continue
+                dist, nx, ny, nz = _wall_geometry(wl, xi, yi, zi, lx, ly, hz)
+                delta = ri - dist
+                if delta <= 0.0:
+                    if wall_shear[i, wl, 0] != 0.0 or wall_shear[i, wl, 1] != 0.0 \
+                            or wall_shear[i, wl, 2] != 0.0:
+                        wall_shear[i, wl, 0] = 0.0
+                        wall_shear[i, wl, 1] = 0.0
+                        wall_shear[i, wl, 2] = 0.0
+                    continue
+                wvz = plate_v if wl == 1 else 0.0
+                vrx = vxi - (wyi * nz - wzi * ny)
+                vry = vyi - (wzi * nx - wxi * nz)
+                vrz = vzi - wvz - (wxi * ny - wyi * nx)
+                fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
+                    delta, nx, ny, nz, vrx, vry, vrz,
+                    wall_shear[i, wl, 0], wall_shear[i, wl, 1], wall_shear[i, wl, 2],
+                    ri, mi, e_star_w, g_star_w, alpha, mu_w, dt)
+                wall_shear[i, wl, 0] = sx
+                wall_shear[i, wl, 1] = sy
+                wall_shear[i, wl, 2] = sz
+                fxi += fx
+                fyi += fy
+                fzi += fz
+                wf[wl, 0] -= fx
+                wf[wl, 1] -= fy
+                wf[wl, 2] -= fz
+                cx = ny * ftz - nz * fty
+                cy = nz * ftx - nx * ftz
+                cz = nx * fty - ny * ftx
+                txi -= ri * cx
+                tyi -= ri * cy
+                tzi -= ri * cz
+            force[i, 0] += fxi
+            force[i, 1] += fyi
+            force[i, 2] += fzi
+            torque[i, 0] += txi
+            torque[i, 1] += tyi
+            torque[i, 2] += tzi
+        defer_n[c] = nd
+    # the reactions across chunk boundaries, in chunk order
+    for c in range(nchunks):
+        for q in range(defer_n[c]):
+            j = defer_j[c, q]
+            force[j, 0] += defer_f[c, q, 0]
+            force[j, 1] += defer_f[c, q, 1]
+            force[j, 2] += defer_f[c, q, 2]
+            torque[j, 0] += defer_f[c, q, 3]
+            torque[j, 1] += defer_f[c, q, 4]
+            torque[j, 2] += defer_f[c, q, 5]
+
+
+@numba.njit(cache=True, parallel=True)
+def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
+                chunks, flags, prm, kicks):
+    """``kicks`` half kicks (2: the previous step's second and this step's first, on
+    the same forces) and a drift; per chunk, flag a list rebuild or a particle
+    that escaped or went non-finite."""
+    nchunks = chunks.shape[0] - 1
+    dt = prm[P_DT]
+    half = 0.5 * dt * kicks
+    gz = prm[P_GZ]
+    half_skin2 = prm[P_HALF_SKIN] ** 2
+    lx = prm[P_LX]
+    ly = prm[P_LY]
+    zmax = prm[P_ZMAX]
+    sides_on = prm[P_SIDES_ON] != 0.0
+    for c in prange(nchunks):
+        rebuild = 0
+        bad = -1
+        for i in range(chunks[c], chunks[c + 1]):
+            im = inv_mass[i]
+            ii = inv_inertia[i]
+            v[i, 0] += half * force[i, 0] * im
+            v[i, 1] += half * force[i, 1] * im
+            v[i, 2] += half * (force[i, 2] * im + gz)
+            w[i, 0] += half * torque[i, 0] * ii
+            w[i, 1] += half * torque[i, 1] * ii
+            w[i, 2] += half * torque[i, 2] * ii
+            x[i, 0] += dt * v[i, 0]
+            x[i, 1] += dt * v[i, 1]
+            x[i, 2] += dt * v[i, 2]
+            ddx = x[i, 0] - x_ref[i, 0]
+            ddy = x[i, 1] - x_ref[i, 1]
+            ddz = x[i, 2] - x_ref[i, 2]
+            if ddx * ddx + ddy * ddy + ddz * ddz > half_skin2:
+                rebuild = 1
+            r = radius[i]
+            outside = x[i, 2] < -r or x[i, 2] > zmax
+            if sides_on:
+                outside = outside or x[i, 0] < -r or x[i, 0] > lx + r \
+                    or x[i, 1] < -r or x[i, 1] > ly + r
+            if outside or not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])
+                               and math.isfinite(x[i, 2]) and math.isfinite(w[i, 0])
+                               and math.isfinite(w[i, 1]) and math.isfinite(w[i, 2])):
+                bad = i
+        flags[c, 0] = rebuild
+        flags[c, 1] = bad
+
+
+@numba.njit(cache=True, parallel=True)
+def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm):
+    """Second half kick; flags non-finite values. Returns the chunk sums of the power
+    F.v + T.w and of |v|², |F|², |w|², |T|² in ``power`` (C, 5) for FIRE."""
+    nchunks = chunks.shape[0] - 1
+    half = 0.5 * prm[P_DT]
+    gz = prm[P_GZ]
+    for c in prange(nchunks):
+        bad = -1
+        for d in range(5):
+            power[c, d] = 0.0
+        for i in range(chunks[c], chunks[c + 1]):
+            im = inv_mass[i]
+            ii = inv_inertia[i]
+            fz = force[i, 2] + gz / im
+            v[i, 0] += half * force[i, 0] * im
+            v[i, 1] += half * force[i, 1] * im
+            v[i, 2] += half * fz * im
+            w[i, 0] += half * torque[i, 0] * ii
+            w[i, 1] += half * torque[i, 1] * ii
+            w[i, 2] += half * torque[i, 2] * ii
+            p_ = 0.0
+            v2 = 0.0
+            f2 = 0.0
+            w2 = 0.0
+            t2 = 0.0
+            fi = (force[i, 0], force[i, 1], fz)
+            for d in range(3):
+                p_ += v[i, d] * fi[d] + w[i, d] * torque[i, d]
+                v2 += v[i, d] * v[i, d]
+                f2 += fi[d] * fi[d]
+                w2 += w[i, d] * w[i, d]
+                t2 += torque[i, d] * torque[i, d]
+            power[c, 0] += p_
+            power[c, 1] += v2
+            power[c, 2] += f2
+            power[c, 3] += w2
+            power[c, 4] += t2
+            if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1]) and math.isfinite(v[i, 2])
+                    and math.isfinite(w[i, 0]) and math.isfinite(w[i, 1])
+                    and math.isfinite(w[i, 2])):
+                bad = i
+        flags[c, 1] = bad
+
+
+@numba.njit(cache=True, parallel=True)
+def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
+    """FIRE: mix velocities towards the force direction, or stop all motion."""
+    nchunks = chunks.shape[0] - 1
+    p_ = 0.0
+    v2 = 0.0
+    f2 = 0.0
+    w2 = 0.0
+    t2 = 0.0
+    for c in range(nchunks):
+        p_ += power[c, 0]
+        v2 += power[c, 1]
+        f2 += power[c, 2]
+        w2 += power[c, 3]
+        t2 += power[c, 4]
+    gz = prm[P_GZ]
+    if p_ < 0.0:
+        prm[P_FIRE_ALPHA] = FIRE_ALPHA_START
+        prm[P_FIRE_POSITIVE] = 0.0
+        for c in prange(nchunks):
+            for i in range(chunks[c], chunks[c + 1]):
+                for d in range(3):
+                    v[i, d] = 0.0
+                    w[i, d] = 0.0
+        return
+    a = prm[P_FIRE_ALPHA]
+    sv = a * math.sqrt(v2 / f2) if f2 > 0.0 else 0.0
+    sw = a * math.sqrt(w2 / t2) if t2 > 0.0 else 0.0
+    for c in prange(nchunks):
+        for i in range(chunks[c], chunks[c + 1]):
+            gzm = gz / inv_mass[i]
+            for d in range(3):
+                f = force[i, d] + (gzm if d == 2 else 0.0)
+                v[i, d] = (1.0 - a) * v[i, d] + sv * f
+                w[i, d] = (1.0 - a) * w[i, d] + sw * torque[i, d]
+    prm[P_FIRE_POSITIVE] += 1.0
+    if prm[P_FIRE_POSITIVE] > FIRE_N_MIN:
+        prm[P_FIRE_ALPHA] = a * FIRE_F_ALPHA
+
+
+@numba.njit(cache=True)
+def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
+              inv_inertia, x_ref, nbr_start, nbr_j, shear, wall_shear, chunks, defer_j,
+              defer_f, defer_n, wall_force, flags, power, prm, stats):
+    """Advance up to ``nsteps`` velocity-Verlet steps.
+
+    Returns (status, steps done). On NEED_REBUILD the particles have drifted but
+    no force has been computed: rebuild the list and call again with
+    ``resume_force`` true. ``prm[P_PLATE_Z]`` moves with the plate.
+    """
+    nchunks = chunks.shape[0] - 1
+    dt = prm[P_DT]
+    quench = prm[P_QUENCH] != 0.0
+    pending = False  # the previous step's second half kick, fused into the next drift
+    for s in range(nsteps):
+        if not (s == 0 and resume_force):
+            _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
+                        chunks, flags, prm, 2.0 if pending else 1.0)
+            pending = False
+            if prm[P_PLATE_ON] != 0.0:
+                prm[P_PLATE_Z] += dt * prm[P_PLATE_V]
+            need = 0
+            for c in range(nchunks):
+                if flags[c, 1] >= 0:
+                    stats[S_BAD] = flags[c, 1]
+                    return ESCAPED, s
+                need |= flags[c, 0]
+            if need:
+                return NEED_REBUILD, s
+        compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
+                       chunks, defer_j, defer_f, defer_n, wall_force, force, torque, prm)
+        for c in range(nchunks):
+            stats[S_PLATE_FZ] += wall_force[c, 1, 2]
+            stats[S_FLOOR_FZ] += wall_force[c, 0, 2]
+            for wl in range(2, N_WALLS):
+                stats[S_SIDES_FZ] += wall_force[c, wl, 2]
+        stats[S_STEPS] += 1
+        if quench:
+            _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
+            for c in range(nchunks):
+                if flags[c, 1] >= 0:
+                    stats[S_BAD] = flags[c, 1]
+                    return NON_FINITE, s + 1
+            _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm)
+        else:
+            pending = True
+    if pending:
+        _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
+        for c in range(nchunks):
+            if flags[c, 1] >= 0:
+                stats[S_BAD] = flags[c, 1]
+                return NON_FINITE, nsteps
+    return DONE, nsteps

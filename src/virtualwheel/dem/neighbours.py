@@ -1,0 +1,161 @@
+"""Neighbour search: a cell list builds a polydisperse Verlet half list with skin.
+
+A pair (i, j > i) is listed when |x_i - x_j| < R_i + R_j + skin. The list stays
+valid until some particle has moved more than skin / 2 since it was built
+(the engine checks that every step). Cells are cubes of side >= 2 R_max + skin,
+so the 27 cells around a particle hold all its candidates.
+
+Compiled kernels are private; :func:`build_half_list` and
+:func:`transfer_history` are the checked entry points.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import prange
+
+from .errors import NeighbourBufferFullError
+
+__all__ = ["build_half_list", "transfer_history", "cell_order"]
+
+
+@numba.njit(cache=True)
+def _bin(x, lo, cell, dims):
+    """Cell index of every particle and particles sorted by cell (counting sort)."""
+    n = x.shape[0]
+    ncell = dims[0] * dims[1] * dims[2]
+    cid = np.empty(n, np.int64)
+    counts = np.zeros(ncell + 1, np.int64)
+    for i in range(n):
+        ix = min(max(int((x[i, 0] - lo[0]) / cell), 0), dims[0] - 1)
+        iy = min(max(int((x[i, 1] - lo[1]) / cell), 0), dims[1] - 1)
+        iz = min(max(int((x[i, 2] - lo[2]) / cell), 0), dims[2] - 1)
+        c = (iz * dims[1] + iy) * dims[0] + ix
+        cid[i] = c
+        counts[c + 1] += 1
+    for c in range(ncell):
+        counts[c + 1] += counts[c]
+    order = np.empty(n, np.int64)
+    fill = counts[:-1].copy()
+    for i in range(n):
+        c = cid[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cid, counts, order
+
+
+@numba.njit(cache=True, parallel=True)
+def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, count_only):
+    """Count (count_only) or fill the half list rows of every particle."""
+    n = x.shape[0]
+    for i in prange(n):
+        c = cid[i]
+        ix = c % dims[0]
+        iy = (c // dims[0]) % dims[1]
+        iz = c // (dims[0] * dims[1])
+        m = 0
+        pos = start[i]
+        for jz in range(max(iz - 1, 0), min(iz + 2, dims[2])):
+            for jy in range(max(iy - 1, 0), min(iy + 2, dims[1])):
+                for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
+                    cc = (jz * dims[1] + jy) * dims[0] + jx
+                    for q in range(cstart[cc], cstart[cc + 1]):
+                        j = order[q]
+                        if j <= i:
+                            continue
+                        dx = x[i, 0] - x[j, 0]
+                        dy = x[i, 1] - x[j, 1]
+                        dz = x[i, 2] - x[j, 2]
+                        rc = radius[i] + radius[j] + skin
+                        if dx * dx + dy * dy + dz * dz < rc * rc:
+                            if not count_only:
+                                nbr[pos + m] = j
+                            m += 1
+        if count_only:
+            start[i + 1] = m
+
+
+def _grid(x: np.ndarray, radius: np.ndarray, skin: float):
+    lo = x.min(axis=0) - 1e-12
+    hi = x.max(axis=0) + 1e-12
+    cell = 2.0 * float(radius.max()) + skin
+    dims = np.maximum(((hi - lo) / cell).astype(np.int64), 1)
+    # cap the cell count: far-flung particles (e.g. a pour) must not explode memory
+    while int(np.prod(dims)) > 8 * max(len(x), 1) + 1000:
+        cell *= 1.5
+        dims = np.maximum(((hi - lo) / cell).astype(np.int64), 1)
+    return lo, cell, dims
+
+
+def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
+                    max_neighbours: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """Half neighbour list (start (N+1,), partners (K,)) of particles at ``x``.
+
+    Raises :class:`NeighbourBufferFullError` if some particle has more than
+    ``max_neighbours`` partners within its cut-off, which only happens when the
+    packing has collapsed (overlaps far beyond any physical contact).
+    """
+    n = len(x)
+    start = np.zeros(n + 1, np.int64)
+    if n == 0:
+        return start, np.zeros(0, np.int64)
+    lo, cell, dims = _grid(x, radius, skin)
+    cid, cstart, order = _bin(x, lo, cell, dims)
+    dummy = np.zeros(0, np.int64)
+    _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, dummy, True)
+    counts = start[1:].copy()
+    worst = int(counts.max())
+    if worst > max_neighbours:
+        i = int(counts.argmax())
+        raise NeighbourBufferFullError(
+            f"particle {i} has {worst} neighbours within its cut-off (limit "
+            f"{max_neighbours}): the packing has collapsed; reduce the time step or "
+            "the plate speed")
+    np.cumsum(start, out=start)
+    nbr = np.empty(int(start[-1]), np.int64)
+    _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, False)
+    return start, nbr
+
+
+def cell_order(x: np.ndarray, radius: np.ndarray, skin: float) -> np.ndarray:
+    """A permutation that sorts particles by cell, for memory locality."""
+    lo, cell, dims = _grid(x, radius, skin)
+    _, _, order = _bin(x, lo, cell, dims)
+    return order
+
+
+@numba.njit(cache=True, parallel=True)
+def _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear, old_of_new):
+    n = new_start.shape[0] - 1
+    for i in prange(n):
+        oi = old_of_new[i]
+        for k in range(new_start[i], new_start[i + 1]):
+            new_shear[k, 0] = 0.0
+            new_shear[k, 1] = 0.0
+            new_shear[k, 2] = 0.0
+            oj = old_of_new[new_nbr[k]]
+            if oi < 0 or oj < 0:
+                continue
+            a, b, sign = oi, oj, 1.0
+            if b < a:
+                a, b, sign = oj, oi, -1.0  # history of (j, i) is minus that of (i, j)
+            for q in range(old_start[a], old_start[a + 1]):
+                if old_nbr[q] == b:
+                    new_shear[k, 0] = sign * old_shear[q, 0]
+                    new_shear[k, 1] = sign * old_shear[q, 1]
+                    new_shear[k, 2] = sign * old_shear[q, 2]
+                    break
+
+
+def transfer_history(old_start: np.ndarray, old_nbr: np.ndarray, old_shear: np.ndarray,
+                     new_start: np.ndarray, new_nbr: np.ndarray,
+                     old_of_new: np.ndarray) -> np.ndarray:
+    """Tangential histories of a new list, carried over from the old one.
+
+    ``old_of_new[i]`` is the old index of new particle i (-1 for a new particle).
+    """
+    new_shear = np.empty((len(new_nbr), 3))
+    _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear,
+              np.ascontiguousarray(old_of_new, dtype=np.int64))
+    return new_shear

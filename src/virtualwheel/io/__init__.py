@@ -1,0 +1,1 @@
+"""Readers and writers: snapshots, VTK for ParaView, tables. Writes are atomic."""

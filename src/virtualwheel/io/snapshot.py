@@ -1,0 +1,110 @@
+"""Snapshot files: one compressed bed, for firing, dressing and measuring later.
+
+Format (``.npz``, numpy's zip of arrays; version 1). SI units:
+
+==================  ========  =====  =============================================
+array               shape     dtype  meaning
+==================  ========  =====  =============================================
+``format``          ()        str    ``"virtualwheel-snapshot"``
+``version``         ()        int    1
+``ids``             (N,)      int64  particle id (stable through the whole run)
+``positions``       (N, 3)    f8     centre, m; floor at z = 0, walls at 0 and L
+``radii``           (N,)      f8     particle (grain + bond shell) radius, m
+``grain_radii``     (N,)      f8     grain core radius, m
+``contacts``        (M, 2)    int64  touching pairs (i < j), indices into the arrays
+``plane_distances`` (M, 2)    f8     centre of i / of j to the radical plane, m
+``meta``            ()        str    JSON: label, compression_percent, pressure_pa,
+                                     plate_height_m, side_m, requested levels, ...
+==================  ========  =====  =============================================
+
+Contacts are geometric (overlapping spheres) and can be recomputed from the
+positions and radii; they are stored so that other tools need not.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..compression import Snapshot
+from .atomic import atomic_path
+
+__all__ = ["save_snapshot", "load_snapshot", "SnapshotFormatError"]
+
+FORMAT = "virtualwheel-snapshot"
+VERSION = 1
+
+
+class SnapshotFormatError(ValueError):
+    """A snapshot file that is not one, is truncated, or is inconsistent."""
+
+
+def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = None) -> None:
+    meta = {
+        "label": snap.label,
+        "requested_percent": snap.requested_percent,
+        "requested_of_max_percent": snap.requested_of_max_percent,
+        "compression_percent": snap.compression_percent,
+        "pressure_pa": snap.pressure,
+        "plate_height_m": snap.plate_height,
+        "side_m": snap.side,
+        **(extra or {}),
+    }
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(
+                fh, format=np.array(FORMAT), version=np.array(VERSION), ids=snap.ids,
+                positions=snap.positions, radii=snap.radii, grain_radii=snap.grain_radii,
+                contacts=snap.contacts, plane_distances=snap.plane_distances,
+                meta=np.array(json.dumps(meta)))
+
+
+def load_snapshot(path: str | os.PathLike) -> tuple[Snapshot, dict]:
+    """Read a snapshot; raises :class:`SnapshotFormatError` naming the file and fault."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise SnapshotFormatError(f"{path}: no such snapshot file") from None
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise SnapshotFormatError(f"{path}: not a readable snapshot ({exc})") from None
+    if str(data.get("format", "")) != FORMAT:
+        raise SnapshotFormatError(f"{path}: not a virtualwheel snapshot")
+    if int(data.get("version", -1)) != VERSION:
+        raise SnapshotFormatError(f"{path}: snapshot version {data.get('version')} is not "
+                                  f"supported (expected {VERSION})")
+    need = ("ids", "positions", "radii", "grain_radii", "contacts", "plane_distances", "meta")
+    missing = [k for k in need if k not in data]
+    if missing:
+        raise SnapshotFormatError(f"{path}: missing arrays {', '.join(missing)}")
+    n = len(data["ids"])
+    shapes = {"positions": (n, 3), "radii": (n,), "grain_radii": (n,)}
+    for k, shape in shapes.items():
+        if data[k].shape != shape:
+            raise SnapshotFormatError(f"{path}: {k} has shape {data[k].shape}, expected {shape}")
+    c = data["contacts"]
+    if c.ndim != 2 or c.shape[1] != 2 or data["plane_distances"].shape != c.shape:
+        raise SnapshotFormatError(f"{path}: contacts and plane_distances must be (M, 2)")
+    if len(c) and (c.min() < 0 or c.max() >= n):
+        raise SnapshotFormatError(f"{path}: contact indices outside 0..{n - 1}")
+    if not (np.all(np.isfinite(data["positions"])) and np.all(data["radii"] > 0)):
+        raise SnapshotFormatError(f"{path}: non-finite positions or non-positive radii")
+    try:
+        meta = json.loads(str(data["meta"]))
+    except json.JSONDecodeError as exc:
+        raise SnapshotFormatError(f"{path}: unreadable metadata ({exc})") from None
+    snap = Snapshot(
+        label=meta.get("label", ""), requested_percent=meta.get("requested_percent"),
+        requested_of_max_percent=meta.get("requested_of_max_percent"),
+        compression_percent=float(meta.get("compression_percent", float("nan"))),
+        pressure=float(meta.get("pressure_pa", float("nan"))),
+        plate_height=float(meta.get("plate_height_m", float("nan"))),
+        side=float(meta.get("side_m", float("nan"))),
+        ids=data["ids"], positions=data["positions"], radii=data["radii"],
+        grain_radii=data["grain_radii"], contacts=c, plane_distances=data["plane_distances"])
+    return snap, meta

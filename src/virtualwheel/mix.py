@@ -1,0 +1,85 @@
+"""The mix: what is poured into the mould (MODEL.md §1-§3).
+
+A :class:`Mix` joins a grain size distribution, the recipe fractions and the
+materials of a wheel marking into composite particles: grain cores of radius R_g
+wrapped in bond to R_p = R_g (1 + f_b/f_g)^(1/3) (Equation 1), with the
+volume-weighted density of core and shell. Contacts act through the bond shell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dem.contact import (DEFAULT_FRICTION, DEFAULT_RESTITUTION, ContactLaw,
+                          ContactMaterial)
+from .grains import GrainSizeDistribution, Recipe, composite_density, grain_distribution
+from .spec import WheelSpec
+
+__all__ = ["Mix", "UnmodelledBondError", "mix_of"]
+
+
+class UnmodelledBondError(ValueError):
+    """The marking's bond is not the vitrified bond the model covers."""
+
+
+@dataclass(frozen=True)
+class Mix:
+    """Composite particles of one wheel sample."""
+
+    grains: GrainSizeDistribution
+    recipe: Recipe
+    grain_density: float  # kg/m³
+    bond_density: float  # kg/m³
+    bond: ContactMaterial
+    wall: ContactMaterial
+    restitution: float = DEFAULT_RESTITUTION
+    friction: float = DEFAULT_FRICTION
+    wall_friction: float = DEFAULT_FRICTION
+
+    @property
+    def particle_density(self) -> float:
+        return composite_density(self.grain_density, self.bond_density, self.recipe)
+
+    @property
+    def mean_particle_diameter(self) -> float:
+        """d_p,mean = d_mean (1 + f_b/f_g)^(1/3) (m)."""
+        return self.grains.d_mean * self.recipe.shell_factor
+
+    @property
+    def law(self) -> ContactLaw:
+        return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
+                          self.wall_friction)
+
+    def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""
+        grain_r = 0.5 * self.grains.sample(n, rng)
+        return grain_r * self.recipe.shell_factor, grain_r
+
+    def mean_particle_volume(self) -> float:
+        """E[(pi/6) d_p³] (m³)."""
+        return np.pi / 6.0 * self.grains.mean_cube() * self.recipe.shell_factor ** 3
+
+
+def mix_of(spec: WheelSpec, recipe: Recipe | None = None,
+           grains: GrainSizeDistribution | None = None,
+           bond_density: float | None = None) -> Mix:
+    """The mix of a wheel marking: its grit's sizes, its abrasive, its bond.
+
+    The mould walls are given the bond's elastic properties, so that "the same law
+    acts against the walls" (MODEL.md §4).
+    """
+    if not spec.bond.is_modelled:
+        raise UnmodelledBondError(
+            f"bond {spec.bond.code!r} ({spec.bond.name}) is not modelled: the model covers "
+            "vitrified bonds (V) only")
+    bond = ContactMaterial(spec.bond.youngs_modulus, spec.bond.poisson_ratio)
+    return Mix(
+        grains=grains if grains is not None else grain_distribution(spec.grit),
+        recipe=recipe if recipe is not None else Recipe(),
+        grain_density=spec.abrasive.density,
+        bond_density=bond_density if bond_density is not None else spec.bond.density,
+        bond=bond,
+        wall=bond,
+    )
