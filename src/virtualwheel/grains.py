@@ -72,16 +72,29 @@ class GrainSizeDistribution:
                 f"grain sizes must satisfy d_min <= d_mean <= d_max, got "
                 f"{self.d_min / MM:g} / {self.d_mean / MM:g} / {self.d_max / MM:g} mm")
 
+    @property
+    def is_monodisperse(self) -> bool:
+        return self.d_max - self.d_min <= 1e-9 * self.d_mean
+
+    @classmethod
+    def monodisperse(cls, d: float) -> "GrainSizeDistribution":
+        """All grains of diameter ``d`` (m), for verification runs."""
+        return cls(d_mean=d, sigma=d, d_min=d, d_max=d, source="monodisperse")
+
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """Draw ``n`` grain diameters (m) from the truncated normal, with ``rng``."""
         if n < 0:
             raise GrainSizeError(f"cannot draw {n} grains")
+        if self.is_monodisperse:
+            return np.full(n, self.d_mean)
         a = (self.d_min - self.d_mean) / self.sigma
         b = (self.d_max - self.d_mean) / self.sigma
         return truncnorm.rvs(a, b, loc=self.d_mean, scale=self.sigma, size=n, random_state=rng)
 
     def mean_cube(self) -> float:
         """E[d³] of the truncated normal (m³), for counting particles by volume."""
+        if self.is_monodisperse:
+            return self.d_mean ** 3
         a = (self.d_min - self.d_mean) / self.sigma
         b = (self.d_max - self.d_mean) / self.sigma
         dist = truncnorm(a, b, loc=self.d_mean, scale=self.sigma)

@@ -162,6 +162,11 @@ def _tokens(text: str) -> list[str]:
     return out
 
 
+def _what(toks: list[str], i: int) -> str:
+    """The token at ``i`` quoted, or 'the end of the marking'."""
+    return repr(toks[i]) if i < len(toks) else "the end of the marking"
+
+
 def _fail(marking: str, message: str) -> MarkingError:
     return MarkingError(f"marking {marking!r}: {message}")
 
@@ -191,16 +196,15 @@ def parse_marking(marking: str) -> WheelSpec:
         raise _fail(marking, f"{abrasive_code!r} is not an abrasive: expected {_ABRASIVE_LIST}")
     i += 1
     if i >= len(toks) or not toks[i].isdigit():
-        got = toks[i] if i < len(toks) else "nothing"
-        raise _fail(marking, f"{got!r} is not a grit: expected a sieve number "
+        raise _fail(marking, f"{_what(toks, i)} is not a grit: expected a sieve number "
                     f"{GRIT_RANGE[0]}-{GRIT_RANGE[1]} after the abrasive")
     grit = int(toks[i])
     if not GRIT_RANGE[0] <= grit <= GRIT_RANGE[1]:
         raise _fail(marking, f"grit {grit} is out of range: expected {GRIT_RANGE[0]}-{GRIT_RANGE[1]}")
     i += 1
     if i >= len(toks) or not toks[i].isalpha():
-        got = toks[i] if i < len(toks) else "nothing"
-        raise _fail(marking, f"{got!r} is not a grade: expected one letter A (soft) ... Z (hard)")
+        raise _fail(marking, f"{_what(toks, i)} is not a grade: expected one letter "
+                    "A (soft) ... Z (hard)")
     letters = toks[i]
     grade = letters[0]
     rest = letters[1:]
@@ -214,9 +218,8 @@ def parse_marking(marking: str) -> WheelSpec:
         i += 1
     if not rest:
         if i >= len(toks) or not toks[i].isalpha():
-            got = toks[i] if i < len(toks) else "nothing"
-            raise _fail(marking, f"{got!r} is not a bond: expected {', '.join(BONDS)} "
-                        "(vitrified, resinoid, shellac, metal, rubber)")
+            raise _fail(marking, f"{_what(toks, i)} is not a bond: expected "
+                        f"{', '.join(BONDS)} (vitrified, resinoid, shellac, metal, rubber)")
         rest = toks[i]
         i += 1
     bond_code = rest[0]

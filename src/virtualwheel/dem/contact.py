@@ -175,9 +175,7 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     eta_n = alpha * math.sqrt(m_eff * kn)
     eta_t = alpha * _TWO_THIRDS_SQRT * math.sqrt(m_eff * kt)
     vn = vrx * nx + vry * ny + vrz * nz
-    fn = kn * delta - eta_n * vn
-    if fn < 0.0:
-        fn = 0.0
+    fn = max(kn * delta - eta_n * vn, 0.0)
     # tangential relative velocity
     vtx = vrx - vn * nx
     vty = vry - vn * ny
@@ -196,18 +194,16 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     ft2 = ftx * ftx + fty * fty + ftz * ftz
     fmax = mu * fn
     if ft2 > fmax * fmax:
-        if ft2 > 0.0:
-            scale = fmax / math.sqrt(ft2)
-        else:
-            scale = 0.0
+        # sliding: the force at the Coulomb limit, the history consistent with it
+        # (LAMMPS/LIGGGHTS convention); ft2 > 0 here and kt > 0 since delta > 0
+        scale = fmax / math.sqrt(ft2)
         ftx *= scale
         fty *= scale
         ftz *= scale
-        # history consistent with the sliding force (LAMMPS/LIGGGHTS convention)
-        if kt > 0.0:
-            sx = -(ftx + eta_t * vtx) / kt
-            sy = -(fty + eta_t * vty) / kt
-            sz = -(ftz + eta_t * vtz) / kt
+        inv_kt = 1.0 / kt
+        sx = -(ftx + eta_t * vtx) * inv_kt
+        sy = -(fty + eta_t * vty) * inv_kt
+        sz = -(ftz + eta_t * vtz) * inv_kt
     fx = fn * nx + ftx
     fy = fn * ny + fty
     fz = fn * nz + ftz

@@ -153,6 +153,7 @@ class Simulation:
         self.plate_height: float | None = None
         self.plate_velocity = 0.0
         self.quench = False
+        self.damping_rate = 0.0
         self._law = law
         self._dt = float(dt)
         self._next_id = 0
@@ -322,6 +323,10 @@ class Simulation:
             self._wall_force = np.zeros((c, K.N_WALLS, 3))
             self._flags = np.zeros((c, 2), np.int64)
             self._power = np.zeros((c, 5))
+        row_max = int(np.diff(start).max()) if n else 0
+        if getattr(self, "_touching", None) is None or self._touching.shape[1] < row_max \
+                or self._touching.shape[0] != c:
+            self._touching = np.zeros((c, max(row_max, self.settings.max_neighbours)), np.int64)
 
     def _sort_spatially(self) -> None:
         order = cell_order(self.x, self.radius, self.settings.skin)
@@ -341,6 +346,7 @@ class Simulation:
             self._prm[K.P_FIRE_ALPHA] = K.FIRE_ALPHA_START
             self._prm[K.P_FIRE_POSITIVE] = 0.0
         self._prm[K.P_QUENCH] = 1.0 if self.quench else 0.0
+        self._prm[K.P_DAMP] = self.damping_rate
         if self.plate_height is not None:
             self._prm[K.P_PLATE_Z] = self.plate_height
         if not self._forces_valid:
@@ -354,8 +360,8 @@ class Simulation:
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
                 self._nbr_start, self._nbr, self._shear, self.wall_shear, self._chunks,
-                self._defer_j, self._defer_f, self._defer_n, self._wall_force, self._flags,
-                self._power, self._prm, stats)
+                self._defer_j, self._defer_f, self._defer_n, self._touching, self._wall_force,
+                self._flags, self._power, self._prm, stats)
             if status == K.NEED_REBUILD:
                 remaining -= done
                 rebuilds += 1
@@ -409,8 +415,8 @@ class Simulation:
         shear, wall_shear = self._shear.copy(), self.wall_shear.copy()
         K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, self._nbr_start,
                          self._nbr, self._shear, self.wall_shear, self._chunks, self._defer_j,
-                         self._defer_f, self._defer_n, self._wall_force, self.force,
-                         self.torque, self._prm)
+                         self._defer_f, self._defer_n, self._touching, self._wall_force,
+                         self.force, self.torque, self._prm)
         self._shear, self.wall_shear = shear, wall_shear
         self._forces_valid = True
 

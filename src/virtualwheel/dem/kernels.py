@@ -46,7 +46,8 @@ P_ZMAX = 16
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
-N_PARAMS = 20
+P_DAMP = 20  # background viscous damping rate (1/s): v decays as exp(-rate t)
+N_PARAMS = 21
 
 # FIRE (Bitzek et al., PRL 97 (2006) 170201), at a fixed time step
 FIRE_ALPHA_START = 0.1
@@ -88,7 +89,7 @@ def _wall_geometry(w, x, y, z, lx, ly, hz):
 
 @numba.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
-                   chunks, defer_j, defer_f, defer_n, wall_force, force, torque, prm):
+                   chunks, defer_j, defer_f, defer_n, touching, wall_force, force, torque, prm):
     """Contact forces and torques on every particle; wall forces per chunk.
 
     Chunk c owns particles chunks[c] <= i < chunks[c+1] and writes their forces
@@ -112,6 +113,7 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
     plate_v = prm[P_PLATE_V]
     plate_on = prm[P_PLATE_ON] != 0.0
     sides_on = prm[P_SIDES_ON] != 0.0
+    skin = 2.0 * prm[P_HALF_SKIN]
     for c in prange(nchunks):
         lo = chunks[c]
         hi = chunks[c + 1]
@@ -142,7 +144,26 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
             txi = 0.0
             tyi = 0.0
             tzi = 0.0
+            # pass 1: the touching partners, gathered without a branch on contact (a
+            # mispredicted branch per pair stalls the pipeline: measured 3x slower);
+            # the history of a pair that is not touching is cleared by a multiply
+            nt = 0
             for k in range(nbr_start[i], nbr_start[i + 1]):
+                j = nbr_j[k]
+                dx = xi - x[j, 0]
+                dy = yi - x[j, 1]
+                dz = zi - x[j, 2]
+                rsum = ri + radius[j]
+                touch = dx * dx + dy * dy + dz * dz < rsum * rsum
+                touching[c, nt] = k
+                nt += touch
+                keep = 1.0 if touch else 0.0
+                shear[k, 0] *= keep
+                shear[k, 1] *= keep
+                shear[k, 2] *= keep
+            # pass 2: the contact law on the touching pairs
+            for q in range(nt):
+                k = touching[c, q]
                 j = nbr_j[k]
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1]
@@ -150,12 +171,6 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
                 rj = radius[j]
                 rsum = ri + rj
                 r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rsum * rsum:
-                    if shear[k, 0] != 0.0 or shear[k, 1] != 0.0 or shear[k, 2] != 0.0:
-                        shear[k, 0] = 0.0
-                        shear[k, 1] = 0.0
-                        shear[k, 2] = 0.0
-                    continue
                 r = math.sqrt(r2)
                 inv_r = 1.0 / r
                 nx = dx * inv_r
@@ -204,8 +219,13 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
                     defer_f[c, nd, 4] = -rj * cy
                     defer_f[c, nd, 5] = -rj * cz
                     nd += 1
-            # walls
-            for wl in range(N_WALLS):
+            # walls: only for particles within R + skin of one (a particle cannot
+            # leave that zone in one step, so wall histories are still cleared)
+            reach = ri + skin
+            near = zi < reach or (plate_on and hz - zi < reach)
+            if sides_on:
+                near = near or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
+            for wl in range(N_WALLS if near else 0):
                 if wl == 1 and not plate_on:
                     continue
                 if wl >= 2 and not sides_on:
@@ -270,6 +290,7 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
     nchunks = chunks.shape[0] - 1
     dt = prm[P_DT]
     half = 0.5 * dt * kicks
+    decay = math.exp(-prm[P_DAMP] * half)
     gz = prm[P_GZ]
     half_skin2 = prm[P_HALF_SKIN] ** 2
     lx = prm[P_LX]
@@ -288,6 +309,10 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
             w[i, 0] += half * torque[i, 0] * ii
             w[i, 1] += half * torque[i, 1] * ii
             w[i, 2] += half * torque[i, 2] * ii
+            if decay != 1.0:
+                for d in range(3):
+                    v[i, d] *= decay
+                    w[i, d] *= decay
             x[i, 0] += dt * v[i, 0]
             x[i, 1] += dt * v[i, 1]
             x[i, 2] += dt * v[i, 2]
@@ -315,6 +340,7 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
     F.v + T.w and of |v|², |F|², |w|², |T|² in ``power`` (C, 5) for FIRE."""
     nchunks = chunks.shape[0] - 1
     half = 0.5 * prm[P_DT]
+    decay = math.exp(-prm[P_DAMP] * half)
     gz = prm[P_GZ]
     for c in prange(nchunks):
         bad = -1
@@ -330,6 +356,10 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
             w[i, 0] += half * torque[i, 0] * ii
             w[i, 1] += half * torque[i, 1] * ii
             w[i, 2] += half * torque[i, 2] * ii
+            if decay != 1.0:
+                for d in range(3):
+                    v[i, d] *= decay
+                    w[i, d] *= decay
             p_ = 0.0
             v2 = 0.0
             f2 = 0.0
@@ -397,7 +427,7 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
               inv_inertia, x_ref, nbr_start, nbr_j, shear, wall_shear, chunks, defer_j,
-              defer_f, defer_n, wall_force, flags, power, prm, stats):
+              defer_f, defer_n, touching, wall_force, flags, power, prm, stats):
     """Advance up to ``nsteps`` velocity-Verlet steps.
 
     Returns (status, steps done). On NEED_REBUILD the particles have drifted but
@@ -424,7 +454,8 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
             if need:
                 return NEED_REBUILD, s
         compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
-                       chunks, defer_j, defer_f, defer_n, wall_force, force, torque, prm)
+                       chunks, defer_j, defer_f, defer_n, touching, wall_force, force, torque,
+                       prm)
         for c in range(nchunks):
             stats[S_PLATE_FZ] += wall_force[c, 1, 2]
             stats[S_FLOOR_FZ] += wall_force[c, 0, 2]

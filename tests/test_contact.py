@@ -1,0 +1,81 @@
+"""The contact law: Tsuji damping calibration, Hertz contact time, restitution."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.special import beta
+
+from virtualwheel.dem.contact import effective_moduli, restitution_of_alpha, tsuji_alpha
+
+from conftest import BOND, R, RHO, make_law, make_sim
+
+RESTITUTION_TOL = 5e-3
+"""Restitution of a simulated collision at dt = 0.05 T_R: velocity Verlet with a
+velocity-dependent force is first order in dt; at 0.05 T_R (~80 steps per contact)
+the error measured is ~1e-3."""
+CONTACT_TIME_TOL = 0.01
+"""Contact time: resolved to one step in ~80 (1.2 %), plus the O(dt²) integrator error."""
+
+
+@pytest.mark.parametrize("e", [0.1, 0.5, 0.9])
+def test_alpha_gives_the_restitution(e):
+    assert restitution_of_alpha(tsuji_alpha(e)) == pytest.approx(e, abs=1e-6)
+
+
+def test_small_damping_limit_matches_liggghts_form():
+    # for e -> 1 the linear-spring beta of LIGGGHTS and the exact alpha agree:
+    # alpha = -sqrt(5) beta(e), beta = ln e / sqrt(ln² e + pi²)
+    e = 0.99
+    b = math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi ** 2)
+    assert tsuji_alpha(e) == pytest.approx(-math.sqrt(5) * b, rel=0.01)
+
+
+def _collide(e, dt_fraction=0.05, v0=1.0):
+    sim = make_sim(make_law(restitution=e), dt_fraction=dt_fraction, gravity=0.0)
+    c = 20 * R
+    gap = 1e-3 * R
+    sim.add([[c, c, c - R - gap], [c, c, c + R + gap]], [R, R], [R / 1.06, R / 1.06],
+            [[0, 0, v0], [0, 0, -v0]])
+    steps = 0
+    t_in = None
+    while True:
+        sim.run(1)
+        steps += 1
+        d = sim.x[1, 2] - sim.x[0, 2]
+        if t_in is None and d < 2 * R:
+            t_in = sim.time
+        if t_in is not None and d > 2 * R:
+            return sim, sim.time - t_in
+
+
+@pytest.mark.parametrize("e", [0.3, 0.5, 0.8])
+def test_two_sphere_restitution(e):
+    sim, _ = _collide(e)
+    v_out = sim.v[1, 2] - sim.v[0, 2]
+    assert v_out / 2.0 == pytest.approx(e, abs=RESTITUTION_TOL)
+
+
+def test_two_sphere_hertz_contact_time_and_momentum():
+    v0 = 1.0
+    sim, t_c = _collide(1.0, v0=v0)
+    e_star, _ = effective_moduli(BOND, BOND)
+    m = RHO * 4 / 3 * math.pi * R ** 3
+    m_eff, r_eff, v = m / 2, R / 2, 2 * v0
+    k = 4 / 3 * e_star * math.sqrt(r_eff)
+    delta_max = (5 * m_eff * v * v / (4 * k)) ** 0.4
+    # t_c = 2 (delta_max / v) * integral_0^1 dx / sqrt(1 - x^2.5) = (4/5) B(2/5, 1/2) delta_max / v
+    t_hertz = 2 * delta_max / v * 0.4 * beta(0.4, 0.5)
+    assert t_c == pytest.approx(t_hertz, rel=CONTACT_TIME_TOL)
+    assert abs(sim.v[:, 2].sum()) < 1e-12  # momentum
+    assert sim.v[1, 2] - sim.v[0, 2] == pytest.approx(2 * v0, rel=1e-4)  # elastic
+
+
+def test_wall_restitution():
+    sim = make_sim(make_law(restitution=0.5), dt_fraction=0.05, gravity=0.0)
+    sim.add([[20 * R, 20 * R, R * 1.001]], [R], [R / 1.06], [[0, 0, -1.0]])
+    for _ in range(100000):
+        sim.run(1)
+        if sim.x[0, 2] > R * 1.001:
+            break
+    assert sim.v[0, 2] == pytest.approx(0.5, abs=RESTITUTION_TOL)

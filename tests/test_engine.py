@@ -1,0 +1,140 @@
+"""The particle engine: conservation, neighbour search, history, typed errors."""
+
+import numpy as np
+import pytest
+
+from virtualwheel.dem.engine import EngineSettings
+from virtualwheel.dem.errors import (NeighbourBufferFullError, ParticleEscapedError,
+                                     UnsafeTimeStepError)
+from virtualwheel.dem.neighbours import build_half_list, transfer_history
+
+from conftest import R, lattice, make_law, make_sim
+
+ENERGY_TOL = 2e-3
+"""Relative total-energy error of an undamped, frictionless gas of spheres with
+walls and gravity after 20 000 steps at dt = 0.1 T_R: velocity Verlet keeps the
+error bounded at O(dt²); measured ~3e-4."""
+
+
+def _gas(rng, law, n_side=5, threads=1, gravity=9.81, dt_fraction=0.1):
+    sim = make_sim(law, box_side=12 * R * n_side / 5 * 2, dt_fraction=dt_fraction,
+                   gravity=gravity, threads=threads)
+    pts = lattice(n_side, 2.6 * R, [3 * R, 3 * R, 3 * R], rng)
+    radii = R * (0.9 + 0.2 * rng.random(len(pts)))
+    sim.add(pts, radii, radii / 1.06, 0.5 * (rng.random(pts.shape) - 0.5))
+    return sim
+
+
+def _total_energy(sim):
+    return sim.kinetic_energy() + sim.potential_energy() + sim.elastic_energy()
+
+
+def test_energy_is_conserved_without_damping_or_friction(rng):
+    law = make_law(restitution=1.0, friction=0.0, wall_friction=0.0)
+    sim = _gas(rng, law)
+    e0 = _total_energy(sim)
+    worst = 0.0
+    for _ in range(40):
+        sim.run(500)
+        worst = max(worst, abs(_total_energy(sim) - e0) / e0)
+    assert worst < ENERGY_TOL
+    # the gas really collided: many contacts happened
+    assert sim.rebuild_count > 5
+
+
+def test_damping_dissipates(rng):
+    sim = _gas(rng, make_law(restitution=0.5))
+    e0 = _total_energy(sim)
+    sim.run(20000)
+    assert _total_energy(sim) < e0
+
+
+def test_momentum_is_conserved_in_free_space(rng):
+    sim = make_sim(make_law(), box_side=200 * R, gravity=0.0, dt_fraction=0.1)
+    pts = lattice(4, 2.1 * R, [90 * R] * 3, rng, jitter=0.05)
+    sim.add(pts, np.full(len(pts), R), np.full(len(pts), R / 1.06),
+            rng.normal(0, 0.3, pts.shape))
+    m = sim.mass
+    p0 = (m[:, None] * sim.v).sum(0)
+    sim.run(3000)
+    p1 = (m[:, None] * sim.v).sum(0)
+    scale = np.sum(m * np.linalg.norm(sim.v, axis=1))
+    assert np.all(np.abs(p1 - p0) < 1e-12 * scale)
+
+
+def test_neighbour_list_matches_brute_force(rng):
+    x = rng.random((400, 3)) * 20 * R
+    r = R * (0.8 + 0.4 * rng.random(400))
+    skin = 0.2 * R
+    start, nbr = build_half_list(x, r, skin)
+    got = {(i, int(j)) for i in range(400) for j in nbr[start[i]:start[i + 1]]}
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    want = {(i, j) for i in range(400) for j in range(i + 1, 400) if d[i, j] < r[i] + r[j] + skin}
+    assert got == want
+
+
+def test_history_follows_a_permutation(rng):
+    x = rng.random((50, 3)) * 6 * R
+    r = np.full(50, R)
+    start, nbr = build_half_list(x, r, 0.5 * R)
+    shear = rng.normal(size=(len(nbr), 3))
+    perm = rng.permutation(50)  # new i is old perm[i]
+    start2, nbr2 = build_half_list(x[perm], r, 0.5 * R)
+    shear2 = transfer_history(start, nbr, shear, start2, nbr2, perm)
+    old = {(i, int(j)): shear[k] for i in range(50) for k, j in
+           enumerate(nbr[start[i]:start[i + 1]], start[i])}
+    for i in range(50):
+        for k in range(start2[i], start2[i + 1]):
+            a, b = perm[i], perm[nbr2[k]]
+            want = old[(a, b)] if (a, b) in old else -old[(b, a)]
+            assert np.array_equal(shear2[k], want)
+
+
+def test_thread_count_gives_same_physics(rng):
+    law = make_law()
+    a = _gas(np.random.default_rng(3), law, threads=1)
+    b = _gas(np.random.default_rng(3), law, threads=2)
+    for sim in (a, b):
+        sim.run(200)
+    # the chunkings sum forces in other orders: equal to round-off, not bitwise (a
+    # long run would let the round-off grow: granular flow is chaotic)
+    assert np.allclose(a.state().velocities, b.state().velocities, rtol=1e-9, atol=1e-12)
+
+
+def test_same_inputs_same_result(rng):
+    law = make_law()
+    runs = []
+    for _ in range(2):
+        s = _gas(np.random.default_rng(7), law, threads=2)
+        s.run(2000)
+        runs.append(s.state().positions)
+    assert np.array_equal(runs[0], runs[1])
+
+
+def test_escape_is_a_typed_error():
+    sim = make_sim(make_law(), side_walls=True, gravity=0.0)
+    sim.add([[20 * R, 20 * R, 20 * R]], [R], [R / 1.06], [[0, 0, -1e4]])
+    with pytest.raises(ParticleEscapedError, match="left the mould"):
+        sim.run(100)
+
+
+def test_unsafe_time_step_is_refused():
+    law = make_law()
+    sim = make_sim(law)
+    sim.add([[20 * R] * 3], [R], [R / 1.06])
+    sim.set_law(law, sim.dt * 10)
+    with pytest.raises(UnsafeTimeStepError, match="Rayleigh"):
+        sim.run(1)
+
+
+def test_collapsed_packing_fills_the_neighbour_buffer(rng):
+    x = rng.random((200, 3)) * 2 * R
+    with pytest.raises(NeighbourBufferFullError, match="collapsed"):
+        build_half_list(x, np.full(200, R), 0.1 * R, max_neighbours=64)
+
+
+def test_settings_are_checked():
+    with pytest.raises(ValueError, match="skin"):
+        EngineSettings(skin=-1.0)
+    with pytest.raises(ValueError, match="threads"):
+        EngineSettings(skin=1e-5, threads=0)

@@ -1,0 +1,112 @@
+"""The pour: packing fraction, rest, fill, seeds."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from virtualwheel.dem.engine import Box, EngineSettings, Simulation, stable_time_step
+from virtualwheel.grains import GrainSizeDistribution
+from virtualwheel.mix import mix_of
+from virtualwheel.packing import PackingSettings, _column_heights, mould_side, pour
+from virtualwheel.spec import parse_marking
+
+RANDOM_PACKING = (0.55, 0.64)
+"""Random loose (frictional, ~0.55) to random close packing (0.64) of monodisperse
+spheres (Onoda & Liniger 1990; Scott & Kilgour 1969)."""
+WEIGHT_TOL = 0.02
+"""Floor force against the weight, averaged over 40 000 steps after the drain. Spheres
+resting on one neighbour at the top of the bed keep rolling (the model has no
+rolling resistance), so the force fluctuates by ~3 % over 5 000-step windows."""
+TRIM_TOL = 0.003
+"""Tops may rise above the fill height by this share of it after the trim: restoring
+the real modulus releases the pour's overlaps (measured ~0.1 % of the height)."""
+
+SMALL = PackingSettings(n_edge=8, frames=2)
+
+
+def _mix(monodisperse=False, wall_friction=None):
+    mix = mix_of(parse_marking("A46K5V"))
+    if monodisperse:
+        from dataclasses import replace
+        mix = replace(mix, grains=GrainSizeDistribution.monodisperse(mix.grains.d_mean))
+    if wall_friction is not None:
+        from dataclasses import replace
+        mix = replace(mix, wall_friction=wall_friction)
+    return mix
+
+
+def _solid_fraction(x, r, lo, hi, spacing):
+    """Share of grid points in [lo, hi] inside a sphere."""
+    axes = [np.arange(a + spacing / 2, b, spacing) for a, b in zip(lo, hi)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    d, k = cKDTree(x).query(pts, k=8, distance_upper_bound=2 * r.max())
+    inside = np.zeros(len(pts), bool)
+    for col in range(k.shape[1]):
+        ok = k[:, col] < len(x)
+        inside[ok] |= d[ok, col] < r[k[ok, col]]
+    return inside.mean()
+
+
+@pytest.fixture(scope="module")
+def mono_bed():
+    return pour(_mix(monodisperse=True), np.random.default_rng(0),
+                PackingSettings(n_edge=10, frames=2), threads=2)
+
+
+def test_monodisperse_packing_fraction_is_random_packing(mono_bed):
+    cp = mono_bed.checkpoint
+    d = 2 * cp.radii[0]
+    L = mono_bed.side
+    top = np.quantile(_column_heights(cp.positions, cp.radii, L, d), 0.1)
+    lo = np.array([2 * d, 2 * d, 2 * d])
+    hi = np.array([L - 2 * d, L - 2 * d, top - 2 * d])
+    phi = _solid_fraction(cp.positions, cp.radii, lo, hi, d / 12)
+    assert RANDOM_PACKING[0] <= phi <= RANDOM_PACKING[1], phi
+
+
+def test_mould_is_full_and_trimmed(mono_bed):
+    cp = mono_bed.checkpoint
+    assert np.all(cp.positions[:, 2] + cp.radii <= mono_bed.fill_height * (1 + TRIM_TOL))
+    assert mono_bed.removed > 0  # there was an excess to remove
+    assert mono_bed.bed_height > 0.97 * mono_bed.fill_height
+    assert mono_bed.side == pytest.approx(mould_side(mono_bed.mix, 10))
+
+
+def test_floor_carries_the_weight_at_rest():
+    # frictionless side walls: the floor alone carries the bed (no Janssen effect)
+    bed = pour(_mix(wall_friction=0.0), np.random.default_rng(1), SMALL, threads=1)
+    mix = bed.mix
+    law = mix.law
+    dt = stable_time_step(float(bed.checkpoint.radii.min()), mix.particle_density, law)
+    sim = Simulation(Box(bed.side, bed.side, bed.side * 4), law, mix.particle_density, dt,
+                     EngineSettings(skin=0.05 * mix.mean_particle_diameter))
+    sim.restore(bed.checkpoint)
+    sim.run(5000)
+    st = sim.run(40000)
+    weight = float(np.sum(sim.mass)) * 9.81
+    assert st.floor_force == pytest.approx(weight, rel=WEIGHT_TOL)
+    assert abs(st.side_wall_vertical_force) < 1e-6 * weight
+
+
+def test_floor_and_walls_carry_the_weight_with_wall_friction():
+    bed = pour(_mix(), np.random.default_rng(1), SMALL, threads=1)
+    mix = bed.mix
+    law = mix.law
+    dt = stable_time_step(float(bed.checkpoint.radii.min()), mix.particle_density, law)
+    sim = Simulation(Box(bed.side, bed.side, bed.side * 4), law, mix.particle_density, dt,
+                     EngineSettings(skin=0.05 * mix.mean_particle_diameter))
+    sim.restore(bed.checkpoint)
+    sim.run(5000)
+    st = sim.run(40000)
+    weight = float(np.sum(sim.mass)) * 9.81
+    assert st.side_wall_vertical_force > 0  # frictional walls carry a share
+    assert st.floor_force + st.side_wall_vertical_force == pytest.approx(weight, rel=WEIGHT_TOL)
+
+
+def test_same_seed_same_bed_other_seed_other_bed():
+    a = pour(_mix(), np.random.default_rng(5), SMALL, threads=1)
+    b = pour(_mix(), np.random.default_rng(5), SMALL, threads=1)
+    c = pour(_mix(), np.random.default_rng(6), SMALL, threads=1)
+    assert np.array_equal(a.checkpoint.positions, b.checkpoint.positions)
+    assert a.count == b.count
+    assert a.count != c.count or not np.array_equal(a.checkpoint.positions, c.checkpoint.positions)
