@@ -65,11 +65,12 @@ class CompressionSettings:
     """Target inertial number I = (v/h) d sqrt(rho/p) of the plate: the plate speed
     follows the pressure, v = I h sqrt(p/rho) / d, within the bounds below. Five
     times below the quasi-static limit 1e-3 (MODEL.md §5)."""
-    min_plate_speed: float = 0.05
-    """Plate speed while the pressure is still too low to set it (m/s); the loose top
-    of the bed is flattened at this speed."""
-    max_plate_speed: float = 1.0
-    """Upper bound of the plate speed (m/s)."""
+    min_strain_rate: float = 5.0
+    """Plate speed / bed height (1/s) while the pressure is still too low to set the
+    speed; the loose top of the bed is flattened at this rate (0.043 m/s for the
+    8.6 mm grit-46 bed)."""
+    max_strain_rate: float = 100.0
+    """Upper bound of plate speed / bed height (1/s)."""
     time_step_fraction: float = DEFAULT_TIME_STEP_FRACTION
     """Time step / Rayleigh time of the smallest particle."""
     skin_fraction: float = 0.05
@@ -96,9 +97,9 @@ class CompressionSettings:
     """Compression between frames of the ParaView series of the press (%)."""
 
     def __post_init__(self) -> None:
-        if not 0 < self.min_plate_speed <= self.max_plate_speed:
-            raise ValueError(f"plate speeds must satisfy 0 < min_plate_speed <= max_plate_speed, "
-                             f"got {self.min_plate_speed!r}, {self.max_plate_speed!r} m/s")
+        if not 0 < self.min_strain_rate <= self.max_strain_rate:
+            raise ValueError(f"strain rates must satisfy 0 < min_strain_rate <= max_strain_rate, "
+                             f"got {self.min_strain_rate!r}, {self.max_strain_rate!r} 1/s")
         for name in ("inertial_number", "record_every_percent", "keep_every_percent", "pressure_limit",
                      "core_share_limit", "time_step_fraction"):
             v = getattr(self, name)
@@ -255,7 +256,7 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                      EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
     sim.restore(packing.checkpoint)
     h0 = float(np.max(sim.x[:, 2] + sim.radius))
-    speed = settings.min_plate_speed
+    speed = settings.min_strain_rate * h0
     sim.set_plate(h0 + settings.start_gap_fraction * d_p, -speed)
     area = side * side
 
@@ -307,8 +308,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                  f"c = {c:6.3f} %, p = {p / N_PER_MM2:7.3f} N/mm², core share "
                  f"{share * 100:.2f} %, I = {inertial:.1e}")
         if p > 0:
-            speed = min(max(settings.inertial_number * h * math.sqrt(p / rho) / d_p,
-                            settings.min_plate_speed), settings.max_plate_speed)
+            speed = h * min(max(settings.inertial_number * math.sqrt(p / rho) / d_p,
+                                settings.min_strain_rate), settings.max_strain_rate)
             sim.set_plate_velocity(-speed)
         if share > settings.core_share_limit:
             stop = "maximum feasible compression"

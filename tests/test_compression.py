@@ -1,0 +1,104 @@
+"""The press: units, stop rules, snapshots at levels, snapshot files."""
+
+import numpy as np
+import pytest
+
+from virtualwheel.compression import (CompressionSettings, contact_plane_distances, press,
+                                      touching_pairs)
+from virtualwheel.io.snapshot import SnapshotFormatError, load_snapshot, save_snapshot
+from virtualwheel.mix import mix_of
+from virtualwheel.packing import PackingSettings, pour
+from virtualwheel.spec import parse_marking
+from virtualwheel.units import N_PER_MM2, PSI
+
+
+@pytest.fixture(scope="module")
+def bed():
+    return pour(mix_of(parse_marking("A46K5V")), np.random.default_rng(3),
+                PackingSettings(n_edge=8, frames=2), threads=2)
+
+
+@pytest.fixture(scope="module")
+def pressed(bed):
+    return press(bed, CompressionSettings(levels_percent=(1.0, 2.0, 99.0),
+                                          levels_of_max_percent=(0.0, 50.0, 100.0)), threads=2)
+
+
+def test_press_reaches_the_maximum_feasible_compression(pressed):
+    r = pressed
+    assert r.stop_reason == "maximum feasible compression"
+    rec = r.record
+    assert rec.core_share[-1] > 0.005 >= rec.core_share[-2]
+    assert r.max_feasible_percent == pytest.approx(rec.compression_percent[-1])
+    # pressure is plate force over the mould's cross-section
+    assert np.allclose(rec.pressure, rec.plate_force / r.side ** 2)
+    # compression rises monotonically once the plate has crossed its start gap
+    c = rec.compression_percent
+    assert np.all(np.diff(c[c > 0]) > 0)
+    assert rec.pressure[-1] > 10 * np.median(rec.pressure[rec.pressure > 0][:10])
+    # quasi-static once loaded: the adaptive plate keeps I at its target
+    loaded = rec.pressure > 0.2 * N_PER_MM2
+    assert np.all(rec.inertial_number[loaded] < 1e-3)
+
+
+def test_snapshots_at_levels(pressed):
+    by = {s.label: s for s in pressed.snapshots}
+    assert by["c1"].compression_percent >= 1.0 and by["c2"].compression_percent >= 2.0
+    assert "c99" not in by  # not reached: reported, not faked
+    c_max = pressed.max_feasible_percent
+    assert by["m100"].compression_percent == pytest.approx(c_max)
+    assert by["m50"].compression_percent >= 0.5 * c_max
+    assert by["m50"].compression_percent <= 0.5 * c_max + 2 * pressed.settings.keep_every_percent
+    assert by["m0"].compression_percent < pressed.settings.keep_every_percent
+    # contacts grow with compression
+    assert len(by["m0"].contacts) < len(by["m50"].contacts) < len(by["m100"].contacts)
+
+
+def test_snapshot_contacts_are_the_geometric_ones(pressed):
+    s = pressed.snapshots[-1]
+    d = np.linalg.norm(s.positions[:, None] - s.positions[None], axis=2)
+    i, j = np.triu_indices(s.count, 1)
+    touch = d[i, j] < s.radii[i] + s.radii[j]
+    assert {tuple(p) for p in s.contacts} == set(zip(i[touch], j[touch]))
+    di = s.plane_distances[:, 0]
+    a, b = s.contacts.T
+    # radical plane: R_i² - d_i² = R_j² - d_j² (the neck radius seen from both sides)
+    assert np.allclose(s.radii[a] ** 2 - di ** 2, s.radii[b] ** 2 - s.plane_distances[:, 1] ** 2)
+
+
+def test_contact_plane_of_equal_spheres_is_halfway():
+    d = contact_plane_distances(np.array([1.8]), np.array([1.0]), np.array([1.0]))
+    assert np.allclose(d, [[0.9, 0.9]])
+
+
+def test_touching_pairs_small_case():
+    x = np.array([[0, 0, 0], [1.9, 0, 0], [5, 0, 0]], float)
+    pairs, r = touching_pairs(x, np.ones(3))
+    assert pairs.tolist() == [[0, 1]] and r == pytest.approx([1.9])
+
+
+def test_snapshot_file_roundtrip_and_corruption(pressed, tmp_path):
+    s = pressed.snapshots[-1]
+    f = tmp_path / "s.npz"
+    save_snapshot(f, s, {"marking": "A46K5V"})
+    back, meta = load_snapshot(f)
+    assert np.array_equal(back.positions, s.positions)
+    assert np.array_equal(back.contacts, s.contacts)
+    assert back.compression_percent == s.compression_percent and meta["marking"] == "A46K5V"
+    raw = f.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(SnapshotFormatError, match="cut.npz"):
+        load_snapshot(tmp_path / "cut.npz")
+    with pytest.raises(SnapshotFormatError, match="no such"):
+        load_snapshot(tmp_path / "missing.npz")
+
+
+def test_pressure_units():
+    assert 35 * N_PER_MM2 / PSI == pytest.approx(5076.3, rel=1e-4)  # Table 1: ~5000 PSI
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError, match="level"):
+        CompressionSettings(levels_of_max_percent=(120.0,))
+    with pytest.raises(ValueError, match="strain rates"):
+        CompressionSettings(min_strain_rate=2.0, max_strain_rate=1.0)
