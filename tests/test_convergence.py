@@ -1,16 +1,27 @@
 """MODEL.md §4: halving the pour's modulus reduction, the time step or the plate
 speed changes the pressed curve by less than the tolerances below.
 
-Measured at this size (n_edge 8, ~500 particles; benchmarks/RESULTS.md has the
-table): between seeds, the compression at a fixed pressure spreads by ±10 % and
-the pressure at the maximum feasible compression by ±11 % (that maximum is set by
-the 0.5 % of particles, about 3 here, that first reach their grain core). A
-numerical setting is converged when halving it moves the curve by less than a
-random sample does, with a margin for a single sample: the tolerances are 12 %
-for c(p), 10 % for the maximum feasible compression and 25 % for its pressure.
-"""
+The curve is compared above a reference pressure of 0.5 N/mm²: the compression
+increments c(p) - c(0.5 N/mm²) at 1, 2 and 4 N/mm² and at the maximum feasible
+compression, and the pressure at that maximum. Below the reference the plate
+flattens the loose top of the poured bed, whose roughness is a property of each
+random sample, not of the numerics: on this small bed (n_edge 8, ~500 particles)
+c(0.5 N/mm²) itself spreads by ±13 % between seeds, the increments by ±5 %, the
+pressure at the maximum by ±11 % (it is set by the 0.5 % of particles, about 3
+here, that first reach their grain core). benchmarks/RESULTS.md has the tables.
 
-import math
+Each variant is compared with the baseline on the means over three seeds (single
+runs are chaotic: even on the same bed a halved plate speed moves one run's
+increments by up to 10 %). Measured means (n_edge 8, seeds 0-2): the press
+variants (same beds) differ by at most 3.4 % in the increments and 4.2 % in the
+pressure at the maximum; the pour variants (new beds) by at most 10.6 % and 8.5 %.
+
+- press time step /2, plate speed /2: within 6 % in the increments and at the
+  maximum, 15 % in its pressure;
+- pour modulus x2, pour time step /2: within 12 % in the increments (about 2.5
+  standard errors of a difference of three-seed means at this size), 10 % at the
+  maximum, 25 % in its pressure.
+"""
 
 import numpy as np
 import pytest
@@ -21,27 +32,43 @@ from virtualwheel.mix import mix_of
 from virtualwheel.packing import PackingSettings
 from virtualwheel.spec import parse_marking
 
-C_OF_P_TOL = 0.12
-MAX_C_TOL = 0.10
-MAX_P_TOL = 0.25
+SEEDS = [0, 1, 2]
+SAME_BED = {"increment": 0.06, "max_c": 0.06, "max_p": 0.15}
+NEW_BED = {"increment": 0.12, "max_c": 0.10, "max_p": 0.25}
 
 
 @pytest.fixture(scope="module")
 def rows():
-    return run_convergence(mix_of(parse_marking("A46K5V")), [0],
+    return run_convergence(mix_of(parse_marking("A46K5V")), SEEDS,
                            PackingSettings(n_edge=8, frames=0), CompressionSettings(),
                            threads=2)
 
 
-@pytest.mark.parametrize("variant", ["pour modulus x2", "time step /2", "plate speed /2"])
-def test_curve_is_converged(rows, variant):
-    base = next(r for r in rows if r.name == "baseline")
-    other = next(r for r in rows if r.name == variant)
-    compared = 0
-    for a, b in zip(base.compression_at, other.compression_at):
-        if math.isfinite(a) and math.isfinite(b):
-            assert abs(b - a) / a < C_OF_P_TOL, (variant, base, other)
-            compared += 1
-    assert compared >= 2
-    assert abs(other.max_percent - base.max_percent) / base.max_percent < MAX_C_TOL
-    assert abs(other.max_pressure - base.max_pressure) / base.max_pressure < MAX_P_TOL
+def _response(rows, name):
+    """Means over the rows of ``name``: increments above the reference (%), the
+    maximum's increment (%), the pressure at the maximum (Pa)."""
+    sel = [r for r in rows if r.name == name]
+    c = np.array([r.compression_at for r in sel])  # levels 0.5, 1, 2, 4 N/mm²
+    inc = c[:, 1:] - c[:, :1]
+    inc = np.array([np.nanmean(col) if np.isfinite(col).any() else np.nan for col in inc.T])
+    top = np.mean([r.max_percent for r in sel] - c[:, 0])
+    return inc, top, np.mean([r.max_pressure for r in sel])
+
+
+def _check(base, other, tol):
+    (ib, mb, pb), (io, mo, po) = base, other
+    ok = np.isfinite(ib) & np.isfinite(io)
+    assert ok.sum() >= 2
+    assert np.all(np.abs(io[ok] - ib[ok]) / ib[ok] < tol["increment"]), (ib, io)
+    assert abs(mo - mb) / mb < tol["max_c"], (mb, mo)
+    assert abs(po - pb) / pb < tol["max_p"], (pb, po)
+
+
+@pytest.mark.parametrize("variant", ["press time step /2", "plate speed /2"])
+def test_press_settings_are_converged(rows, variant):
+    _check(_response(rows, "baseline"), _response(rows, variant), SAME_BED)
+
+
+@pytest.mark.parametrize("variant", ["pour modulus x2", "pour time step /2"])
+def test_pour_settings_are_converged_on_average(rows, variant):
+    _check(_response(rows, "baseline"), _response(rows, variant), NEW_BED)

@@ -68,7 +68,8 @@ class CompressionSettings:
     min_strain_rate: float = 5.0
     """Plate speed / bed height (1/s) while the pressure is still too low to set the
     speed; the loose top of the bed is flattened at this rate (0.043 m/s for the
-    8.6 mm grit-46 bed)."""
+    8.6 mm grit-46 bed). Measured: halving it from 5 moves the curve by ~2 %, from
+    10 by ~8 % (the flattening of the top is dynamic at 10/s)."""
     max_strain_rate: float = 100.0
     """Upper bound of plate speed / bed height (1/s)."""
     time_step_fraction: float = DEFAULT_TIME_STEP_FRACTION

@@ -11,6 +11,7 @@ be judged against: a packing poured differently is another random sample.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Callable
 
 import numpy as np
 
@@ -24,7 +25,29 @@ __all__ = ["CurveSummary", "summarise", "run_convergence", "VARIANTS"]
 PRESSURE_LEVELS = (0.5 * N_PER_MM2, 1.0 * N_PER_MM2, 2.0 * N_PER_MM2, 4.0 * N_PER_MM2)
 """Pressures at which the compression of two curves is compared (Pa)."""
 
-VARIANTS = ("baseline", "pour modulus x2", "time step /2", "plate speed /2")
+
+
+def _half_dt(x):
+    return replace(x, time_step_fraction=x.time_step_fraction / 2)
+
+
+def _half_speed(c: CompressionSettings) -> CompressionSettings:
+    return replace(c, inertial_number=c.inertial_number / 2,
+                   min_strain_rate=c.min_strain_rate / 2, max_strain_rate=c.max_strain_rate / 2)
+
+
+VARIANTS: dict[str, tuple[Callable[[PackingSettings], PackingSettings] | None,
+                          Callable[[CompressionSettings], CompressionSettings] | None]] = {
+    # name: (change of the pour, or None to press the baseline bed; change of the press)
+    "baseline": (None, None),
+    "pour modulus x2": (lambda p: replace(p, pour_modulus_factor=2 * p.pour_modulus_factor), None),
+    "pour time step /2": (_half_dt, None),
+    "press time step /2": (None, _half_dt),
+    "plate speed /2": (None, _half_speed),
+}
+"""Each variant halves one numerical shortcut. A changed pour gives another random
+packing (granular flow is chaotic), so those variants are judged on means over
+seeds; a changed press runs on the baseline bed itself."""
 
 
 @dataclass(frozen=True)
@@ -49,33 +72,15 @@ def summarise(name: str, seed: int, r: CompressionResult) -> CurveSummary:
 
 def run_convergence(mix: Mix, seeds: list[int], packing: PackingSettings,
                     compression: CompressionSettings, threads: int = 1,
-                    variants=VARIANTS) -> list[CurveSummary]:
-    """Every variant for the first seed, the baseline for every seed."""
+                    variants=tuple(VARIANTS)) -> list[CurveSummary]:
+    """Every variant for every seed."""
     out = []
-    for k, seed in enumerate(seeds):
+    for seed in seeds:
         base_bed = pour(mix, np.random.default_rng(seed), packing, threads=threads)
-        out.append(summarise("baseline", seed, press(base_bed, compression, threads=threads)))
-        if k:
-            continue
         for name in variants:
-            if name == "pour modulus x2":
-                bed = pour(mix, np.random.default_rng(seed),
-                           replace(packing, pour_modulus_factor=2 * packing.pour_modulus_factor),
-                           threads=threads)
-                r = press(bed, compression, threads=threads)
-            elif name == "time step /2":
-                bed = pour(mix, np.random.default_rng(seed),
-                           replace(packing, time_step_fraction=packing.time_step_fraction / 2),
-                           threads=threads)
-                r = press(bed, replace(compression,
-                                       time_step_fraction=compression.time_step_fraction / 2),
-                          threads=threads)
-            elif name == "plate speed /2":
-                r = press(base_bed, replace(
-                    compression, inertial_number=compression.inertial_number / 2,
-                    min_strain_rate=compression.min_strain_rate / 2,
-                    max_strain_rate=compression.max_strain_rate / 2), threads=threads)
-            else:
-                continue
-            out.append(summarise(name, seed, r))
+            change_pour, change_press = VARIANTS[name]
+            bed = base_bed if change_pour is None else pour(
+                mix, np.random.default_rng(seed), change_pour(packing), threads=threads)
+            comp = compression if change_press is None else change_press(compression)
+            out.append(summarise(name, seed, press(bed, comp, threads=threads)))
     return out

@@ -1,0 +1,84 @@
+"""Engine throughput on the standard problem: ~17 000 grit-46 particles pressed at
+the real modulus (n_edge 25), in particle-steps per second.
+
+    python benchmarks/throughput.py --threads 1 2 [--steps 4000] [--repeats 3]
+
+The bed is poured once and kept in benchmarks/out/bed-<n_edge>.npz. Thread counts
+are measured in turns, several times, on the same bed from the same state; the
+best of the repeats is reported with the ratio between thread counts, since this
+machine is shared and noisy.
+"""
+
+import argparse
+import dataclasses
+import os
+import platform
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from virtualwheel.dem.engine import Box, EngineCheckpoint, EngineSettings, Simulation, stable_time_step
+from virtualwheel.mix import mix_of
+from virtualwheel.packing import PackingSettings, pour
+from virtualwheel.spec import parse_marking
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+ap.add_argument("--steps", type=int, default=4000)
+ap.add_argument("--repeats", type=int, default=3)
+ap.add_argument("--n-edge", type=int, default=25)
+ap.add_argument("--plate-speed", type=float, default=0.2, help="m/s")
+a = ap.parse_args()
+
+mix = mix_of(parse_marking("A46K5V"))
+cache = Path(__file__).parent / "out" / f"bed-{a.n_edge}.npz"
+if cache.exists():
+    z = np.load(cache)
+    cp = EngineCheckpoint(**{f.name: (z[f.name] if z[f.name].ndim else z[f.name].item())
+                             for f in dataclasses.fields(EngineCheckpoint)})
+    side = float(z["side"])
+else:
+    t = time.perf_counter()
+    bed = pour(mix, np.random.default_rng(0), PackingSettings(n_edge=a.n_edge, frames=0),
+               threads=max(a.threads))
+    print(f"poured {bed.count} particles in {time.perf_counter() - t:.0f} s")
+    cp, side = bed.checkpoint, bed.side
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(cache, side=side, **dataclasses.asdict(cp))
+
+law = mix.law
+dt = stable_time_step(float(cp.radii.min()), mix.particle_density, law)
+skin = 0.05 * mix.mean_particle_diameter  # the press default
+
+
+def measure(threads: int) -> tuple[float, int, int]:
+    sim = Simulation(Box(side, side, 4 * side), law, mix.particle_density, dt,
+                     EngineSettings(skin=skin, threads=threads))
+    sim.restore(cp)
+    top = float(np.max(sim.x[:, 2] + sim.radius))
+    sim.set_plate(top - 0.02 * mix.mean_particle_diameter, -a.plate_speed)
+    sim.run(200)  # compile and warm the caches
+    t = time.perf_counter()
+    st = sim.run(a.steps)
+    el = time.perf_counter() - t
+    return sim.count * a.steps / el, st.rebuilds, len(sim.contact_pairs()[0])
+
+
+best = {th: 0.0 for th in a.threads}
+info = {}
+for _ in range(a.repeats):
+    for th in a.threads:
+        rate, rebuilds, contacts = measure(th)
+        best[th] = max(best[th], rate)
+        info[th] = (rebuilds, contacts)
+print(f"{time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
+      f"{os.cpu_count()} CPUs, numba {numba.__version__}, threading layer "
+      f"{numba.threading_layer()}")
+print(f"{len(cp.ids)} particles, {a.steps} steps x {a.repeats} repeats, dt {dt:.3g} s, "
+      f"skin {skin * 1e3:.4f} mm, plate {a.plate_speed} m/s")
+for th in a.threads:
+    print(f"threads {th}: {best[th]:.3e} particle-steps/s (best of {a.repeats}); "
+          f"{info[th][0]} list rebuilds in the last run, {info[th][1]} contacts; "
+          f"x{best[th] / best[a.threads[0]]:.2f} vs {a.threads[0]} thread(s)")
