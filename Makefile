@@ -23,7 +23,7 @@ test: install
 	$(PY) -m pytest -q
 
 validate: install
-	$(PY) benchmarks/convergence.py --out benchmarks/out
+	$(PY) benchmarks/convergence.py --n-edge 25 --seeds 0 --threads $(THREADS)
 
 bench: install
 	$(PY) benchmarks/throughput.py --threads 1 2

@@ -72,9 +72,8 @@ def test_mould_is_full_and_trimmed(mono_bed):
     assert mono_bed.side == pytest.approx(mould_side(mono_bed.mix, 10))
 
 
-def test_floor_carries_the_weight_at_rest():
-    # frictionless side walls: the floor alone carries the bed (no Janssen effect)
-    bed = pour(_mix(wall_friction=0.0), np.random.default_rng(1), SMALL, threads=1)
+def _rest(bed, steps=40000):
+    """Mean wall forces over ``steps`` after the drained bed has run 5000 more."""
     mix = bed.mix
     law = mix.law
     dt = stable_time_step(float(bed.checkpoint.radii.min()), mix.particle_density, law)
@@ -82,23 +81,18 @@ def test_floor_carries_the_weight_at_rest():
                      EngineSettings(skin=0.05 * mix.mean_particle_diameter))
     sim.restore(bed.checkpoint)
     sim.run(5000)
-    st = sim.run(40000)
-    weight = float(np.sum(sim.mass)) * 9.81
+    return sim.run(steps), float(np.sum(sim.mass)) * 9.81
+
+
+def test_floor_carries_the_weight_at_rest():
+    # frictionless side walls: the floor alone carries the bed (no Janssen effect)
+    st, weight = _rest(pour(_mix(wall_friction=0.0), np.random.default_rng(1), SMALL))
     assert st.floor_force == pytest.approx(weight, rel=WEIGHT_TOL)
     assert abs(st.side_wall_vertical_force) < 1e-6 * weight
 
 
 def test_floor_and_walls_carry_the_weight_with_wall_friction():
-    bed = pour(_mix(), np.random.default_rng(1), SMALL, threads=1)
-    mix = bed.mix
-    law = mix.law
-    dt = stable_time_step(float(bed.checkpoint.radii.min()), mix.particle_density, law)
-    sim = Simulation(Box(bed.side, bed.side, bed.side * 4), law, mix.particle_density, dt,
-                     EngineSettings(skin=0.05 * mix.mean_particle_diameter))
-    sim.restore(bed.checkpoint)
-    sim.run(5000)
-    st = sim.run(40000)
-    weight = float(np.sum(sim.mass)) * 9.81
+    st, weight = _rest(pour(_mix(), np.random.default_rng(1), SMALL))
     assert st.floor_force + st.side_wall_vertical_force == pytest.approx(weight, rel=WEIGHT_TOL)
 
 

@@ -16,11 +16,12 @@ import click
 from . import __version__
 from .compression import CompressionError, CompressionSettings
 from .dem.errors import DemError
-from .grains import GrainSizeError
-from .mix import UnmodelledBondError
+from .grains import GrainSizeDistribution, GrainSizeError
+from .mix import UnmodelledBondError, mix_of
 from .packing import PackingError, PackingSettings
 from .progress import PrintProgress, silent
-from .spec import MarkingError
+from .spec import MarkingError, parse_marking
+from .units import MM
 
 EXIT_USAGE = 2
 EXIT_SIMULATION = 3
@@ -68,11 +69,13 @@ def main() -> None:
               help="Engine threads (results depend on the thread count).")
 @click.option("--n-edge", default=PackingSettings.n_edge, show_default=True,
               type=click.IntRange(3, 400), help="Particles along a mould edge.")
+@click.option("--grains", default=None, metavar="MEAN,SIGMA,MIN,MAX",
+              help="Grain diameters in mm (truncated normal) instead of the grit's Table 2 row.")
 @click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder.")
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, out, quiet, debug):
+def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out, quiet, debug):
     """Pour and press a sample of MARKING (e.g. A46K5V) to its maximum feasible compression."""
     from .io.press_files import write_press_files
     from .pipeline import PressJob, run_press
@@ -82,12 +85,17 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, out, quiet,
         lvm = _levels(levels_of_max, "--levels-of-max")
         if not lv and not lvm:
             lvm = (0.0, 25.0, 50.0, 75.0, 100.0)
-        job = PressJob(marking=marking, seed=seed, threads=threads,
+        dist = None
+        if grains is not None:
+            vals = _levels(grains, "--grains")
+            if len(vals) != 4:
+                raise click.BadParameter("expected four sizes in mm: MEAN,SIGMA,MIN,MAX",
+                                         param_hint="--grains")
+            dist = GrainSizeDistribution(*(v * MM for v in vals), source="user (--grains)")
+        job = PressJob(marking=marking, seed=seed, threads=threads, grains=dist,
                        packing=replace(PackingSettings(), n_edge=n_edge),
                        compression=CompressionSettings(levels_percent=lv, levels_of_max_percent=lvm))
-        from .spec import parse_marking
-        from .mix import mix_of
-        mix_of(parse_marking(marking))  # check the marking before any work
+        mix_of(parse_marking(marking), grains=dist)  # check the input before any work
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet else PrintProgress()

@@ -1,7 +1,10 @@
 """Compression: the press (MODEL.md §5, the paper's Figure 8).
 
 A horizontal plate, a frictional wall under the same contact law, starts just
-above the drained bed and moves down at a constant quasi-static speed. At every
+above the drained bed and moves down, quasi-statically: its speed follows the
+pressure so that the inertial number stays at a target (MODEL.md §5 asks for a
+constant speed with I < 1e-3; a constant speed slow enough at low pressure would
+be needlessly slow at high pressure, where I falls as 1/sqrt(p)). At every
 record the plate height h, the mean plate and floor forces over the interval, the
 compression c = (h0 - h)/h0, the pressure p = F/L², the inertial number and the
 share of particles whose grain core is reached are written down. h0 is the bed

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .compression import CompressionResult, CompressionSettings, press
-from .grains import Recipe
+from .grains import GrainSizeDistribution, Recipe
 from .mix import Mix, mix_of
 from .packing import PackingResult, PackingSettings, pour
 from .progress import Progress, silent
@@ -28,6 +28,8 @@ class PressJob:
     seed: int = 0
     threads: int = 1
     recipe: Recipe = field(default_factory=Recipe)
+    grains: GrainSizeDistribution | None = None
+    """A user's grain size distribution; None: the grit's row of Table 2."""
     packing: PackingSettings = field(default_factory=PackingSettings)
     compression: CompressionSettings = field(default_factory=CompressionSettings)
 
@@ -46,7 +48,7 @@ def run_press(job: PressJob, progress: Progress = silent) -> PressOutcome:
     """Pour and press the sample ``job`` describes. The seed fixes the sample."""
     t0 = time.perf_counter()
     spec = parse_marking(job.marking)
-    mix = mix_of(spec, recipe=job.recipe)
+    mix = mix_of(spec, recipe=job.recipe, grains=job.grains)
     rng = np.random.default_rng(job.seed)
     packing = pour(mix, rng, job.packing, threads=job.threads, progress=progress)
     t1 = time.perf_counter()

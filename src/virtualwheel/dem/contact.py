@@ -49,8 +49,6 @@ DEFAULT_FRICTION = 0.5
 DEFAULT_RESTITUTION = 0.5
 """Coefficient of restitution, MODEL.md §4."""
 
-_TWO_THIRDS_SQRT = math.sqrt(2.0 / 3.0)
-
 FASTMATH = {"contract", "arcp", "nsz", "afn", "reassoc"}
 """LLVM fast-math flags of the force loop: fused multiply-add, reciprocals,
 re-association. NaN and infinity semantics are kept ("nnan", "ninf" are not
@@ -173,7 +171,9 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     kn = (4.0 / 3.0) * e_star * sqrt_rd
     kt = 8.0 * g_star * sqrt_rd
     eta_n = alpha * math.sqrt(m_eff * kn)
-    eta_t = alpha * _TWO_THIRDS_SQRT * math.sqrt(m_eff * kt)
+    # eta_t = alpha sqrt(2/3 m* k_t) = eta_n sqrt(2/3 k_t/k_n), k_t/k_n = 6 G*/E*: one
+    # square root less per contact (the constant one is hoisted out of the loop)
+    eta_t = eta_n * math.sqrt(4.0 * g_star / e_star)
     vn = vrx * nx + vry * ny + vrz * nz
     fn = max(kn * delta - eta_n * vn, 0.0)
     # tangential relative velocity

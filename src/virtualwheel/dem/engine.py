@@ -153,7 +153,6 @@ class Simulation:
         self.plate_height: float | None = None
         self.plate_velocity = 0.0
         self.quench = False
-        self.damping_rate = 0.0
         self._law = law
         self._dt = float(dt)
         self._next_id = 0
@@ -346,7 +345,6 @@ class Simulation:
             self._prm[K.P_FIRE_ALPHA] = K.FIRE_ALPHA_START
             self._prm[K.P_FIRE_POSITIVE] = 0.0
         self._prm[K.P_QUENCH] = 1.0 if self.quench else 0.0
-        self._prm[K.P_DAMP] = self.damping_rate
         if self.plate_height is not None:
             self._prm[K.P_PLATE_Z] = self.plate_height
         if not self._forces_valid:

@@ -46,8 +46,7 @@ P_ZMAX = 16
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
-P_DAMP = 20  # background viscous damping rate (1/s): v decays as exp(-rate t)
-N_PARAMS = 21
+N_PARAMS = 20
 
 # FIRE (Bitzek et al., PRL 97 (2006) 170201), at a fixed time step
 FIRE_ALPHA_START = 0.1
@@ -281,6 +280,17 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
             torque[j, 2] += defer_f[c, q, 5]
 
 
+@numba.njit(cache=True, inline="always")
+def _half_kick(i, v, w, force, torque, im, ii, half, gz):
+    """v += h (F/m + g), w += h T/I for particle i, with h the kick's time."""
+    v[i, 0] += half * force[i, 0] * im
+    v[i, 1] += half * force[i, 1] * im
+    v[i, 2] += half * (force[i, 2] * im + gz)
+    w[i, 0] += half * torque[i, 0] * ii
+    w[i, 1] += half * torque[i, 1] * ii
+    w[i, 2] += half * torque[i, 2] * ii
+
+
 @numba.njit(cache=True, parallel=True)
 def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
                 chunks, flags, prm, kicks):
@@ -290,7 +300,6 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
     nchunks = chunks.shape[0] - 1
     dt = prm[P_DT]
     half = 0.5 * dt * kicks
-    decay = math.exp(-prm[P_DAMP] * half)
     gz = prm[P_GZ]
     half_skin2 = prm[P_HALF_SKIN] ** 2
     lx = prm[P_LX]
@@ -301,18 +310,7 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
         rebuild = 0
         bad = -1
         for i in range(chunks[c], chunks[c + 1]):
-            im = inv_mass[i]
-            ii = inv_inertia[i]
-            v[i, 0] += half * force[i, 0] * im
-            v[i, 1] += half * force[i, 1] * im
-            v[i, 2] += half * (force[i, 2] * im + gz)
-            w[i, 0] += half * torque[i, 0] * ii
-            w[i, 1] += half * torque[i, 1] * ii
-            w[i, 2] += half * torque[i, 2] * ii
-            if decay != 1.0:
-                for d in range(3):
-                    v[i, d] *= decay
-                    w[i, d] *= decay
+            _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
             x[i, 0] += dt * v[i, 0]
             x[i, 1] += dt * v[i, 1]
             x[i, 2] += dt * v[i, 2]
@@ -340,26 +338,14 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
     F.v + T.w and of |v|², |F|², |w|², |T|² in ``power`` (C, 5) for FIRE."""
     nchunks = chunks.shape[0] - 1
     half = 0.5 * prm[P_DT]
-    decay = math.exp(-prm[P_DAMP] * half)
     gz = prm[P_GZ]
     for c in prange(nchunks):
         bad = -1
         for d in range(5):
             power[c, d] = 0.0
         for i in range(chunks[c], chunks[c + 1]):
-            im = inv_mass[i]
-            ii = inv_inertia[i]
-            fz = force[i, 2] + gz / im
-            v[i, 0] += half * force[i, 0] * im
-            v[i, 1] += half * force[i, 1] * im
-            v[i, 2] += half * fz * im
-            w[i, 0] += half * torque[i, 0] * ii
-            w[i, 1] += half * torque[i, 1] * ii
-            w[i, 2] += half * torque[i, 2] * ii
-            if decay != 1.0:
-                for d in range(3):
-                    v[i, d] *= decay
-                    w[i, d] *= decay
+            _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
+            fz = force[i, 2] + gz / inv_mass[i]
             p_ = 0.0
             v2 = 0.0
             f2 = 0.0
