@@ -48,6 +48,7 @@ def test_press_writes_every_file(press_out):
     (["press", "A46K5V", "--levels", "1,x"], "'x' is not a number"),
     (["press", "A46K5V", "--grains", "0.3,0.01,0.35,0.4"], "d_min <= d_mean <= d_max"),
     (["press", "A46K5V", "--grains", "0.3,0.01"], "four sizes"),
+    (["press", "A46K5V", "--threads", "200"], "this machine allows at most"),
 ])
 def test_bad_input_is_one_line(args, words, tmp_path):
     res = CliRunner().invoke(main, args + ["--out", str(tmp_path)])

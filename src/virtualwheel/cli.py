@@ -15,6 +15,7 @@ import click
 
 from . import __version__
 from .compression import CompressionError, CompressionSettings
+from .dem.engine import EngineSettings
 from .dem.errors import DemError
 from .grains import GrainSizeDistribution, GrainSizeError
 from .mix import UnmodelledBondError, mix_of
@@ -57,7 +58,7 @@ def main() -> None:
     """virtualwheel: simulate how a vitrified grinding wheel is made and measure it."""
 
 
-@main.command("press")
+@main.command("press", short_help="Pour and press a sample of a wheel marking.")
 @click.argument("marking")
 @click.option("--levels", default=None, metavar="P1,P2,...",
               help="Snapshot levels in % compression, e.g. 1,2,5.")
@@ -96,6 +97,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
                        packing=replace(PackingSettings(), n_edge=n_edge),
                        compression=CompressionSettings(levels_percent=lv, levels_of_max_percent=lvm))
         mix_of(parse_marking(marking), grains=dist)  # check the input before any work
+        EngineSettings(skin=1.0, threads=threads)  # a thread count this machine has
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet else PrintProgress()
@@ -104,6 +106,8 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         outcome = run_press(job, progress)
     except SIM_ERRORS as exc:
         _fail(exc, EXIT_SIMULATION, debug)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
     summary = write_press_files(outcome, out)
     r = summary["results"]
     click.echo(f"{outcome.spec.marking}: {r['particle_count']} particles in a "

@@ -307,7 +307,7 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
     zmax = prm[P_ZMAX]
     sides_on = prm[P_SIDES_ON] != 0.0
     for c in prange(nchunks):
-        rebuild = 0
+        rebuild = False
         bad = -1
         for i in range(chunks[c], chunks[c + 1]):
             _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
@@ -317,16 +317,16 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
             ddx = x[i, 0] - x_ref[i, 0]
             ddy = x[i, 1] - x_ref[i, 1]
             ddz = x[i, 2] - x_ref[i, 2]
-            if ddx * ddx + ddy * ddy + ddz * ddz > half_skin2:
-                rebuild = 1
+            rebuild |= ddx * ddx + ddy * ddy + ddz * ddz > half_skin2
+            # escaped or non-finite, tested without branches (NaN fails every
+            # comparison; s - s is NaN for an infinite s)
             r = radius[i]
-            outside = x[i, 2] < -r or x[i, 2] > zmax
+            inside = (x[i, 2] >= -r) & (x[i, 2] <= zmax)
             if sides_on:
-                outside = outside or x[i, 0] < -r or x[i, 0] > lx + r \
-                    or x[i, 1] < -r or x[i, 1] > ly + r
-            if outside or not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])
-                               and math.isfinite(x[i, 2]) and math.isfinite(w[i, 0])
-                               and math.isfinite(w[i, 1]) and math.isfinite(w[i, 2])):
+                inside &= (x[i, 0] >= -r) & (x[i, 0] <= lx + r) \
+                    & (x[i, 1] >= -r) & (x[i, 1] <= ly + r)
+            sw = w[i, 0] + w[i, 1] + w[i, 2]
+            if not (inside & (sw - sw == 0.0)):
                 bad = i
         flags[c, 0] = rebuild
         flags[c, 1] = bad
