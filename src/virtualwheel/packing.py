@@ -5,8 +5,9 @@ are inserted at random, non-overlapping positions in batches above the bed, fall
 under gravity and settle (kinetic energy below a fraction of the potential energy
 released); the mould is topped up if it is not full; the particles that stick out
 above the fill height are removed. The pour runs at a reduced modulus (larger
-time step); the real modulus is then restored and the stored energy drained by
-velocity quenching, so that what follows starts from rest at the real stiffness.
+time step); the real modulus is then restored in stages and the stored energy
+drained by FIRE velocity quenching, so that what follows starts from rest at the
+real stiffness.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 
 from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineCheckpoint, EngineSettings,
                          Frame, Simulation, stable_time_step)
-from .geometry import sphere_volume_below
+from .geometry import sphere_volume, sphere_volume_below
 from .mix import Mix
 from .progress import Progress, silent
 
@@ -33,6 +34,10 @@ DRAIN_CHECK_TIME = 2.5e-5
 
 SETTLED_SPEED_FRACTION = 0.05
 """A particle counts as part of the settled bed below this fraction of sqrt(g d)."""
+MAX_TOP_UPS = 5
+"""Top-ups of a mould that is not full before the pour is an error."""
+CEILING_BATCHES = 50
+"""The escape ceiling lies this many batch heights above the fill height."""
 
 
 class PackingError(RuntimeError):
@@ -196,161 +201,191 @@ def _column_heights(x: np.ndarray, r: np.ndarray, side: float, column: float) ->
     return tops
 
 
-def pour(mix: Mix, rng: np.random.Generator, settings: PackingSettings = PackingSettings(),
-         threads: int = 1, progress: Progress = silent) -> PackingResult:
-    """Pour, settle, fill, trim and drain a bed of ``mix`` in its mould."""
-    t_wall = time.perf_counter()
-    side = mould_side(mix, settings.n_edge)
-    d_p = mix.mean_particle_diameter
-    fill_height = side
-    real_law = mix.law
-    pour_law = real_law.with_modulus_factor(settings.pour_modulus_factor)
-    rho = mix.particle_density
-    r_min = 0.5 * mix.grains.d_min * mix.recipe.shell_factor
-    r_max = 0.5 * mix.grains.d_max * mix.recipe.shell_factor
-    dt_pour = stable_time_step(r_min, rho, pour_law, settings.time_step_fraction)
-    batch_height = settings.batch_height_factor * side
-    box = Box(lx=side, ly=side, ceiling=fill_height + 50 * batch_height)
-    sim = Simulation(box, pour_law, rho, dt_pour,
-                     EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
-    v_mean = mix.mean_particle_volume()
-    n_total = int(math.ceil(settings.expected_packing_fraction * (1 + settings.overfill)
-                            * side * side * fill_height / v_mean))
-    radii, grain_radii = mix.sample_radii(n_total, rng)
-    per_batch = max(int(settings.batch_solid_fraction * side * side * batch_height / v_mean), 1)
-    check_steps = max(int(settings.check_interval_time / dt_pour), 1)
-    frames: list[Frame] = []
-    released = 0.0  # potential energy released so far (J)
-    initial_pe = 0.0
-    queue = 0  # next particle of radii to insert
-    steps = 0
-    progress("pour", 0.0, f"{n_total} particles, mould {side * 1e3:.3f} mm, dt {dt_pour:.3g} s")
+class _Pour:
+    """The steps of one pour on one simulation; :func:`pour` runs them in order."""
 
-    def bed_top() -> float:
+    def __init__(self, mix: Mix, rng: np.random.Generator, settings: PackingSettings,
+                 threads: int, progress: Progress):
+        self.mix, self.rng, self.settings, self.progress = mix, rng, settings, progress
+        self.side = mould_side(mix, settings.n_edge)
+        self.fill_height = self.side
+        self.d_p = mix.mean_particle_diameter
+        self.rho = mix.particle_density
+        self.r_min = 0.5 * mix.grains.d_min * mix.recipe.shell_factor
+        self.batch_height = settings.batch_height_factor * self.side
+        pour_law = mix.law.with_modulus_factor(settings.pour_modulus_factor)
+        self.dt_pour = stable_time_step(self.r_min, self.rho, pour_law,
+                                        settings.time_step_fraction)
+        box = Box(lx=self.side, ly=self.side,
+                  ceiling=self.fill_height + CEILING_BATCHES * self.batch_height)
+        self.sim = Simulation(box, pour_law, self.rho, self.dt_pour,
+                              EngineSettings(skin=settings.skin_fraction * self.d_p,
+                                             threads=threads))
+        self.v_mean = mix.mean_particle_volume()
+        n_total = int(math.ceil(settings.expected_packing_fraction * (1 + settings.overfill)
+                                * self.side ** 2 * self.fill_height / self.v_mean))
+        self.radii, self.grain_radii = mix.sample_radii(n_total, rng)
+        self.per_batch = max(int(settings.batch_solid_fraction * self.side ** 2
+                                 * self.batch_height / self.v_mean), 1)
+        self.check_steps = max(int(settings.check_interval_time / self.dt_pour), 1)
+        self.frames: list[Frame] = []
+        self.initial_pe = 0.0  # potential energy of the particles as inserted (J)
+        self.queue = 0  # next particle of radii to insert
+        self.last_batch_first_id = 0
+        self.steps = 0
+        progress("pour", 0.0, f"{n_total} particles, mould {self.side * 1e3:.3f} mm, "
+                 f"dt {self.dt_pour:.3g} s")
+
+    def bed_top(self) -> float:
+        sim = self.sim
         return float(np.max(sim.x[:, 2] + sim.radius)) if sim.count else 0.0
 
-    last_batch_first_id = 0
-
-    def insert_next(count: int) -> None:
-        nonlocal queue, initial_pe, last_batch_first_id
-        z0 = bed_top() + 0.5 * d_p
-        lo = np.array([0.0, 0.0, z0])
-        hi = np.array([side, side, z0 + batch_height])
-        rad = radii[queue:queue + count]
-        pos, ok = insert_batch(rad, lo, hi, rng)
-        placed = np.flatnonzero(ok)
-        if placed.size == 0:
-            raise PackingError("no particle could be inserted: the insertion region is too small")
-        # keep the sampled order: the spheres not placed wait for the next batch
-        order = np.concatenate([queue + placed, queue + np.flatnonzero(~ok)])
-        radii[queue:queue + count] = radii[order]
-        grain_radii[queue:queue + count] = grain_radii[order]
-        m = placed.size
-        last_batch_first_id = int(sim.add(pos, radii[queue:queue + m],
-                                          grain_radii[queue:queue + m])[0])
-        initial_pe += float(np.sum(rho * 4.0 / 3.0 * np.pi * radii[queue:queue + m] ** 3
-                                   * sim.settings.gravity * pos[:, 2]))
-        queue += m
-
-    def settle(limit_time: float, stage: str) -> None:
-        nonlocal steps, released
-        t_end = sim.time + limit_time
-        while True:
-            if queue < len(radii) and (sim.count == 0 or bed_top_falling_room()):
-                insert_next(min(per_batch, len(radii) - queue))
-            sim.run(check_steps)
-            steps += check_steps
-            released = initial_pe - sim.potential_energy()
-            ke = sim.kinetic_energy()
-            if len(frames) < settings.frames and steps % (check_steps * 10) == 0:
-                frames.append(sim.frame())
-            done_frac = queue / len(radii)
-            progress(stage, min(done_frac, 0.999),
-                     f"t = {sim.time * 1e3:.1f} ms, {sim.count} particles, "
-                     f"KE/PE = {ke / max(released, 1e-300):.2e}")
-            if queue >= len(radii) and released > 0 and ke < settings.settle_energy_ratio * released:
-                return
-            if sim.time > t_end:
-                raise PackingError(
-                    f"the pour did not settle within {limit_time:g} s of simulated time "
-                    f"(KE/PE = {ke / max(released, 1e-300):.2e}, limit "
-                    f"{settings.settle_energy_ratio:.1e}); raise max_pour_time")
-
-    def bed_top_falling_room() -> bool:
-        # insert the next batch once the last one has fallen half a batch height
-        # above the settled bed (particles carry their ids through re-sorting)
-        last = sim.x[sim.ids >= last_batch_first_id, 2]
-        return float(last.max()) < bed_top_of_settled() + 0.5 * batch_height
-
-    def bed_top_of_settled() -> float:
-        v_slow = SETTLED_SPEED_FRACTION * math.sqrt(sim.settings.gravity * d_p)
+    def settled_top(self) -> float:
+        """Top of the particles that have come to rest (m)."""
+        sim = self.sim
+        v_slow = SETTLED_SPEED_FRACTION * math.sqrt(sim.settings.gravity * self.d_p)
         slow = np.einsum("ij,ij->i", sim.v, sim.v) < v_slow ** 2
         if not np.any(slow):
             return 0.0
         return float(np.max(sim.x[slow, 2] + sim.radius[slow]))
 
-    settle(settings.max_pour_time, "pour")
-    # top up until the mould is full
-    for _ in range(5):
-        cols = _column_heights(sim.x, sim.radius, side, d_p)
-        level = float(np.quantile(cols, settings.full_quantile))
-        if level >= fill_height:
-            break
-        missing = int(math.ceil(settings.expected_packing_fraction * side * side
-                                * (fill_height - level + d_p) / v_mean))
-        extra_r, extra_g = mix.sample_radii(missing, rng)
-        radii = np.concatenate([radii, extra_r])
-        grain_radii = np.concatenate([grain_radii, extra_g])
-        progress("pour", 0.99, f"mould not full (level {level * 1e3:.3f} mm): adding {missing}")
-        settle(settings.max_pour_time, "top-up")
-    else:
-        raise PackingError("the mould could not be filled in 5 top-ups")
-    inserted = sim.count
-    removed = sim.remove(sim.x[:, 2] + sim.radius > fill_height)
-    frames.append(sim.frame())
-    pour_time = sim.time
-    t_pour = time.perf_counter() - t_wall
+    def room_for_a_batch(self) -> bool:
+        """The last batch has fallen to within half a batch height of the settled bed
+        (particles keep their ids through the engine's re-sorting)."""
+        sim = self.sim
+        if sim.count == 0:
+            return True
+        last = sim.x[sim.ids >= self.last_batch_first_id, 2]
+        return float(last.max()) < self.settled_top() + 0.5 * self.batch_height
 
-    # restore the real modulus and drain the stored energy
-    t0 = time.perf_counter()
-    sim.quench = True
-    energy_scale = float(np.sum(sim.mass * sim.settings.gravity * d_p))
-    drained_steps = 0
-    # the modulus goes up in equal ratios, each stage drained: a jump releases far
-    # less energy than one jump to the real modulus (measured: 2 stages drain in
-    # ~30 % fewer steps than 1)
-    stages = settings.drain_stages
-    for k in range(1, stages + 1):
-        factor = settings.pour_modulus_factor ** (1.0 - k / stages)
-        law_k = real_law.with_modulus_factor(factor) if k < stages else real_law
-        dt_k = stable_time_step(r_min, rho, law_k, settings.time_step_fraction)
-        sim.set_law(law_k, dt_k)
-        drain_check = max(int(DRAIN_CHECK_TIME / dt_k), 1)
-        calm = 0
-        while calm < 2:
-            sim.run(drain_check)
-            drained_steps += drain_check
-            ke = sim.kinetic_energy() / energy_scale
-            calm = calm + 1 if ke < settings.drain_energy_ratio else 0
-            progress("drain", min(drained_steps / settings.max_drain_steps, 0.999),
-                     f"stage {k}/{stages}: KE = {ke:.2e} of m g d")
-            if drained_steps >= settings.max_drain_steps:
+    def insert_next(self) -> None:
+        """Insert the next batch at random, non-overlapping places above the bed."""
+        q, count = self.queue, min(self.per_batch, len(self.radii) - self.queue)
+        z0 = self.bed_top() + 0.5 * self.d_p
+        lo = np.array([0.0, 0.0, z0])
+        hi = np.array([self.side, self.side, z0 + self.batch_height])
+        pos, ok = insert_batch(self.radii[q:q + count], lo, hi, self.rng)
+        placed = np.flatnonzero(ok)
+        if placed.size == 0:
+            raise PackingError("no particle could be inserted: the insertion region is too small")
+        # keep the sampled order: the spheres not placed wait for the next batch
+        order = np.concatenate([q + placed, q + np.flatnonzero(~ok)])
+        self.radii[q:q + count] = self.radii[order]
+        self.grain_radii[q:q + count] = self.grain_radii[order]
+        m = placed.size
+        self.last_batch_first_id = int(self.sim.add(pos, self.radii[q:q + m],
+                                                    self.grain_radii[q:q + m])[0])
+        self.initial_pe += float(np.sum(self.rho * sphere_volume(self.radii[q:q + m])
+                                        * self.sim.settings.gravity * pos[:, 2]))
+        self.queue += m
+
+    def settle(self, stage: str) -> None:
+        """Insert what is left and run until kinetic energy < ratio x energy released."""
+        sim, st = self.sim, self.settings
+        t_end = sim.time + st.max_pour_time
+        while True:
+            if self.queue < len(self.radii) and self.room_for_a_batch():
+                self.insert_next()
+            sim.run(self.check_steps)
+            self.steps += self.check_steps
+            released = self.initial_pe - sim.potential_energy()
+            ke = sim.kinetic_energy()
+            if len(self.frames) < st.frames and self.steps % (self.check_steps * 10) == 0:
+                self.frames.append(sim.frame())
+            ratio = ke / max(released, 1e-300)
+            self.progress(stage, min(self.queue / len(self.radii), 0.999),
+                          f"t = {sim.time * 1e3:.1f} ms, {sim.count} particles, KE/PE = {ratio:.2e}")
+            if self.queue >= len(self.radii) and released > 0 and ratio < st.settle_energy_ratio:
+                return
+            if sim.time > t_end:
                 raise PackingError(
-                    f"the bed still moves after {drained_steps} steps of draining "
-                    f"(KE = {ke:.2e} m g d); raise max_drain_steps")
-    sim.quench = False
-    sim.v[:] = 0.0
-    sim.w[:] = 0.0
-    t_drain = time.perf_counter() - t0
-    progress("drain", 1.0, f"drained in {drained_steps} steps")
-    tops = sim.x[:, 2] + sim.radius
-    # solid fraction below the rough top: up to the mean column top less one diameter
-    level = float(np.mean(_column_heights(sim.x, sim.radius, side, d_p))) - d_p
-    solid = float(np.sum(sphere_volume_below(sim.x[:, 2], sim.radius, level)))
-    phi = solid / (side * side * level)
+                    f"the pour did not settle within {st.max_pour_time:g} s of simulated time "
+                    f"(KE/PE = {ratio:.2e}, limit {st.settle_energy_ratio:.1e}); "
+                    "raise max_pour_time")
+
+    def fill(self) -> None:
+        """Pour and settle; top up until the mould is full (MODEL.md §4, T = 0 ... 5)."""
+        self.settle("pour")
+        for _ in range(MAX_TOP_UPS):
+            cols = _column_heights(self.sim.x, self.sim.radius, self.side, self.d_p)
+            level = float(np.quantile(cols, self.settings.full_quantile))
+            if level >= self.fill_height:
+                return
+            missing = int(math.ceil(self.settings.expected_packing_fraction * self.side ** 2
+                                    * (self.fill_height - level + self.d_p) / self.v_mean))
+            extra_r, extra_g = self.mix.sample_radii(missing, self.rng)
+            self.radii = np.concatenate([self.radii, extra_r])
+            self.grain_radii = np.concatenate([self.grain_radii, extra_g])
+            self.progress("pour", 0.99, f"mould not full (level {level * 1e3:.3f} mm): "
+                          f"adding {missing}")
+            self.settle("top-up")
+        raise PackingError(f"the mould could not be filled in {MAX_TOP_UPS} top-ups")
+
+    def trim(self) -> int:
+        """Remove the particles sticking out above the fill height (T = 6)."""
+        sim = self.sim
+        removed = sim.remove(sim.x[:, 2] + sim.radius > self.fill_height)
+        self.frames.append(sim.frame())
+        return removed
+
+    def drain(self) -> int:
+        """Raise the modulus to the real one in stages, each drained by FIRE; returns
+        the steps taken. A jump by a smaller ratio releases far less stored energy
+        (measured: two stages drain in 20-30 % fewer steps than one)."""
+        sim, st = self.sim, self.settings
+        sim.quench = True
+        energy_scale = float(np.sum(sim.mass * sim.settings.gravity * self.d_p))
+        drained = 0
+        for k in range(1, st.drain_stages + 1):
+            factor = st.pour_modulus_factor ** (1.0 - k / st.drain_stages)
+            law_k = self.mix.law.with_modulus_factor(factor) if k < st.drain_stages \
+                else self.mix.law
+            dt_k = stable_time_step(self.r_min, self.rho, law_k, st.time_step_fraction)
+            sim.set_law(law_k, dt_k)
+            check = max(int(DRAIN_CHECK_TIME / dt_k), 1)
+            calm = 0
+            while calm < 2:
+                sim.run(check)
+                drained += check
+                ke = sim.kinetic_energy() / energy_scale
+                calm = calm + 1 if ke < st.drain_energy_ratio else 0
+                self.progress("drain", min(drained / st.max_drain_steps, 0.999),
+                              f"stage {k}/{st.drain_stages}: KE = {ke:.2e} of m g d")
+                if drained >= st.max_drain_steps:
+                    raise PackingError(
+                        f"the bed still moves after {drained} steps of draining "
+                        f"(KE = {ke:.2e} m g d); raise max_drain_steps")
+        sim.quench = False
+        sim.v[:] = 0.0
+        sim.w[:] = 0.0
+        self.progress("drain", 1.0, f"drained in {drained} steps")
+        return drained
+
+    def packing_fraction(self) -> float:
+        """Solid fraction below the rough top: up to the mean column top less one
+        diameter (the wall zone included)."""
+        sim = self.sim
+        level = float(np.mean(_column_heights(sim.x, sim.radius, self.side, self.d_p))) - self.d_p
+        solid = float(np.sum(sphere_volume_below(sim.x[:, 2], sim.radius, level)))
+        return solid / (self.side ** 2 * level)
+
+
+def pour(mix: Mix, rng: np.random.Generator, settings: PackingSettings = PackingSettings(),
+         threads: int = 1, progress: Progress = silent) -> PackingResult:
+    """Pour, settle, fill, trim and drain a bed of ``mix`` in its mould."""
+    t0 = time.perf_counter()
+    job = _Pour(mix, rng, settings, threads, progress)
+    job.fill()
+    inserted = job.sim.count
+    removed = job.trim()
+    pour_time = job.sim.time
+    t1 = time.perf_counter()
+    job.drain()
+    t2 = time.perf_counter()
+    sim = job.sim
     return PackingResult(
-        mix=mix, settings=settings, side=side, fill_height=fill_height,
+        mix=mix, settings=settings, side=job.side, fill_height=job.fill_height,
         checkpoint=sim.checkpoint(), inserted=inserted, removed=removed,
-        packing_fraction=phi, bed_height=float(tops.max()), pour_time=pour_time,
-        wall_seconds={"pour": t_pour, "drain": t_drain},
-        frames=tuple(frames))
+        packing_fraction=job.packing_fraction(),
+        bed_height=float(np.max(sim.x[:, 2] + sim.radius)), pour_time=pour_time,
+        wall_seconds={"pour": t1 - t0, "drain": t2 - t1}, frames=tuple(job.frames))
