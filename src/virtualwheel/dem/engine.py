@@ -153,6 +153,8 @@ class Simulation:
         self.plate_height: float | None = None
         self.plate_velocity = 0.0
         self.quench = False
+        """True: relax with FIRE (velocities mixed towards the forces, stopped when the
+        power turns negative) instead of plain dynamics; used to drain a bed."""
         self._law = law
         self._dt = float(dt)
         self._next_id = 0
