@@ -102,3 +102,20 @@ def test_bad_settings_are_refused():
         CompressionSettings(levels_of_max_percent=(120.0,))
     with pytest.raises(ValueError, match="strain rates"):
         CompressionSettings(min_strain_rate=2.0, max_strain_rate=1.0)
+
+
+def test_pressure_limit_stops_the_press(bed):
+    r = press(bed, CompressionSettings(pressure_limit=0.5 * N_PER_MM2,
+                                       levels_of_max_percent=(50.0,)), threads=2)
+    assert r.stop_reason == "pressure limit"
+    assert r.record.pressure[-1] >= 0.5 * N_PER_MM2 > r.record.pressure[-2]
+    assert r.max_feasible_percent is None
+    # a level in % of a maximum that was never reached is not invented
+    assert [s.label for s in r.snapshots] == ["final"]
+
+
+def test_target_compression_stops_the_press(bed):
+    r = press(bed, CompressionSettings(target_percent=1.5, levels_percent=(1.0,)), threads=2)
+    assert r.stop_reason == "target compression"
+    assert 1.5 <= r.record.compression_percent[-1] < 1.5 + 0.1
+    assert [s.label for s in r.snapshots] == ["c1", "final"]
