@@ -66,8 +66,10 @@ class PackingSettings:
     for grit 46, n_edge 25, walls included)."""
     overfill: float = 0.06
     """Extra particles inserted beyond that estimate; the excess is removed (T = 6)."""
-    settle_energy_ratio: float = 1e-5
-    """Settled when kinetic energy < this x potential energy released by the fall."""
+    settle_energy_ratio: float = 1e-4
+    """Settled when kinetic energy < this x potential energy released by the fall.
+    The drain that follows takes out the rest: measured at full size (A46K5V, seed
+    0), 1e-4 instead of 1e-5 moves the pressed curve by at most 1.4 % and saves 9 s."""
     drain_energy_ratio: float = 1e-5
     """Drained at the real modulus when the kinetic energy stays below this share of
     sum(m g d_p,mean), the work gravity does over one diameter, at two consecutive
