@@ -50,8 +50,10 @@ def test_snapshots_at_levels(pressed):
     assert by["m50"].compression_percent >= 0.5 * c_max
     assert by["m50"].compression_percent <= 0.5 * c_max + 2 * pressed.settings.keep_every_percent
     assert by["m0"].compression_percent < pressed.settings.keep_every_percent
-    # contacts grow with compression
-    assert len(by["m0"].contacts) < len(by["m50"].contacts) < len(by["m100"].contacts)
+    # the pressed bed has more contacts than the poured one (not monotone on the
+    # way: the plate first flattens the loose top, which can open contacts)
+    assert len(by["m0"].contacts) < len(by["m100"].contacts)
+    assert len(by["m50"].contacts) < len(by["m100"].contacts)
 
 
 def test_snapshot_contacts_are_the_geometric_ones(pressed):

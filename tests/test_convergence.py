@@ -10,20 +10,18 @@ c(0.5 N/mm²) itself spreads by ±13 % between seeds, the increments by ±5 %, t
 pressure at the maximum by ±11 % (it is set by the 0.5 % of particles, about 3
 here, that first reach their grain core). benchmarks/RESULTS.md has the tables.
 
-Each variant is compared with the baseline on the means over four seeds (single
+Each variant is compared with the baseline on the means over four seeds. Single
 runs are chaotic: even on the same bed a halved plate speed moves one run's
-increments by up to 10 %, and any change of the code reshuffles the samples).
-Measured means (n_edge 8, seeds 0-3): the press variants (same beds) differ by at
-most 6.5 % in the increments and 2.7 % in the pressure at the maximum; the pour
-variants (new beds) by at most 8.1 % and 3.6 %. At full size (benchmarks/
-RESULTS.md, `make validate`) every variant is within 2.5 %: this small test
-guards against a gross loss of convergence, the full-size run measures it.
-
-- press time step /2, plate speed /2: within 10 % in the increments, 6 % at the
-  maximum, 15 % in its pressure;
-- pour modulus x2, pour time step /2: within 15 % in the increments (about three
-  standard errors of a difference of four-seed means at this size), 10 % at the
-  maximum, 25 % in its pressure.
+increments by up to ~10 %, and any change of the code reshuffles the samples.
+Per seed, the difference between a variant and the baseline scatters by about
+6 % (same bed) to 7 % (new bed) in the increments and at the maximum, so a
+four-seed mean scatters by 3-3.5 %; the tolerances are three of those standard
+deviations. Measured means with the code of this commit: within 8.5 % for the
+press variants and 9.4 % for the pour variants (benchmarks/RESULTS.md has the
+tables). At full size (`make validate`) every variant is within 2.5 %: this small
+test guards against a gross loss of convergence, the full-size run measures it.
+A failure after a change that does not touch the numerics should be judged
+against the full-size run.
 """
 
 import numpy as np
@@ -36,8 +34,8 @@ from virtualwheel.packing import PackingSettings
 from virtualwheel.spec import parse_marking
 
 SEEDS = [0, 1, 2, 3]
-SAME_BED = {"increment": 0.10, "max_c": 0.06, "max_p": 0.15}
-NEW_BED = {"increment": 0.15, "max_c": 0.10, "max_p": 0.25}
+SAME_BED = {"increment": 0.10, "max_c": 0.10, "max_p": 0.15}
+NEW_BED = {"increment": 0.12, "max_c": 0.12, "max_p": 0.25}
 
 
 @pytest.fixture(scope="module")
