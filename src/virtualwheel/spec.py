@@ -21,6 +21,7 @@ __all__ = [
     "WheelSpec",
     "parse_marking",
     "grain_fraction_of_structure",
+    "structure_for_grain_fraction",
 ]
 
 GRIT_RANGE = (8, 1200)
@@ -144,6 +145,11 @@ class WheelSpec:
 def grain_fraction_of_structure(structure: int) -> float:
     """V_g = 2 (32 - S) % (Malkin & Guo, Grinding Technology, 2nd ed., 2008, §2.2)."""
     return 0.02 * (32 - structure)
+
+
+def structure_for_grain_fraction(grain_fraction: float) -> float:
+    """The structure number S = 32 - V_g / 2 that a grain fraction matches (V_g in %)."""
+    return 32.0 - 100.0 * grain_fraction / 2.0
 
 
 _TOKEN = re.compile(r"\s*(\d+|[A-Z]+|\S)")

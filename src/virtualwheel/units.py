@@ -10,3 +10,7 @@ N_PER_MM2 = 1.0e6
 """One N/mm² in pascals (= 1 MPa)."""
 STANDARD_GRAVITY = 9.81
 """Gravitational acceleration, m/s² (MODEL.md §4)."""
+MINUTE = 60.0
+"""One minute in seconds."""
+HOUR = 3600.0
+"""One hour in seconds."""

@@ -1,0 +1,146 @@
+"""Measuring a dressed wheel sample: every measure of MODEL.md §9 and §10.
+
+Builds the height map of the dressed surface, the grain tips of the remaining
+particles, and the measures for the two surface depths side by side:
+
+- standard: s = 0.1 mm (the older studies);
+- alternative: s = the mean radius of the compressed and fired particles (the paper).
+
+Also: bonding strength over the whole body and over the surface layer, the
+achieved grain, bond and pore fractions with the structure number they match,
+the cumulative grain count against depth, and the ISO 25178 areal parameters.
+SI units inside.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .areal import ArealParameters, areal_parameters
+from .dressing import DressedBody, ParticleState
+from .geometry import sphere_volume
+from .measures import GrainTips, LayerMeasures, grain_count_against_depth, layer_measures
+from .spec import structure_for_grain_fraction
+from .surface import DEFAULT_SPACING_FRACTION, HeightMap, height_map
+from .units import MM
+
+__all__ = ["MeasureSettings", "BodyFractions", "WheelMeasures", "measure", "grain_tips"]
+
+STANDARD_SURFACE_DEPTH = 0.1 * MM
+"""The older studies' surface depth (MODEL.md §9)."""
+DEPTH_CURVE_DIAMETERS = 2.0
+"""The cumulative grain count is tabled to this many mean grain diameters below the top."""
+DEPTH_CURVE_POINTS = 81
+"""Points of the cumulative grain count curve."""
+
+
+@dataclass(frozen=True)
+class MeasureSettings:
+    """Settings of the measures (SI units)."""
+
+    standard_depth: float = STANDARD_SURFACE_DEPTH
+    """Standard surface depth s, m."""
+    alternative_depth: float | None = None
+    """Alternative surface depth, m; None: the mean fired particle radius (the paper)."""
+    grid_spacing_fraction: float = DEFAULT_SPACING_FRACTION
+    """Height map spacing / mean grain diameter."""
+    depth_curve_diameters: float = DEPTH_CURVE_DIAMETERS
+    """Depth range of the cumulative grain count, in mean grain diameters."""
+
+    def __post_init__(self) -> None:
+        for name in ("standard_depth", "grid_spacing_fraction", "depth_curve_diameters"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"measure {name} {v!r} must be positive")
+        if self.alternative_depth is not None and not self.alternative_depth > 0:
+            raise ValueError(f"alternative surface depth {self.alternative_depth!r} m must be "
+                             "positive")
+
+
+@dataclass(frozen=True)
+class BodyFractions:
+    """Volume fractions of the pressed body (the recipe's material in the pressed volume)."""
+
+    grain: float
+    bond: float
+    pore: float
+    structure_number: float  # S = 32 - V_g / 2 (Malkin), V_g in %
+    body_volume: float  # m³
+
+
+@dataclass(frozen=True)
+class WheelMeasures:
+    """All the measures of one dressed sample."""
+
+    settings: MeasureSettings
+    height_map: HeightMap
+    tips: GrainTips
+    tip_particles: np.ndarray  # (G,) particle index of each tip
+    standard: LayerMeasures
+    alternative: LayerMeasures
+    mean_bonding_strength: float  # N, over every particle of the fired body
+    surface_bonding_strength: dict[str, float]  # N, over each surface layer (after dressing)
+    fractions: BodyFractions
+    areal: ArealParameters
+    depth_curve: tuple[np.ndarray, np.ndarray]  # (depths m, grains per m²)
+    mean_grain_diameter: float  # m, of the sample
+    mean_fired_radius: float  # m
+    uncovered_nodes: int
+
+
+def grain_tips(dressed: DressedBody) -> tuple[GrainTips, np.ndarray]:
+    """Tips of the remaining particles that show in the height map, and their indices."""
+    snap = dressed.fired.snapshot
+    alive = np.flatnonzero(dressed.remaining)
+    pos = snap.positions[alive]
+    r = dressed.fired.radii[alive]
+    tip = np.minimum(pos[:, 2] + r, dressed.caps[alive])
+    return GrainTips(x=pos[:, 0].copy(), y=pos[:, 1].copy(), tip=tip, centre_z=pos[:, 2].copy(),
+                     radius=r), alive
+
+
+def _fractions(dressed: DressedBody) -> BodyFractions:
+    snap = dressed.fired.snapshot
+    height = snap.plate_height if math.isfinite(snap.plate_height) else dressed.top_height
+    volume = snap.side ** 2 * height
+    grain = float(np.sum(sphere_volume(snap.grain_radii))) / volume
+    bond = float(np.sum(sphere_volume(snap.radii) - sphere_volume(snap.grain_radii))) / volume
+    return BodyFractions(grain=grain, bond=bond, pore=1.0 - grain - bond,
+                         structure_number=structure_for_grain_fraction(grain), body_volume=volume)
+
+
+def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings()) -> WheelMeasures:
+    """Every measure of the dressed sample; see the module docstring."""
+    snap = dressed.fired.snapshot
+    d_grain = 2.0 * float(np.mean(snap.grain_radii))
+    r_fired = float(np.mean(dressed.fired.radii))
+    alive = dressed.remaining
+    hm = height_map(snap.positions[alive], dressed.fired.radii[alive], dressed.caps[alive],
+                    snap.side, snap.side, settings.grid_spacing_fraction * d_grain)
+    owner = np.where(hm.owner >= 0, np.flatnonzero(alive)[np.maximum(hm.owner, 0)], -1)
+    hm = HeightMap(heights=hm.heights, owner=owner, spacing=hm.spacing, origin=hm.origin)
+    tips, idx = grain_tips(dressed)
+    area = snap.side ** 2
+    alt_depth = settings.alternative_depth if settings.alternative_depth is not None else r_fired
+    std = layer_measures(hm, tips, settings.standard_depth, area)
+    alt = layer_measures(hm, tips, alt_depth, area)
+    depths = np.linspace(0.0, settings.depth_curve_diameters * d_grain, DEPTH_CURVE_POINTS)
+    surf_bond = {name: float(np.mean(dressed.bonding_force[idx[lay.in_layer]]))
+                 if lay.grain_count else float("nan")
+                 for name, lay in (("standard", std), ("alternative", alt))}
+    return WheelMeasures(
+        settings=settings, height_map=hm, tips=tips, tip_particles=idx, standard=std,
+        alternative=alt, mean_bonding_strength=float(np.mean(dressed.fired.bonding_force)),
+        surface_bonding_strength=surf_bond, fractions=_fractions(dressed),
+        areal=areal_parameters(hm.filled(), hm.spacing),
+        depth_curve=(depths, grain_count_against_depth(tips, depths, area)),
+        mean_grain_diameter=d_grain, mean_fired_radius=r_fired,
+        uncovered_nodes=int(np.sum(~hm.covered)))
+
+
+def count_states(dressed: DressedBody) -> dict[str, int]:
+    """Particles per dressing state, by name."""
+    return {s.name.lower(): dressed.count(s) for s in ParticleState}

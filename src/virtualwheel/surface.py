@@ -1,0 +1,107 @@
+"""The height map of a dressed wheel surface (MODEL.md §10, the paper's Figure 14).
+
+A regular grid over the sample's top face, nodes at the cell centres
+x_i = x0 + (i + 1/2) h, y_j = y0 + (j + 1/2) h; ``heights[j, i]`` is the highest
+material point above node (x_i, y_j): the upper spherical surface
+z_p + sqrt(R_p² - r²) of every remaining particle, capped at its cut height for a
+cut one. ``owner[j, i]`` is the particle that forms it (-1: none, NaN height).
+Rows run along y, columns along x (the grinding direction), SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+__all__ = ["HeightMap", "height_map", "DEFAULT_SPACING_FRACTION"]
+
+DEFAULT_SPACING_FRACTION = 1.0 / 25.0
+"""Grid spacing / mean grain diameter (MODEL.md §10)."""
+
+
+@dataclass(frozen=True)
+class HeightMap:
+    """Heights on a regular grid (m); see the module docstring."""
+
+    heights: np.ndarray  # (ny, nx) m, NaN where no particle lies above the node
+    owner: np.ndarray  # (ny, nx) int64 particle index, -1 for none
+    spacing: float  # m
+    origin: tuple[float, float]  # (x0, y0) of the grid's lower-left corner, m
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.heights.shape
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.origin[0] + (np.arange(self.shape[1]) + 0.5) * self.spacing
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.origin[1] + (np.arange(self.shape[0]) + 0.5) * self.spacing
+
+    @property
+    def area(self) -> float:
+        return self.shape[0] * self.shape[1] * self.spacing ** 2
+
+    @property
+    def covered(self) -> np.ndarray:
+        return np.isfinite(self.heights)
+
+    def filled(self) -> np.ndarray:
+        """Heights with uncovered nodes set to the lowest covered height."""
+        h = self.heights
+        if np.all(np.isfinite(h)):
+            return h
+        return np.where(np.isfinite(h), h, np.nanmin(h))
+
+
+@nb.njit(cache=True)
+def _rasterise(cx, cy, cz, r, cap, x0, y0, h, nx, ny, heights, owner):  # pragma: no cover
+    for p in range(len(r)):
+        rp = r[p]
+        i0 = max(int(math.floor((cx[p] - rp - x0) / h - 0.5)), 0)
+        i1 = min(int(math.ceil((cx[p] + rp - x0) / h - 0.5)), nx - 1)
+        j0 = max(int(math.floor((cy[p] - rp - y0) / h - 0.5)), 0)
+        j1 = min(int(math.ceil((cy[p] + rp - y0) / h - 0.5)), ny - 1)
+        for j in range(j0, j1 + 1):
+            dy = y0 + (j + 0.5) * h - cy[p]
+            for i in range(i0, i1 + 1):
+                dx = x0 + (i + 0.5) * h - cx[p]
+                q = rp * rp - dx * dx - dy * dy
+                if q < 0.0:
+                    continue
+                z = min(cz[p] + math.sqrt(q), cap[p])
+                if z > heights[j, i]:
+                    heights[j, i] = z
+                    owner[j, i] = p
+
+
+def height_map(positions: np.ndarray, radii: np.ndarray, caps: np.ndarray | None,
+               side_x: float, side_y: float, spacing: float,
+               origin: tuple[float, float] = (0.0, 0.0)) -> HeightMap:
+    """Rasterise spheres (centres (N, 3), radii (N,), cut heights (N,) or None) over
+    the rectangle origin .. origin + (side_x, side_y), at about the given grid spacing (m):
+    the spacing is adjusted so that a whole number of square cells spans side_x."""
+    positions = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    radii = np.asarray(radii, dtype=np.float64)
+    if len(radii) != len(positions):
+        raise ValueError(f"{len(positions)} centres but {len(radii)} radii")
+    if not (spacing > 0 and side_x > 0 and side_y > 0):
+        raise ValueError(f"grid spacing {spacing!r} m and sides {side_x!r}, {side_y!r} m "
+                         "must be positive")
+    cap = np.full(len(radii), np.inf) if caps is None else np.asarray(caps, dtype=np.float64)
+    nx = max(int(round(side_x / spacing)), 1)
+    spacing = side_x / nx  # square cells that tile the side exactly along x
+    ny = max(int(round(side_y / spacing)), 1)
+    heights = np.full((ny, nx), -np.inf)
+    owner = np.full((ny, nx), -1, dtype=np.int64)
+    _rasterise(np.ascontiguousarray(positions[:, 0]), np.ascontiguousarray(positions[:, 1]),
+               np.ascontiguousarray(positions[:, 2]), radii, cap, float(origin[0]),
+               float(origin[1]), float(spacing), nx, ny, heights, owner)
+    heights[owner < 0] = np.nan
+    return HeightMap(heights=heights, owner=owner, spacing=float(spacing),
+                     origin=(float(origin[0]), float(origin[1])))
