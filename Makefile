@@ -1,5 +1,5 @@
 # virtualwheel: the two commands of the README.
-#   make run   installs into .venv and presses the default sample into ./out/
+#   make run   installs into .venv and makes the default sample, pour to measured surface, in ./out/
 #   make test  installs into .venv and runs the test suite
 PYTHON ?= python3
 VENV := .venv
@@ -17,7 +17,7 @@ $(VENV)/.installed: pyproject.toml
 install: $(VENV)/.installed
 
 run: install
-	$(VENV)/bin/virtualwheel press A46K5V --levels-of-max 0,25,50,75,100 --threads $(THREADS) --out out
+	$(VENV)/bin/virtualwheel run A46K5V --threads $(THREADS) --out out
 
 test: install
 	$(PY) -m pytest -q

@@ -1,4 +1,4 @@
-"""The command line: ``virtualwheel press MARKING ...``.
+"""The command line: ``virtualwheel press | run | fire | dress | measure | config``.
 
 A user's mistake (a bad marking, a bad option) ends with one line on stderr and
 exit code 2; a simulation that cannot go on ends with one line and exit code 3.
@@ -10,11 +10,13 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import click
 
 from . import __version__
 from .compression import CompressionError, CompressionSettings
+from .config import RunConfig, dressing_depth, load_config, show_config
 from .dem.engine import EngineSettings
 from .dem.errors import DemError
 from .grains import GrainSizeDistribution, GrainSizeError
@@ -120,6 +122,225 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         click.echo(f"stopped at {r['final_compression_percent']:.2f} % ({r['stop_reason']})")
     click.echo(f"{len(summary['snapshots'])} snapshots, results in {out}/ "
                f"({time.perf_counter() - t0:.0f} s)")
+
+
+def _config(config_file: str | None) -> RunConfig:
+    return load_config(config_file) if config_file else RunConfig()
+
+
+def _with_options(cfg: RunConfig, *, marking=None, seed=None, threads=None, n_edge=None,
+                  compression=None, compression_of_max=None, dressing=None) -> RunConfig:
+    """The configuration with the command line's options laid over it."""
+    if compression is not None and compression_of_max is not None:
+        raise click.UsageError("give --compression or --compression-of-max, not both")
+    sample = replace(cfg.sample, **{k: v for k, v in (("marking", marking), ("seed", seed))
+                                    if v is not None})
+    run = cfg.run
+    if threads is not None:
+        run = replace(run, threads=threads)
+    if compression is not None:
+        run = replace(run, compression_percent=compression, compression_of_max_percent=None)
+    if compression_of_max is not None:
+        run = replace(run, compression_percent=None, compression_of_max_percent=compression_of_max)
+    packing = cfg.packing if n_edge is None else replace(cfg.packing, n_edge=n_edge)
+    dressing_cfg = cfg.dressing
+    if dressing is not None:
+        dressing_cfg = replace(cfg.dressing, **dressing_depth(dressing, "--dressing"))
+    out = replace(cfg, sample=sample, run=run, packing=packing, dressing=dressing_cfg)
+    parse_marking(out.sample.marking)
+    mix_of(parse_marking(out.sample.marking), recipe=out.recipe, grains=out.grains.distribution())
+    EngineSettings(skin=1.0, threads=out.run.threads)  # a thread count this machine has
+    return out
+
+
+def _stage_options(f):
+    f = click.option("--config", "config_file", default=None, type=click.Path(dir_okay=False),
+                     help="TOML file of settings (see virtualwheel config --show).")(f)
+    f = click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False),
+                     help="Output folder.")(f)
+    f = click.option("--quiet", is_flag=True, help="No progress lines.")(f)
+    f = click.option("--debug", is_flag=True, help="Show tracebacks.")(f)
+    return f
+
+
+def _echo_summary(summary: dict, out: str, seconds: float) -> None:
+    from .io.wheel_files import print_table
+
+    click.echo(print_table(summary))
+    click.echo(f"results in {out}/ ({seconds:.0f} s)")
+
+
+@main.command("run", short_help="Make one sample from its marking to its measured surface.")
+@click.argument("marking", required=False)
+@click.option("--compression", type=float, default=None, metavar="P",
+              help="Fire the bed at P % compression.")
+@click.option("--compression-of-max", type=float, default=None, metavar="P",
+              help="Fire the bed at P % of the maximum feasible compression (default 100).")
+@click.option("--dressing", default=None, metavar="10%|0.1mm",
+              help="Dressing depth, in % of the mean grain diameter or absolute.")
+@click.option("--seed", default=None, type=int, help="Random seed of the sample (default 0).")
+@click.option("--threads", default=None, type=click.IntRange(1, 256), help="Engine threads.")
+@click.option("--n-edge", default=None, type=click.IntRange(3, 400),
+              help="Particles along a mould edge (default 25).")
+@_stage_options
+def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n_edge,
+            config_file, out, quiet, debug):
+    """Pour, press, fire, dress and measure a sample of MARKING (default: the config's)."""
+    from .io.press_files import write_press_files
+    from .io.wheel_files import write_wheel_files
+    from .pipeline import run_wheel
+
+    t0 = time.perf_counter()
+    try:
+        cfg = _with_options(_config(config_file), marking=marking, seed=seed, threads=threads,
+                            n_edge=n_edge, compression=compression,
+                            compression_of_max=compression_of_max, dressing=dressing)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    progress = silent if quiet else PrintProgress()
+    try:
+        outcome = run_wheel(cfg, progress)
+        press_summary = write_press_files(outcome.press, f"{out}/press")
+        r = press_summary["results"]
+        summary = write_wheel_files(outcome, cfg, out, extra={"press": {
+            "max_feasible_compression_percent": r["max_feasible_compression_percent"],
+            "pressure_at_max_n_mm2": r["pressure_at_max_n_mm2"],
+            "pressure_at_max_psi": r["pressure_at_max_psi"],
+            "poured_packing_fraction": r["poured_packing_fraction"],
+            "stop_reason": r["stop_reason"], "files": "press/"}})
+    except SIM_ERRORS as exc:
+        _fail(exc, EXIT_SIMULATION, debug)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    _echo_summary(summary, out, time.perf_counter() - t0)
+
+
+def _load_stage(path: str, want: str):
+    """The fired or dressed state from a file of that stage or an earlier one."""
+    from .io.snapshot import load_snapshot
+    from .io.stages import load_dressed, load_fired, load_stage
+
+    stage = load_stage(path)
+    if stage == "pressed":
+        return stage, load_snapshot(path)[0]
+    if stage == "fired" or want == "fired":
+        return "fired", load_fired(path)
+    return "dressed", load_dressed(path)
+
+
+@main.command("fire", short_help="Fire a saved snapshot: necks grow, particles shrink.")
+@click.argument("snapshot", type=click.Path(dir_okay=False))
+@_stage_options
+def fire_cmd(snapshot, config_file, out, quiet, debug):
+    """Fire SNAPSHOT (a .npz of virtualwheel press) and write DIR/fired.npz and necks.vtp."""
+    from .firing import fire
+    from .io.stages import save_fired
+    from .io.tables import write_json
+    from .io.vtk import write_vtp
+
+    try:
+        cfg = _config(config_file)
+        stage, snap = _load_stage(snapshot, "fired")
+        if stage != "pressed":
+            raise click.UsageError(f"{snapshot} is already {stage}")
+        fired = fire(snap, cfg.firing)
+    except USER_ERRORS + (click.UsageError,) as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    Path(out).mkdir(parents=True, exist_ok=True)
+    save_fired(Path(out) / "fired.npz", fired, {"source": str(snapshot)})
+    write_vtp(Path(out) / "necks.vtp", snap.positions, None, fired.necks,
+              {"neck_radius": fired.neck_radii, "initial_neck_radius": fired.initial_neck_radii})
+    info = {"source": str(snapshot), "particles": fired.count, "necks": int(len(fired.necks)),
+            "neck_growth_factor": fired.growth_factor, "clipped_necks": fired.clipped_necks,
+            "limited_particles": fired.limited_particles,
+            "mass_balance_residual": fired.mass_balance_residual,
+            "mean_bonding_strength_n": float(fired.bonding_force.mean())}
+    write_json(Path(out) / "fire.json", info)
+    click.echo(f"fired {fired.count} particles, {len(fired.necks)} necks grown x"
+               f"{fired.growth_factor:.4f}; mean bonding strength "
+               f"{info['mean_bonding_strength_n']:.2f} N; mass balance "
+               f"{fired.mass_balance_residual:.1e}; {out}/fired.npz")
+
+
+@main.command("dress", short_help="Dress a fired (or pressed) snapshot.")
+@click.argument("snapshot", type=click.Path(dir_okay=False))
+@click.option("--dressing", default=None, metavar="10%|0.1mm",
+              help="Dressing depth, in % of the mean grain diameter or absolute.")
+@_stage_options
+def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
+    """Dress SNAPSHOT (fired, or pressed: then fired first) and write DIR/dressed.npz."""
+    from .dressing import dress
+    from .evaluation import count_states
+    from .firing import fire
+    from .io.stages import save_dressed
+    from .io.tables import write_json
+
+    try:
+        cfg = _config(config_file)
+        if dressing is not None:
+            cfg = replace(cfg, dressing=replace(cfg.dressing, **dressing_depth(dressing,
+                                                                               "--dressing")))
+        stage, state = _load_stage(snapshot, "fired")
+        fired = fire(state, cfg.firing) if stage == "pressed" else state
+        dressed = dress(fired, cfg.dressing)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    Path(out).mkdir(parents=True, exist_ok=True)
+    save_dressed(Path(out) / "dressed.npz", dressed, {"source": str(snapshot)})
+    counts = count_states(dressed)
+    write_json(Path(out) / "dress.json", {
+        "source": str(snapshot), "depth_mm": dressed.depth / MM,
+        "dresser_force_n": dressed.dresser_force, "cut_height_mm": dressed.cut_height / MM,
+        "particles": counts})
+    click.echo(f"dressed {dressed.depth / MM:.4f} mm (F_t {dressed.dresser_force:.2f} N): "
+               f"{counts['cut']} cut, {counts['pulled_out']} pulled out, {counts['removed']} "
+               f"removed, {counts['loose']} loose; {out}/dressed.npz")
+
+
+@main.command("measure", short_help="Measure a dressed (or earlier) snapshot's surface.")
+@click.argument("snapshot", type=click.Path(dir_okay=False))
+@_stage_options
+def measure_cmd(snapshot, config_file, out, quiet, debug):
+    """Measure SNAPSHOT (dressed; a pressed or fired one is first fired and dressed by the
+    configuration) and write the summary, tables, surfaces and maps into DIR."""
+    from .dressing import dress
+    from .evaluation import measure
+    from .firing import fire
+    from .io.wheel_files import write_wheel_files
+    from .pipeline import WheelOutcome
+
+    t0 = time.perf_counter()
+    try:
+        cfg = _config(config_file)
+        stage, state = _load_stage(snapshot, "dressed")
+        fired = fire(state, cfg.firing) if stage == "pressed" else None
+        dressed = state if stage == "dressed" else dress(fired or state, cfg.dressing)
+        cfg = replace(cfg, firing=dressed.fired.settings, dressing=dressed.settings)
+        m = measure(dressed, cfg.measures)
+        outcome = WheelOutcome(snapshot=dressed.fired.snapshot, fired=dressed.fired,
+                               dressed=dressed, measures=m,
+                               wall_seconds={"total": time.perf_counter() - t0})
+        summary = write_wheel_files(outcome, cfg, out, extra={"source": str(snapshot)})
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    _echo_summary(summary, out, time.perf_counter() - t0)
+
+
+@main.command("config", short_help="Show the default settings as a TOML file, or check one.")
+@click.option("--show", is_flag=True, help="Print every setting with its default, commented.")
+@click.option("--check", "check_file", default=None, type=click.Path(dir_okay=False),
+              help="Read a TOML file and report whether it is valid.")
+@click.option("--debug", is_flag=True, help="Show tracebacks.")
+def config_cmd(show, check_file, debug):
+    """Print the defaults (--show) or check a configuration file (--check FILE)."""
+    if check_file:
+        try:
+            load_config(check_file)
+        except USER_ERRORS as exc:
+            _fail(exc, EXIT_USAGE, debug)
+        click.echo(f"{check_file}: valid")
+    if show or not check_file:
+        click.echo(show_config(), nl=False)
 
 
 if __name__ == "__main__":  # pragma: no cover

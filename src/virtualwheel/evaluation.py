@@ -35,6 +35,10 @@ DEPTH_CURVE_DIAMETERS = 2.0
 """The cumulative grain count is tabled to this many mean grain diameters below the top."""
 DEPTH_CURVE_POINTS = 81
 """Points of the cumulative grain count curve."""
+AREAL_WALL_MARGIN = 1.0
+"""Band along the mould walls left out of the areal parameters, in mean particle
+diameters: the walls order the packing and leave gaps down the wall that no wheel has
+(measured, A46K5V: with the band Sz falls from ~8 mm, the whole bed height, to ~2.7 mm)."""
 
 
 @dataclass(frozen=True)
@@ -49,12 +53,17 @@ class MeasureSettings:
     """Height map spacing / mean grain diameter."""
     depth_curve_diameters: float = DEPTH_CURVE_DIAMETERS
     """Depth range of the cumulative grain count, in mean grain diameters."""
+    areal_wall_margin: float = AREAL_WALL_MARGIN
+    """Band along the mould walls left out of the areal parameters, in mean particle
+    diameters (the grain measures use the whole face, as the paper)."""
 
     def __post_init__(self) -> None:
         for name in ("standard_depth", "grid_spacing_fraction", "depth_curve_diameters"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"measure {name} {v!r} must be positive")
+        if not (math.isfinite(self.areal_wall_margin) and self.areal_wall_margin >= 0):
+            raise ValueError(f"areal_wall_margin {self.areal_wall_margin!r} must be >= 0")
         if self.alternative_depth is not None and not self.alternative_depth > 0:
             raise ValueError(f"alternative surface depth {self.alternative_depth!r} m must be "
                              "positive")
@@ -112,6 +121,18 @@ def _fractions(dressed: DressedBody) -> BodyFractions:
                          structure_number=structure_for_grain_fraction(grain), body_volume=volume)
 
 
+def _interior(hm: HeightMap, margin: float) -> np.ndarray:
+    """The heights at least ``margin`` from the sides of the map (uncovered nodes NaN)."""
+    x, y = hm.x - hm.origin[0], hm.y - hm.origin[1]
+    lx, ly = hm.shape[1] * hm.spacing, hm.shape[0] * hm.spacing
+    ix = (x >= margin) & (x <= lx - margin)
+    iy = (y >= margin) & (y <= ly - margin)
+    if ix.sum() < 2 or iy.sum() < 2:
+        raise ValueError(f"the wall margin {margin:.3g} m leaves no interior on a "
+                         f"{lx:.3g} m sample")
+    return hm.heights[np.ix_(iy, ix)]
+
+
 def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings()) -> WheelMeasures:
     """Every measure of the dressed sample; see the module docstring."""
     snap = dressed.fired.snapshot
@@ -135,7 +156,8 @@ def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings())
         settings=settings, height_map=hm, tips=tips, tip_particles=idx, standard=std,
         alternative=alt, mean_bonding_strength=float(np.mean(dressed.fired.bonding_force)),
         surface_bonding_strength=surf_bond, fractions=_fractions(dressed),
-        areal=areal_parameters(hm.filled(), hm.spacing),
+        areal=areal_parameters(_interior(hm, settings.areal_wall_margin * 2.0 * r_fired),
+                               hm.spacing),
         depth_curve=(depths, grain_count_against_depth(tips, depths, area)),
         mean_grain_diameter=d_grain, mean_fired_radius=r_fired,
         uncovered_nodes=int(np.sum(~hm.covered)))

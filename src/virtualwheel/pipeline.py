@@ -1,23 +1,29 @@
-"""One wheel sample through the stages: marking -> mix -> pour -> press.
-
-Later stages (firing, dressing, measures) join here as they are built.
+"""One wheel sample through the stages: marking -> mix -> pour -> press -> fire ->
+dress -> measure. Each stage lives in its own module; this one only chains them.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .compression import CompressionResult, CompressionSettings, press
+from .compression import (CompressionError, CompressionResult, CompressionSettings, Snapshot,
+                          press)
+from .dressing import DressedBody, dress
+from .evaluation import WheelMeasures, measure
+from .firing import FiredBody, fire
 from .grains import GrainSizeDistribution, Recipe
 from .mix import Mix, mix_of
 from .packing import PackingResult, PackingSettings, pour
 from .progress import Progress, silent
+from .config import RunConfig
 from .spec import WheelSpec, parse_marking
+from .units import MM
 
-__all__ = ["PressJob", "PressOutcome", "run_press"]
+__all__ = ["PressJob", "PressOutcome", "run_press", "WheelOutcome", "press_job_of",
+           "finish_wheel", "run_wheel"]
 
 
 @dataclass(frozen=True)
@@ -57,3 +63,63 @@ def run_press(job: PressJob, progress: Progress = silent) -> PressOutcome:
     return PressOutcome(job=job, spec=spec, mix=mix, packing=packing, compression=result,
                         wall_seconds={"pour_and_drain": t1 - t0, "press": t2 - t1,
                                       "total": t2 - t0})
+
+
+@dataclass(frozen=True)
+class WheelOutcome:
+    """One sample from its bed to its measured surface."""
+
+    snapshot: Snapshot
+    fired: FiredBody
+    dressed: DressedBody
+    measures: WheelMeasures
+    wall_seconds: dict[str, float]
+    press: PressOutcome | None = None
+    """The pour and press, when this run made the bed (None: from a snapshot file)."""
+
+
+def press_job_of(cfg: RunConfig) -> PressJob:
+    """The pour-and-press a run configuration asks for: to the compression it fires."""
+    run = cfg.run
+    if run.compression_percent is not None:
+        comp = replace(cfg.compression, target_percent=run.compression_percent,
+                       levels_percent=(run.compression_percent,), levels_of_max_percent=())
+    else:
+        comp = replace(cfg.compression, levels_percent=(),
+                       levels_of_max_percent=(run.compression_of_max_percent,))
+    return PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=run.threads,
+                    recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
+                    compression=comp)
+
+
+def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent,
+                 press_outcome: PressOutcome | None = None,
+                 wall_seconds: dict[str, float] | None = None) -> WheelOutcome:
+    """Fire, dress and measure a pressed bed."""
+    times = dict(wall_seconds or {})
+    t0 = time.perf_counter()
+    progress("fire", 0.0, f"{snapshot.count} particles, {len(snapshot.contacts)} necks")
+    fired = fire(snapshot, cfg.firing)
+    t1 = time.perf_counter()
+    progress("fire", 1.0, f"neck growth x{fired.growth_factor:.4f}, mass balance "
+             f"{fired.mass_balance_residual:.1e}")
+    dressed = dress(fired, cfg.dressing)
+    t2 = time.perf_counter()
+    progress("dress", 1.0, f"depth {dressed.depth / MM:.4f} mm, dresser force "
+             f"{dressed.dresser_force:.2f} N")
+    measures = measure(dressed, cfg.measures)
+    t3 = time.perf_counter()
+    progress("measure", 1.0, f"height map {measures.height_map.shape[1]} x "
+             f"{measures.height_map.shape[0]}")
+    times.update({"fire": t1 - t0, "dress": t2 - t1, "measure": t3 - t2})
+    return WheelOutcome(snapshot=snapshot, fired=fired, dressed=dressed, measures=measures,
+                        wall_seconds=times, press=press_outcome)
+
+
+def run_wheel(cfg: RunConfig, progress: Progress = silent) -> WheelOutcome:
+    """The whole chain for one sample: pour, press, fire, dress, measure."""
+    outcome = run_press(press_job_of(cfg), progress)
+    snaps = [s for s in outcome.compression.snapshots if s.label != "max"]
+    if not snaps:
+        raise CompressionError("the press took no snapshot at the level asked for")
+    return finish_wheel(snaps[0], cfg, progress, outcome, dict(outcome.wall_seconds))

@@ -32,6 +32,7 @@ import numpy as np
 
 from ..compression import Snapshot
 from .atomic import atomic_path
+from .tables import to_jsonable
 
 __all__ = ["save_snapshot", "load_snapshot", "SnapshotFormatError"]
 
@@ -43,7 +44,9 @@ class SnapshotFormatError(ValueError):
     """A snapshot file that is not one, is truncated, or is inconsistent."""
 
 
-def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = None) -> None:
+def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = None,
+                  arrays: dict[str, np.ndarray] | None = None) -> None:
+    """Write ``snap``; ``extra`` joins the metadata, ``arrays`` the arrays (later stages)."""
     meta = {
         "label": snap.label,
         "requested_percent": snap.requested_percent,
@@ -60,11 +63,12 @@ def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = 
                 fh, format=np.array(FORMAT), version=np.array(VERSION), ids=snap.ids,
                 positions=snap.positions, radii=snap.radii, grain_radii=snap.grain_radii,
                 contacts=snap.contacts, plane_distances=snap.plane_distances,
-                meta=np.array(json.dumps(meta)))
+                meta=np.array(json.dumps(to_jsonable(meta))), **(arrays or {}))
 
 
-def load_snapshot(path: str | os.PathLike) -> tuple[Snapshot, dict]:
-    """Read a snapshot; raises :class:`SnapshotFormatError` naming the file and fault."""
+def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
+    """Read a snapshot: (snapshot, metadata), and with ``with_arrays`` also every array
+    by name. Raises :class:`SnapshotFormatError` naming the file and fault."""
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as z:
@@ -107,4 +111,4 @@ def load_snapshot(path: str | os.PathLike) -> tuple[Snapshot, dict]:
         side=float(meta.get("side_m", float("nan"))),
         ids=data["ids"], positions=data["positions"], radii=data["radii"],
         grain_radii=data["grain_radii"], contacts=c, plane_distances=data["plane_distances"])
-    return snap, meta
+    return (snap, meta, data) if with_arrays else (snap, meta)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .atomic import atomic_open
 
-__all__ = ["write_vtp", "write_pvd"]
+__all__ = ["write_vtp", "write_pvd", "write_vti"]
 
 _VTK_TYPES = {
     np.dtype(np.float32): "Float32",
@@ -93,3 +93,27 @@ def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.P
             + "\n</Collection>\n</VTKFile>\n")
     with atomic_open(path, "w", encoding="ascii") as fh:
         fh.write(text)
+
+
+def write_vti(path: str | os.PathLike, origin: tuple[float, float, float], spacing: float,
+              shape: tuple[int, int], point_data: Mapping[str, np.ndarray]) -> None:
+    """A 2-D image (ny, nx) of point data on a regular grid, for ParaView (.vti).
+
+    Point (i, j) lies at origin + (i, j, 0) * spacing; arrays are (ny, nx), x fastest.
+    In ParaView, *Warp By Scalar* on ``height`` shows the surface in 3-D.
+    """
+    ny, nx = shape
+    parts = ['<?xml version="1.0"?>',
+             '<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" header_type="UInt64">',
+             f'<ImageData WholeExtent="0 {nx - 1} 0 {ny - 1} 0 0" '
+             f'Origin="{origin[0]:.12g} {origin[1]:.12g} {origin[2]:.12g}" '
+             f'Spacing="{spacing:.12g} {spacing:.12g} {spacing:.12g}">',
+             f'<Piece Extent="0 {nx - 1} 0 {ny - 1} 0 0">', "<PointData>"]
+    for name, arr in point_data.items():
+        arr = np.asarray(arr)
+        if arr.shape != (ny, nx):
+            raise ValueError(f"image data {name!r} has shape {arr.shape}, expected {(ny, nx)}")
+        parts.append(_data_array(name, arr.ravel()))
+    parts += ["</PointData>", "<CellData></CellData>", "</Piece></ImageData></VTKFile>"]
+    with atomic_open(path, "w", encoding="ascii") as fh:
+        fh.write("\n".join(parts) + "\n")

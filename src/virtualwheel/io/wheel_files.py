@@ -1,0 +1,259 @@
+"""The files of a measured wheel sample (``virtualwheel run`` and ``measure``):
+
+- ``summary.json``: every setting (with its unit) and every measure (unit in the key),
+  the measures under ``standard`` and ``alternative``;
+- ``grains.csv``: one row per grain in either surface layer;
+- ``particles.vtp``: every particle with its dressing state, bonding force,
+  protrusion and surface-layer flag; ``necks.vtp``: the necks as lines with their radius;
+- ``surface.vti`` (ParaView) and ``surface.x3p`` (ISO 25178-72) of the height map;
+- ``surface_height.png``, ``surface_protrusion.png``, ``surface_bonding.png``: contour
+  maps like the paper's Figures 38-43;
+- ``grain_count_vs_depth.csv``: the cumulative grain count against depth.
+
+VTK files are in SI units (m, N); tables and the summary in the paper's units.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..config import RunConfig, settings_table
+from ..dressing import ParticleState
+from ..evaluation import WheelMeasures, count_states
+from ..measures import LayerMeasures
+from ..pipeline import WheelOutcome
+from ..report.contours import plot_surface_map
+from ..units import CM, MM
+from .atomic import atomic_path
+from .tables import write_csv, write_json
+from .vtk import write_vti, write_vtp
+
+__all__ = ["write_wheel_files", "layer_summary", "print_table"]
+
+HEIGHT_MAP_LOW_PERCENTILE = 2.0
+"""The height map's colour scale starts at this percentile (deep holes go below it)."""
+PROTRUSION_BINS = 20
+"""Bins of the protrusion height histogram in the summary, over 0 ... surface depth."""
+
+
+def layer_summary(lay: LayerMeasures, m: WheelMeasures, surface_bonding: float) -> dict:
+    d = m.mean_grain_diameter
+    counts, edges = np.histogram(lay.protrusion, bins=PROTRUSION_BINS,
+                                 range=(0.0, lay.surface_depth))
+    return {
+        "surface_depth_mm": lay.surface_depth / MM,
+        "surface_height_mm": lay.surface_height / MM,
+        "bond_level_mm": lay.bond_level / MM,
+        "static_grain_count": lay.grain_count,
+        "static_grain_count_per_cm2": lay.grains_per_area * CM ** 2,
+        "mean_protrusion_mm": lay.mean_protrusion / MM,
+        "mean_protrusion_of_d_mean": lay.mean_protrusion / d,
+        "median_protrusion_mm": float(np.median(lay.protrusion)) / MM if lay.grain_count
+        else None,
+        "protrusion_histogram": {"edges_mm": edges / MM, "counts": counts},
+        "mean_pore_volume_mm3": lay.mean_pore_volume / MM ** 3,
+        "total_pore_volume_mm3_per_mm2": lay.total_pore_volume_per_area / MM,
+        "mean_bonding_strength_n": surface_bonding,
+    }
+
+
+def _measures_summary(o: WheelOutcome) -> dict:
+    m, f, d = o.measures, o.fired, o.dressed
+    a = m.areal
+    snap = o.snapshot
+    return {
+        "compression": {
+            "label": snap.label,
+            "compression_percent": snap.compression_percent,
+            "requested_of_max_percent": snap.requested_of_max_percent,
+            "pressure_n_mm2": snap.pressure / 1e6,
+            "pressure_psi": snap.pressure / 6894.757,
+            "particle_count": snap.count,
+            "mould_side_mm": snap.side / MM,
+        },
+        "firing": {
+            "neck_growth_factor": f.growth_factor,
+            "necks": int(len(f.necks)),
+            "mean_necks_per_particle": float(np.mean(f.neck_counts())),
+            "mean_initial_neck_radius_of_r": float(np.mean(
+                f.initial_neck_radii / np.minimum(snap.radii[f.necks[:, 0]],
+                                                  snap.radii[f.necks[:, 1]]))) if len(f.necks)
+            else None,
+            "mean_neck_radius_mm": float(np.mean(f.neck_radii)) / MM if len(f.necks) else None,
+            "clipped_necks": f.clipped_necks,
+            "limited_particles": f.limited_particles,
+            "limited_necks": f.limited_necks,
+            "mass_balance_residual": f.mass_balance_residual,
+            "mean_radius_change_percent": 100.0 * float(np.mean(f.radii / snap.radii - 1.0)),
+            "mean_fired_radius_mm": m.mean_fired_radius / MM,
+        },
+        "dressing": {
+            "depth_mm": d.depth / MM,
+            "depth_of_d_mean_percent": 100.0 * d.depth / m.mean_grain_diameter,
+            "dresser_force_n": d.dresser_force,
+            "top_height_mm": d.top_height / MM,
+            "cut_height_mm": d.cut_height / MM,
+            "particles": count_states(d),
+        },
+        "body": {
+            "mean_bonding_strength_n": m.mean_bonding_strength,
+            "grain_fraction_percent": 100.0 * m.fractions.grain,
+            "bond_fraction_percent": 100.0 * m.fractions.bond,
+            "pore_fraction_percent": 100.0 * m.fractions.pore,
+            "structure_number": m.fractions.structure_number,
+            "mean_grain_diameter_mm": m.mean_grain_diameter / MM,
+        },
+        "standard": layer_summary(m.standard, m, m.surface_bonding_strength["standard"]),
+        "alternative": layer_summary(m.alternative, m, m.surface_bonding_strength["alternative"]),
+        "areal": {"Sa_um": a.Sa * 1e6, "Sq_um": a.Sq * 1e6, "Sp_um": a.Sp * 1e6,
+                  "Sv_um": a.Sv * 1e6, "Sz_um": a.Sz * 1e6, "Ssk": a.Ssk, "Sku": a.Sku,
+                  "Sdq": a.Sdq, "Sdr_percent": a.Sdr, "Sk_um": a.Sk * 1e6,
+                  "Spk_um": a.Spk * 1e6, "Svk_um": a.Svk * 1e6, "Smr1_percent": a.Smr1,
+                  "Smr2_percent": a.Smr2},
+        "height_map": {"spacing_mm": m.height_map.spacing / MM,
+                       "nodes_x": m.height_map.shape[1], "nodes_y": m.height_map.shape[0],
+                       "uncovered_nodes": m.uncovered_nodes},
+        "grain_count_against_depth": {
+            "depth_mm": m.depth_curve[0] / MM,
+            "grains_per_cm2": m.depth_curve[1] * CM ** 2},
+    }
+
+
+def _per_particle_layer(m: WheelMeasures, lay: LayerMeasures, values: np.ndarray, n: int):
+    out = np.full(n, np.nan)
+    out[m.tip_particles[lay.in_layer]] = values
+    return out
+
+
+def _write_x3p(path: Path, m: WheelMeasures, comment: str) -> None:
+    import x3pio
+
+    meta = x3pio.Metadata(creator=f"virtualwheel {__version__}",
+                          probing_system=x3pio.ProbingSystem(x3pio.ProbingType.SOFTWARE,
+                                                             "virtualwheel simulation"),
+                          comment=comment)
+    with atomic_path(path) as tmp:
+        x3pio.write(tmp, m.height_map.heights, x_scale=m.height_map.spacing,
+                    y_scale=m.height_map.spacing, metadata=meta)
+
+
+def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
+                      extra: dict | None = None) -> dict:
+    """Write every file of a measured sample into ``out``; returns the summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    m, d, f, snap = o.measures, o.dressed, o.fired, o.snapshot
+    n = snap.count
+    marking = cfg.sample.marking
+    prot_alt = _per_particle_layer(m, m.alternative, m.alternative.protrusion, n)
+    surface = np.isfinite(prot_alt)
+    write_vtp(out / "particles.vtp", snap.positions, {
+        "radius": f.radii, "grain_radius": snap.grain_radii, "state": d.state.astype(np.int32),
+        "bonding_force": d.bonding_force, "fired_bonding_force": f.bonding_force,
+        "protrusion": np.nan_to_num(prot_alt, nan=0.0), "surface_layer": surface,
+        "neck_count": f.neck_counts()})
+    write_vtp(out / "necks.vtp", snap.positions, None, f.necks,
+              {"neck_radius": f.neck_radii, "initial_neck_radius": f.initial_neck_radii})
+    hm = m.height_map
+    owner = hm.owner
+    has = owner >= 0
+    z_b = m.alternative.bond_level
+    above = hm.heights - z_b
+    prot_map = np.where(has & surface[np.maximum(owner, 0)] & (above > 0), above, np.nan)
+    bond_map = np.where(has, d.bonding_force[np.maximum(owner, 0)], np.nan)
+    write_vti(out / "surface.vti", (hm.x[0], hm.y[0], 0.0), hm.spacing, hm.shape,
+              {"height": np.nan_to_num(hm.heights, nan=np.nanmin(hm.heights)),
+               "protrusion": np.nan_to_num(prot_map, nan=0.0),
+               "bonding_force": np.nan_to_num(bond_map, nan=0.0),
+               "particle": owner.astype(np.int64)})
+    _write_x3p(out / "surface.x3p", m, f"{marking}, seed {cfg.sample.seed}, {snap.label}, "
+               f"dressing {d.settings.describe()}")
+    title = (f"{marking}, {snap.compression_percent:.2f} % compression, dressing "
+             f"{d.settings.describe()}")
+    plot_surface_map(out / "surface_height.png", hm, (hm.heights - m.standard.surface_height) / MM,
+                     "height below the top (mm)", f"{title}: height",
+                     low_percentile=HEIGHT_MAP_LOW_PERCENTILE)
+    plot_surface_map(out / "surface_protrusion.png", hm, prot_map / MM,
+                     "alternative protrusion height (mm)", f"{title}: protrusion", cmap="magma")
+    plot_surface_map(out / "surface_bonding.png", hm, bond_map, "bonding force (N)",
+                     f"{title}: bonding force", cmap="cividis")
+    rows = np.flatnonzero(m.standard.in_layer | m.alternative.in_layer)
+    p = m.tip_particles[rows]
+    std = {k: _per_particle_layer(m, m.standard, v, n)[p] for k, v in
+           (("prot", m.standard.protrusion), ("pore", m.standard.pore_volume))}
+    alt = {k: _per_particle_layer(m, m.alternative, v, n)[p] for k, v in
+           (("prot", m.alternative.protrusion), ("pore", m.alternative.pore_volume))}
+    names = np.array([s.name.lower() for s in ParticleState])
+    write_csv(out / "grains.csv", {
+        "particle": p, "id": snap.ids[p],
+        "x_mm": snap.positions[p, 0] / MM, "y_mm": snap.positions[p, 1] / MM,
+        "z_mm": snap.positions[p, 2] / MM, "radius_mm": f.radii[p] / MM,
+        "grain_radius_mm": snap.grain_radii[p] / MM, "tip_mm": m.tips.tip[rows] / MM,
+        "state": names[d.state[p]], "bonding_force_n": d.bonding_force[p],
+        "in_standard_layer": m.standard.in_layer[rows].astype(int),
+        "in_alternative_layer": m.alternative.in_layer[rows].astype(int),
+        "protrusion_standard_mm": std["prot"] / MM,
+        "protrusion_alternative_mm": alt["prot"] / MM,
+        "pore_volume_standard_mm3": std["pore"] / MM ** 3,
+        "pore_volume_alternative_mm3": alt["pore"] / MM ** 3,
+    })
+    write_csv(out / "grain_count_vs_depth.csv", {
+        "depth_mm": m.depth_curve[0] / MM, "grains_per_cm2": m.depth_curve[1] * CM ** 2})
+    summary = {
+        "virtualwheel_version": __version__,
+        "python": platform.python_version(),
+        "marking": marking,
+        "seed": cfg.sample.seed,
+        "threads": cfg.run.threads,
+        "settings": settings_table(cfg),
+        **_measures_summary(o),
+        **(extra or {}),
+        "wall_seconds": o.wall_seconds,
+    }
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def print_table(summary: dict) -> str:
+    """The short table of the measures that ``virtualwheel run`` prints."""
+    s, a, b = summary["standard"], summary["alternative"], summary["body"]
+    rows = [
+        ("surface depth (mm)", s["surface_depth_mm"], a["surface_depth_mm"], "{:.4f}"),
+        ("static grain count (1/cm²)", s["static_grain_count_per_cm2"],
+         a["static_grain_count_per_cm2"], "{:.1f}"),
+        ("mean protrusion (mm)", s["mean_protrusion_mm"], a["mean_protrusion_mm"], "{:.4f}"),
+        ("mean protrusion / d_mean", s["mean_protrusion_of_d_mean"],
+         a["mean_protrusion_of_d_mean"], "{:.3f}"),
+        ("mean pore volume (mm³)", s["mean_pore_volume_mm3"], a["mean_pore_volume_mm3"],
+         "{:.3e}"),
+        ("total pore volume (mm³/mm²)", s["total_pore_volume_mm3_per_mm2"],
+         a["total_pore_volume_mm3_per_mm2"], "{:.4f}"),
+        ("surface bonding strength (N)", s["mean_bonding_strength_n"],
+         a["mean_bonding_strength_n"], "{:.2f}"),
+    ]
+
+    def fmt(spec, v):
+        return "-" if v is None else spec.format(v)
+    lines = [f"{'measure':<30} {'standard':>12} {'alternative':>12}"]
+    lines += [f"{name:<30} {fmt(spec, x):>12} {fmt(spec, y):>12}" for name, x, y, spec in rows]
+    c, dr = summary["compression"], summary["dressing"]
+    lines.append(f"{'body bonding strength (N)':<30} {b['mean_bonding_strength_n']:>12.2f}")
+    lines.append(f"{'grain / bond / pore (%)':<30} {b['grain_fraction_percent']:>6.1f} / "
+                 f"{b['bond_fraction_percent']:.1f} / {b['pore_fraction_percent']:.1f} "
+                 f"(structure {b['structure_number']:.1f})")
+    lines.append(f"{'compression, pressure':<30} {c['compression_percent']:.2f} % at "
+                 f"{c['pressure_psi']:.0f} PSI")
+    p = dr["particles"]
+    lines.append(f"{'dressing':<30} {dr['depth_mm']:.4f} mm, F_t {dr['dresser_force_n']:.2f} N: "
+                 f"{p['cut']} cut, {p['pulled_out']} pulled out, {p['removed']} removed, "
+                 f"{p['loose']} loose")
+    ar = summary["areal"]
+    lines.append(f"{'Sa / Sq / Sz (um)':<30} {ar['Sa_um']:.1f} / {ar['Sq_um']:.1f} / "
+                 f"{ar['Sz_um']:.1f}, Ssk {ar['Ssk']:.2f}, Sku {ar['Sku']:.1f}")
+    return "\n".join(lines)
