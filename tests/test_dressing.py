@@ -60,8 +60,9 @@ def weakening_arrangement(f_bsp):
     # B0 on the floor, B on B0, Q on B; W beside Q (touching Q only) is met first;
     # L hangs from W only by a shallow neck (centre distance 1.99 R), below the plane and
     # above the bottom layer
-    return body([[1.96, 0, 1], [1.96, 0, 2.96], [0, 0, 4.92], [1.96, 0, 4.92],
-                 [-1.9, 0, 4.92 - np.sqrt(1.99 ** 2 - 1.9 ** 2)]], f_bsp)
+    # above the bottom layer; x from 1.1 R so that every particle lies over the sample
+    return body([[5.96, 0, 1], [5.96, 0, 2.96], [4, 0, 4.92], [5.96, 0, 4.92],
+                 [2.1, 0, 4.92 - np.sqrt(1.99 ** 2 - 1.9 ** 2)]], f_bsp)
 
 
 @pytest.mark.parametrize("weakening, q_state", [(True, S.PULLED_OUT), (False, S.CUT)])
@@ -79,8 +80,23 @@ def test_a_pull_out_weakens_its_neighbour(weakening, q_state):
     assert d.visit_order[:2].tolist() == [2, 3]  # W before Q in the grinding direction
     assert d.state[2] == S.PULLED_OUT
     assert d.state[3] == q_state
-    assert d.state[4] == S.LOOSE  # hung from W only
+    assert d.state[4] == S.LOOSE  # hung from W only, and nothing above it
     assert d.state[0] == d.state[1] == S.INTACT
+
+
+def test_a_caged_unbonded_particle_stays():
+    # E1-E3 on the floor, A and B on E1 and E3, a big roof C (radius 2R) on A and B, and
+    # under it D (radius R/2), touching nothing: unbonded, but nothing lets it out
+    pos = np.array([[0, 0, 1], [2, 0, 1], [4, 0, 1], [0, 0, 2.95], [4, 0, 2.95],
+                    [2, 0, 2.6], [2, 0, 5.15]]) * R + [3 * R, 3 * R, 0]
+    radii = np.array([1, 1, 1, 1, 1, 0.5, 2]) * R
+    snap = make_snapshot("t", None, None, 0.0, 0.0, 8 * R, 10 * R, np.arange(7), pos, radii,
+                         radii / 1.0639)
+    assert not np.any(snap.contacts == 5)
+    fired = fire(snap, FiringSettings(specific_bonding_force=1e12))  # C is cut, not pulled
+    d = dress(fired, DressingSettings(depth=0.1 * R, depth_percent=None))
+    assert d.state[6] == S.CUT
+    assert d.state[5] == S.INTACT
 
 
 def test_loose_particles_stay_when_switched_off():

@@ -67,3 +67,80 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
             raise RuntimeError("killed")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_vti_holds_the_image(tmp_path, rng):
+    from virtualwheel.io.vtk import write_vti
+
+    h = rng.random((3, 4))
+    write_vti(tmp_path / "s.vti", (0.5, 0.25, 0.0), 0.1, h.shape, {"height": h})
+    root = ET.parse(tmp_path / "s.vti").getroot()
+    img = root.find("ImageData")
+    assert img.get("WholeExtent") == "0 3 0 2 0 0" and img.get("Spacing") == "0.1 0.1 0.1"
+    assert np.array_equal(_decode(root.find("ImageData/Piece/PointData/DataArray")), h.ravel())
+    with pytest.raises(ValueError, match="shape"):
+        write_vti(tmp_path / "t.vti", (0, 0, 0), 0.1, (2, 2), {"height": h})
+
+
+def _wheel(rng):
+    from virtualwheel.compression import make_snapshot
+    from virtualwheel.dressing import dress
+    from virtualwheel.firing import fire
+
+    r = 1e-4
+    g = np.arange(6) * 1.9 * r + r
+    X, Y, Z = np.meshgrid(g, g, g[:4], indexing="ij")
+    pos = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1) + rng.normal(0, 0.01 * r, (X.size, 3))
+    n = len(pos)
+    snap = make_snapshot("m100", None, 100.0, 3.0, 1e6, 8 * r, 12 * r, np.arange(n), pos,
+                         np.full(n, r), np.full(n, r / 1.0639))
+    return dress(fire(snap))
+
+
+def test_fired_and_dressed_files_round_trip(tmp_path, rng):
+    from virtualwheel.io.stages import load_dressed, load_fired, load_stage, save_dressed, save_fired
+
+    d = _wheel(rng)
+    save_fired(tmp_path / "f.npz", d.fired)
+    save_dressed(tmp_path / "d.npz", d)
+    assert load_stage(tmp_path / "f.npz") == "fired" and load_stage(tmp_path / "d.npz") == "dressed"
+    f2 = load_fired(tmp_path / "f.npz")
+    assert np.array_equal(f2.radii, d.fired.radii) and np.array_equal(f2.neck_radii,
+                                                                      d.fired.neck_radii)
+    assert f2.settings == d.fired.settings and f2.growth_factor == d.fired.growth_factor
+    d2 = load_dressed(tmp_path / "d.npz")
+    assert np.array_equal(d2.state, d.state) and d2.cut_height == d.cut_height
+    assert np.array_equal(d2.bonding_force, d.bonding_force) and d2.settings == d.settings
+
+
+def test_stage_files_refuse_the_wrong_stage_and_damage(tmp_path, rng):
+    from virtualwheel.io.snapshot import SnapshotFormatError, save_snapshot
+    from virtualwheel.io.stages import load_dressed, load_fired, save_fired
+
+    d = _wheel(rng)
+    save_snapshot(tmp_path / "p.npz", d.fired.snapshot)
+    with pytest.raises(SnapshotFormatError, match="not a fired one"):
+        load_fired(tmp_path / "p.npz")
+    save_fired(tmp_path / "f.npz", d.fired)
+    with pytest.raises(SnapshotFormatError, match="not a dressed one"):
+        load_dressed(tmp_path / "f.npz")
+    raw = (tmp_path / "f.npz").read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(SnapshotFormatError, match="not a readable snapshot"):
+        load_fired(tmp_path / "cut.npz")
+
+
+def test_x3p_reads_back_in_x3pio(tmp_path, rng):
+    import x3pio
+
+    from virtualwheel.evaluation import measure
+    from virtualwheel.io.wheel_files import _write_x3p
+
+    m = measure(_wheel(rng))
+    _write_x3p(tmp_path / "s.x3p", m, "test")
+    x3p = x3pio.read(tmp_path / "s.x3p")
+    z = x3p.layers[0].z
+    assert z.shape == m.height_map.shape
+    ok = np.isfinite(m.height_map.heights)
+    assert np.allclose(z[ok], m.height_map.heights[ok], rtol=1e-12, atol=0)
+    assert np.all(np.isnan(z[~ok]))

@@ -124,3 +124,28 @@ def test_uniform_heights_have_no_reduced_peaks_or_valleys():
     assert p.Spk == pytest.approx(0, abs=2e-3 * 1e-5) and p.Svk == pytest.approx(0, abs=2e-3 * 1e-5)
     mr, c = material_ratio_curve(z)
     assert mr[0] == 0 and mr[-1] == 100 and np.all(np.diff(c) <= 0)
+
+
+def test_body_fractions_and_structure_number_by_hand():
+    from virtualwheel.compression import make_snapshot
+    from virtualwheel.dressing import dress
+    from virtualwheel.evaluation import measure
+    from virtualwheel.firing import fire
+
+    n, side = 5, 10 * R
+    c = R + 2 * R * np.arange(n)
+    X, Y, Z = np.meshgrid(c, c, c[:3], indexing="ij")
+    pos = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
+    rg = R / 1.0639
+    snap = make_snapshot("t", None, None, 0.0, 0.0, 6 * R, side, np.arange(len(pos)), pos,
+                         np.full(len(pos), R), np.full(len(pos), rg))
+    m = measure(dress(fire(snap)))
+    volume = side * side * 6 * R
+    grain = len(pos) * 4 / 3 * np.pi * rg ** 3 / volume
+    bond = len(pos) * 4 / 3 * np.pi * (R ** 3 - rg ** 3) / volume
+    assert m.fractions.grain == pytest.approx(grain, rel=1e-12)
+    assert m.fractions.bond == pytest.approx(bond, rel=1e-12)
+    assert m.fractions.pore == pytest.approx(1 - grain - bond, rel=1e-12)
+    assert m.fractions.structure_number == pytest.approx(32 - 50 * grain, rel=1e-12)
+    # spheres that touch without overlap form no necks: no bonding strength
+    assert m.mean_bonding_strength == 0.0

@@ -212,7 +212,10 @@ def config_from_dict(data: dict, source: str = "config", base: RunConfig | None 
         for key, value in values.items():
             where = f"{source}: [{section}] {key}"
             if key in extra:
-                changes.update(dressing_depth(value, where))
+                try:
+                    changes.update(dressing_depth(value, where))
+                except QuantityError as exc:
+                    raise ConfigError(str(exc)) from None
                 continue
             if key not in fields:
                 raise ConfigError(f"{where}: unknown key: expected one of "

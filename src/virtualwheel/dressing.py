@@ -17,7 +17,10 @@ particles reaching above z_d are visited in the order (strip of y, x). Each one 
 With ``weakening`` (Beyond), F_b counts only the necks to particles not yet
 removed, so a removal weakens its neighbours; without it, every particle keeps
 its fired F_b (the paper's single pass). With ``remove_loose`` (Beyond),
-particles left with no neck path to the bottom layer of the body fall out.
+particles left with no neck path to the bottom layer of the body fall out when
+nothing lies above them: the exposed ones go, which may expose more, until none is
+left in view. Unbonded particles inside the body (rattlers, about 2 % of a pressed
+bed) stay caged where they are.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .firing import FiredBody, bonding_forces
+from .surface import height_map
 from .units import MM, MINUTE
 
 __all__ = [
@@ -89,7 +93,7 @@ class DressingSettings:
     weakening: bool = True
     """Pull-outs and removals weaken their neighbours (Beyond); off: the paper's single pass."""
     remove_loose: bool = True
-    """Particles with no neck path to the body below fall out (Beyond)."""
+    """Exposed particles with no neck path to the body below fall out (Beyond)."""
 
     def __post_init__(self) -> None:
         if self.depth is None and self.depth_percent is None:
@@ -162,18 +166,47 @@ def _neck_csr(n: int, necks: np.ndarray, areas: np.ndarray):
     return start, j[o], w[o]
 
 
-def _loose(fired: FiredBody, remaining: np.ndarray) -> np.ndarray:
+EXPOSURE_GRID_FRACTION = 0.2
+"""Grid spacing / mean particle radius of the map that finds which loose particles are
+exposed (seen from above)."""
+MAX_EXPOSURE_ROUNDS = 50
+"""Rounds of letting exposed loose particles fall out, each exposing the next."""
+
+
+def _unanchored(fired: FiredBody, remaining: np.ndarray) -> np.ndarray:
     """Remaining particles with no neck path to the bottom layer (one mean radius deep)."""
     n = fired.count
     z = fired.snapshot.positions[:, 2]
     bottom = z - fired.radii <= float(np.min(z - fired.radii)) + float(np.mean(fired.radii))
-    keep = remaining[fired.necks[:, 0]] & remaining[fired.necks[:, 1]]
+    keep = (remaining[fired.necks[:, 0]] & remaining[fired.necks[:, 1]]
+            & (fired.neck_radii > 0))
     e = fired.necks[keep]
     graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
     _, label = connected_components(graph, directed=False)
     anchored = np.zeros(label.max() + 1, dtype=bool)
     anchored[label[bottom & remaining]] = True
     return remaining & ~anchored[label]
+
+
+def _falling_out(fired: FiredBody, remaining: np.ndarray, caps: np.ndarray) -> np.ndarray:
+    """The unanchored particles that fall out: exposed ones, round after round."""
+    free = _unanchored(fired, remaining)
+    gone = np.zeros(fired.count, dtype=bool)
+    snap = fired.snapshot
+    spacing = EXPOSURE_GRID_FRACTION * float(np.mean(fired.radii))
+    for _ in range(MAX_EXPOSURE_ROUNDS):
+        if not free.any():
+            break
+        alive = np.flatnonzero(remaining & ~gone)
+        hm = height_map(snap.positions[alive], fired.radii[alive], caps[alive], snap.side,
+                        snap.side, spacing)
+        seen = np.zeros(fired.count, dtype=bool)
+        seen[alive[np.unique(hm.owner[hm.owner >= 0])]] = True
+        drop = free & seen & ~gone
+        if not drop.any():
+            break
+        gone |= drop
+    return gone
 
 
 def dress(fired: FiredBody, settings: DressingSettings = DressingSettings()) -> DressedBody:
@@ -206,7 +239,8 @@ def dress(fired: FiredBody, settings: DressingSettings = DressingSettings()) -> 
             s, e = start[p], start[p + 1]
             f_b[nbr[s:e]] -= f_sp * area[s:e]
     if settings.remove_loose:
-        state[_loose(fired, ParticleState.remaining(state))] = ParticleState.LOOSE
+        caps = np.where(state == ParticleState.CUT, z_d, np.inf)
+        state[_falling_out(fired, ParticleState.remaining(state), caps)] = ParticleState.LOOSE
     alive = ParticleState.remaining(state)
     return DressedBody(
         fired=fired, settings=settings, depth=depth, dresser_force=f_t, top_height=z_top,
