@@ -49,6 +49,12 @@ DEFAULT_SPECIFIC_BONDING_FORCE = 800.0 * N_PER_MM2
 """Specific bonding force F_bsp, the paper's Table 1 (800 N/mm²)."""
 NECK_GROWTH_CONSTANT = 192.0
 """The constant of the grain-boundary diffusion law, Equation 2 (Coble)."""
+LIMIT_BISECTION_STEPS = 40
+"""Bisection steps for a particle's largest feasible growth factor (to ~1e-12 of it)."""
+LIMIT_ROUNDS = 3
+"""Rounds of limiting: a limited neck only helps its other particle, so one or two do."""
+LIMITED_TOLERANCE = 1e-12
+"""A neck counts as limited when it is this much (relative) below its unlimited radius."""
 
 
 class FiringError(ValueError):
@@ -195,7 +201,7 @@ def _growth_limits(radii: np.ndarray, pairs: np.ndarray, a0: np.ndarray, d: np.n
     balance still has a root, all of the particle's necks grown by it."""
     lo_f = np.ones(len(which))
     hi_f = np.full(len(which), factor)
-    for _ in range(40):
+    for _ in range(LIMIT_BISECTION_STEPS):
         mid = 0.5 * (lo_f + hi_f)
         s = np.ones(len(radii))
         s[which] = mid
@@ -268,7 +274,7 @@ def fire(snapshot: Snapshot, settings: FiringSettings = FiringSettings()) -> Fir
     a = np.minimum(grown, cap)
     r_new, no_root = _solve_radii(radii, _Sides.of(pairs, a, d), settings)
     limited = np.zeros(len(radii), dtype=bool)
-    for _ in range(3):  # limiting a neck only helps its other particle; settles in one or two
+    for _ in range(LIMIT_ROUNDS):
         if not no_root.any():
             break
         which = np.flatnonzero(no_root)
@@ -287,5 +293,5 @@ def fire(snapshot: Snapshot, settings: FiringSettings = FiringSettings()) -> Fir
         bonding_force=bonding_forces(len(radii), pairs, a, settings.specific_bonding_force),
         growth_factor=factor, clipped_necks=int(clipped.sum()),
         limited_particles=int(limited.sum()),
-        limited_necks=int(np.sum(a < np.minimum(grown, cap) * (1 - 1e-12))),
+        limited_necks=int(np.sum(a < np.minimum(grown, cap) * (1 - LIMITED_TOLERANCE))),
         mass_balance_residual=float(np.max(np.abs(resid))) if len(resid) else 0.0)
