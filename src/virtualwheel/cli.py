@@ -326,6 +326,96 @@ def measure_cmd(snapshot, config_file, out, quiet, debug):
     _echo_summary(summary, out, time.perf_counter() - t0)
 
 
+def _int_list(text: str | None, name: str) -> tuple[int, ...] | None:
+    if text is None:
+        return None
+    vals = _levels(text, name)
+    if any(v != int(v) for v in vals):
+        raise click.BadParameter("expected whole numbers, e.g. 20,46,80", param_hint=name)
+    return tuple(int(v) for v in vals)
+
+
+@main.command("study", short_help="Run a parameter study (grits x levels x dressings x seeds).")
+@click.option("--preset", type=click.Choice(["paper", "quick"]), default=None,
+              help="paper: the paper's whole study; quick: a small one for trying it out.")
+@click.option("--config", "config_file", default=None, type=click.Path(dir_okay=False),
+              help="TOML file with a [study] section and any run settings.")
+@click.option("--grits", default=None, metavar="G1,G2,...", help="Grits, e.g. 20,46,80.")
+@click.option("--levels-of-max", default=None, metavar="P1,P2,...",
+              help="Compression levels in % of the maximum feasible compression.")
+@click.option("--dressing", default=None, metavar="10%,0.1mm",
+              help="Dressing depths at every level, comma-separated.")
+@click.option("--seeds", default=None, metavar="S1,S2,...", help="Random seeds.")
+@click.option("--n-edge", default=None, type=click.IntRange(3, 400),
+              help="Particles along a mould edge.")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="An existing Dask scheduler (default: a LocalCluster on this machine).")
+@click.option("--workers", default=None, type=click.IntRange(1, 1024),
+              help="LocalCluster worker processes (default: one per core).")
+@click.option("--out", default="study", show_default=True, type=click.Path(file_okay=False),
+              help="Output folder (also the cache: a rerun skips what is done).")
+@click.option("--quiet", is_flag=True, help="No progress lines.")
+@click.option("--debug", is_flag=True, help="Show tracebacks.")
+def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge, scheduler,
+              workers, out, quiet, debug):
+    """Run a study on Dask; writes results.parquet, figures and report.html into --out."""
+    from .report.html import write_report
+    from .study.runner import run_study
+    from .study.spec import StudySpec, load_study
+    from .study.spec import preset as make_preset
+
+    try:
+        spec = make_preset(preset) if preset else StudySpec()
+        if config_file:
+            spec = load_study(config_file, spec)
+        changes = {}
+        if grits is not None:
+            changes["grits"] = _int_list(grits, "--grits")
+        if seeds is not None:
+            changes["seeds"] = _int_list(seeds, "--seeds")
+        if levels_of_max is not None:
+            changes["levels_of_max"] = _levels(levels_of_max, "--levels-of-max")
+        if dressing is not None:
+            changes["dressings"] = tuple(p.strip() for p in dressing.split(",") if p.strip())
+        if n_edge is not None:
+            changes["base"] = replace(spec.base, packing=replace(spec.base.packing,
+                                                                 n_edge=n_edge))
+        spec = replace(spec, **changes)
+        for g in spec.grits:
+            mix_of(parse_marking(spec.marking(g)), recipe=spec.base.recipe)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    t0 = time.perf_counter()
+    say = (lambda line: None) if quiet else (lambda line: click.echo(line, err=True))
+    n_points = len(spec.points())
+    say(f"study: {len(spec.presses())} presses, {n_points} points, into {out}/")
+    try:
+        result = run_study(spec, out, scheduler=scheduler, workers=workers, progress=say)
+        report, drawn, skipped = write_report(out)
+    except SIM_ERRORS as exc:
+        _fail(exc, EXIT_SIMULATION, debug)
+    except USER_ERRORS + (OSError,) as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    click.echo(f"{len(result.table)} rows in {out}/results.parquet ({result.computed} points "
+               f"computed, {result.cached} from the cache); {len(drawn)} figures and "
+               f"{report} ({time.perf_counter() - t0:.0f} s)")
+
+
+@main.command("report", short_help="Redraw the figures and report.html of a finished study.")
+@click.argument("study_dir", type=click.Path(file_okay=False))
+@click.option("--debug", is_flag=True, help="Show tracebacks.")
+def report_cmd(study_dir, debug):
+    """Redraw every figure and report.html of the study in STUDY_DIR from its tables."""
+    from .report.html import write_report
+
+    try:
+        report, drawn, skipped = write_report(study_dir)
+    except (OSError, ValueError, KeyError) as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    click.echo(f"{len(drawn)} figures ({', '.join(drawn)}) and {report}"
+               + (f"; not drawn for want of data: {', '.join(skipped)}" if skipped else ""))
+
+
 @main.command("config", short_help="Show the default settings as a TOML file, or check one.")
 @click.option("--show", is_flag=True, help="Print every setting with its default, commented.")
 @click.option("--check", "check_file", default=None, type=click.Path(dir_okay=False),

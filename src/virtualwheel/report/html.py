@@ -1,0 +1,83 @@
+"""A study's report: one self-contained HTML file (figures inlined, no network)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+from pathlib import Path
+
+import pandas as pd
+
+from ..io.atomic import atomic_open
+from .study_figures import MAX_LEVEL, draw_all
+
+__all__ = ["write_report", "summary_table"]
+
+SUMMARY_COLUMNS = {
+    "grit": "grit",
+    "compression_percent": "compression (%)",
+    "pressure_psi": "pressure (PSI)",
+    "mean_bonding_strength_n": "bonding strength (N)",
+    "static_grain_count_per_cm2": "alt. grain count (1/cm²)",
+    "mean_protrusion_mm": "alt. protrusion (mm)",
+    "mean_pore_volume_mm3": "alt. pore volume (mm³)",
+    "total_pore_volume_mm3_per_mm2": "total alt. pore volume (mm³/mm²)",
+}
+"""The summary table: the alternative measures at the maximum feasible compression."""
+
+
+def summary_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Per grit, means over seeds at 100 % of the maximum, the primary dressing."""
+    primary = table.groupby("dressing")["level_of_max_percent"].nunique().idxmax()
+    d = table[(table.level_of_max_percent == MAX_LEVEL) & (table.dressing == primary)
+              & (table.surface_depth_definition == "alternative")]
+    cols = [c for c in SUMMARY_COLUMNS if c in d]
+    return d[cols].groupby("grit", as_index=False).mean().rename(columns=SUMMARY_COLUMNS)
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}">'
+
+
+def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[str]]:
+    """Redraw every figure of a finished study and write ``report.html``.
+
+    Returns (report path, figure numbers drawn, figure numbers skipped).
+    """
+    d = Path(study_dir)
+    for name in ("results.parquet", "curves.parquet"):
+        if not (d / name).exists():
+            raise FileNotFoundError(f"{d}: no {name}: not a finished study folder")
+    table = pd.read_parquet(d / "results.parquet")
+    curves = pd.read_parquet(d / "curves.parquet")
+    drawn, skipped = draw_all(table, curves, d / "cache", d / "figures")
+    meta = json.loads((d / "study.json").read_text()) if (d / "study.json").exists() else {}
+    summary = summary_table(table)
+    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'>",
+             "<title>virtualwheel study</title><style>body{font-family:sans-serif;max-width:"
+             "1100px;margin:auto} img{max-width:100%} table{border-collapse:collapse}"
+             " td,th{border:1px solid #bbb;padding:2px 6px;font-size:13px}"
+             " pre{background:#f4f4f4;padding:8px;font-size:12px}</style></head><body>",
+             "<h1>virtualwheel study</h1>",
+             f"<p>{len(table)} rows: {table.grit.nunique()} grits, {table.seed.nunique()} "
+             f"seed(s), {table.level_of_max_percent.nunique()} compression levels, "
+             f"{table.dressing.nunique()} dressing depths, standard and alternative surface "
+             f"depths. virtualwheel {html.escape(str(meta.get('virtualwheel_version', '')))}."
+             "</p>", "<h2>Summary at the maximum feasible compression</h2>",
+             summary.to_html(index=False, float_format=lambda v: f"{v:.4g}"),
+             "<h2>Figures</h2>"]
+    for spec, path in drawn:
+        parts.append(f"<h3>Figure {spec.number}: {html.escape(spec.title)}</h3>{_img(path)}")
+    if skipped:
+        parts.append("<p>Not drawn (the study has no data for them): "
+                     + ", ".join(f"Figure {s.number}" for s in skipped) + ".</p>")
+    parts.append("<h2>Settings</h2><pre>"
+                 + html.escape(json.dumps(meta, indent=1, ensure_ascii=False)) + "</pre>")
+    parts.append("</body></html>")
+    target = d / "report.html"
+    with atomic_open(target, "w", encoding="utf-8") as fh:
+        fh.write("\n".join(parts))
+    return target, [s.number for s, _ in drawn], [s.number for s in skipped]

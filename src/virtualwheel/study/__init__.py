@@ -1,0 +1,1 @@
+"""Parameter studies: many samples, each pour and press run once, on Dask."""

@@ -1,0 +1,133 @@
+"""Running a study on Dask: a LocalCluster on this machine, or an existing cluster.
+
+Each press and each point is one Dask task (:mod:`.tasks`); points depend on
+their press. A LocalCluster gets one single-threaded worker process per core
+(the engine's threads set to one), its dashboard off and everything bound to
+127.0.0.1; ``scheduler="tcp://HOST:PORT"`` sends the same tasks to a running
+cluster, whose workers must see the output folder (a shared file system).
+
+The results are assembled from the cache in the order of the study's plan, so a
+rerun, a resumed study and an uninterrupted one give the same table.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import logging
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator
+
+import pandas as pd
+
+from .. import __version__
+from ..config import settings_table
+from ..io.atomic import atomic_path
+from ..io.tables import write_json
+from .spec import PressKey, StudySpec
+from .tasks import CACHE, point_hash, press_hash, run_point_task, run_press_task
+
+__all__ = ["StudyResult", "run_study", "ROW_ORDER", "default_workers"]
+
+ROW_ORDER = ["grit", "seed", "level_of_max_percent", "dressing_depth_mm",
+             "surface_depth_definition"]
+"""The table's sort order."""
+
+
+def default_workers() -> int:
+    return max(os.cpu_count() or 1, 1)
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    table: pd.DataFrame  # one row per (grit, seed, level, dressing, surface depth)
+    curves: pd.DataFrame  # the press curves: grit, seed, compression %, pressure
+    presses: list[dict]
+    computed: int  # points computed in this run
+    cached: int  # points found in the cache
+    wall_seconds: float
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None) -> Iterator:
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client
+        return
+    n = workers or default_workers()
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def _write_parquet(path: Path, df: pd.DataFrame) -> None:
+    with atomic_path(path) as tmp:
+        df.to_parquet(tmp, index=False)
+
+
+def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = None,
+              workers: int | None = None,
+              progress: Callable[[str], None] = lambda line: None) -> StudyResult:
+    """Run (or resume) the study into ``out``; writes results.parquet, curves.parquet,
+    study.json."""
+    from dask.distributed import as_completed
+
+    t0 = time.perf_counter()
+    out = Path(out).resolve()
+    (out / CACHE).mkdir(parents=True, exist_ok=True)
+    write_json(out / "study.json", {
+        "virtualwheel_version": __version__,
+        "study": {k: v for k, v in dataclasses.asdict(spec).items() if k != "base"},
+        "settings": settings_table(spec.config(spec.grits[0], spec.seeds[0])),
+    })
+    points = spec.points()
+    with _client(scheduler, workers) as client:
+        press_futures = {}
+        for p in spec.presses():
+            cfg = spec.config(p.grit, p.seed)
+            press_futures[p] = client.submit(run_press_task, cfg, str(out),
+                                             key=f"press-{press_hash(cfg)}")
+        futures = {}
+        for pt in points:
+            cfg = spec.config(pt.grit, pt.seed)
+            maps = pt.grit in spec.map_grits
+            key = f"point-{point_hash(cfg, pt.level_of_max, pt.dressings, maps)}"
+            fut = client.submit(run_point_task, press_futures[PressKey(pt.grit, pt.seed)], cfg,
+                                pt.level_of_max, pt.dressings, pt.grit, maps, str(out), key=key)
+            futures[fut] = pt
+        results = {}
+        computed = cached = 0
+        for k, fut in enumerate(as_completed(list(futures)), 1):
+            pt = futures[fut]
+            res = fut.result()
+            results[pt] = res
+            if res.get("cached"):
+                cached += 1
+                how = "cached"
+            else:
+                computed += 1
+                how = f"{res['wall_seconds']:.1f} s"
+            progress(f"[{k}/{len(points)}] grit {pt.grit}, seed {pt.seed}, "
+                     f"{pt.level_of_max:g} % of max: {len(pt.dressings)} dressing(s) ({how})")
+        presses = client.gather(list(press_futures.values()))
+    rows = [r for pt in points for r in results[pt]["rows"]]
+    table = pd.DataFrame(rows).sort_values(ROW_ORDER, kind="stable").reset_index(drop=True)
+    curves = []
+    for info in presses:
+        c = pd.read_csv(out / CACHE / info["dir"] / "curve.csv")
+        c.insert(0, "seed", info["seed"])
+        c.insert(0, "grit", info["grit"])
+        curves.append(c)
+    curves_df = pd.concat(curves, ignore_index=True)
+    _write_parquet(out / "results.parquet", table)
+    _write_parquet(out / "curves.parquet", curves_df)
+    write_json(out / "presses.json", presses)
+    return StudyResult(table=table, curves=curves_df, presses=presses, computed=computed,
+                       cached=cached, wall_seconds=time.perf_counter() - t0)
+

@@ -1,0 +1,193 @@
+"""What a parameter study covers (MODEL.md §11): grits x compression levels x dressing
+depths x seeds, on top of one run configuration.
+
+A study is a set of *presses*, one per (grit, seed), each pressed once with a
+snapshot at every compression level, and of *points*, one per (grit, seed,
+level): a point fires its snapshot once and dresses and measures it at each of
+its dressing depths. Every level gets the study's ``dressings``; the level of
+100 % of the maximum (the paper's "potential maximum") also gets the
+``sweep_dressings``, for the grits in ``sweep_grits``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from ..config import ConfigError, RunConfig, config_from_dict, dressing_depth
+from ..units import MM
+
+__all__ = ["StudySpec", "PressKey", "PointKey", "PRESETS", "preset", "load_study",
+           "marking_for", "canonical_dressing", "PAPER_GRITS"]
+
+PAPER_GRITS = (20, 24, 30, 36, 46, 54, 60, 70, 80)
+"""The grits of the paper's study (Table 2)."""
+PAPER_SWEEP_GRITS = (20, 30, 46, 60, 70, 80)
+"""The grits of the paper's dressing-depth study (Figures 31-37)."""
+PAPER_SWEEP_DRESSINGS = ("5 %", "10 %", "20 %", "30 %", "40 %", "50 %", "60 %")
+"""The paper's percentual dressing depths (Figures 31-37: 5 to 60 %)."""
+FIXED_DRESSING = "0.1 mm"
+"""The older studies' fixed dressing depth (Figures 33, 35, 37)."""
+MAX_LEVEL = 100.0
+"""The level of the potential maximum, % of the maximum feasible compression."""
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """Grits x levels x dressings x seeds over a base run configuration."""
+
+    grits: tuple[int, ...] = (20, 46, 80)
+    seeds: tuple[int, ...] = (0,)
+    levels_of_max: tuple[float, ...] = (0.0, 25.0, 50.0, 75.0, 100.0)
+    """Compression levels, % of the maximum feasible compression."""
+    dressings: tuple[str, ...] = ("10 %",)
+    """Dressing depths at every level ("10 %" of the mean grain diameter, or "0.1 mm")."""
+    sweep_dressings: tuple[str, ...] = ()
+    """More dressing depths at 100 % of the maximum only (the potential maximum)."""
+    sweep_grits: tuple[int, ...] | None = None
+    """Grits that get the sweep; None: all."""
+    map_grits: tuple[int, ...] = ()
+    """Grits whose surface maps are kept for the contour figures (38-43)."""
+    abrasive: str = "A"
+    grade: str = "K"
+    structure: int | None = 5
+    base: RunConfig = field(default_factory=RunConfig)
+    """Every other setting; its marking and seed are replaced by the study's."""
+
+    def __post_init__(self) -> None:
+        if not self.grits or not self.seeds or not self.levels_of_max or not self.dressings:
+            raise ValueError("a study needs at least one grit, seed, level and dressing")
+        for lv in self.levels_of_max:
+            if not (math.isfinite(lv) and 0.0 <= lv <= 100.0):
+                raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
+        # one spelling per depth ("10%" and "10 %" are one point, one cache entry)
+        for name in ("dressings", "sweep_dressings"):
+            texts = dict.fromkeys(map(canonical_dressing, getattr(self, name)))
+            object.__setattr__(self, name, tuple(texts))
+        if len(set(self.grits)) != len(self.grits) or len(set(self.seeds)) != len(self.seeds):
+            raise ValueError("grits and seeds must not repeat")
+
+    def marking(self, grit: int) -> str:
+        return marking_for(self.abrasive, grit, self.grade, self.structure)
+
+    def config(self, grit: int, seed: int) -> RunConfig:
+        """The run configuration of one press: one thread, every level a snapshot."""
+        base = self.base
+        return replace(
+            base, sample=replace(base.sample, marking=self.marking(grit), seed=seed),
+            run=replace(base.run, threads=1),
+            compression=replace(base.compression, levels_percent=(),
+                                levels_of_max_percent=tuple(sorted(set(self.levels_of_max)))))
+
+    def presses(self) -> list["PressKey"]:
+        return [PressKey(g, s) for g in self.grits for s in self.seeds]
+
+    def dressings_at(self, grit: int, level: float) -> tuple[str, ...]:
+        out = list(self.dressings)
+        sweep = self.sweep_grits is None or grit in self.sweep_grits
+        if level == MAX_LEVEL and sweep:
+            out += [d for d in self.sweep_dressings if d not in out]
+        return tuple(out)
+
+    def points(self) -> list["PointKey"]:
+        return [PointKey(p.grit, p.seed, lv, self.dressings_at(p.grit, lv))
+                for p in self.presses() for lv in sorted(set(self.levels_of_max))]
+
+
+@dataclass(frozen=True)
+class PressKey:
+    grit: int
+    seed: int
+
+
+@dataclass(frozen=True)
+class PointKey:
+    grit: int
+    seed: int
+    level_of_max: float
+    dressings: tuple[str, ...]
+
+
+def canonical_dressing(text: str) -> str:
+    """A dressing depth as the results table writes it: "10 %" or "0.1 mm"."""
+    d = dressing_depth(text, f"dressing {text!r}")
+    return (f"{d['depth_percent']:g} %" if d["depth"] is None
+            else f"{d['depth'] / MM:g} mm")
+
+
+def marking_for(abrasive: str, grit: int, grade: str, structure: int | None) -> str:
+    return f"{abrasive}{grit}{grade}{'' if structure is None else structure}V"
+
+
+def _paper(base: RunConfig) -> StudySpec:
+    return StudySpec(grits=PAPER_GRITS, levels_of_max=tuple(float(x) for x in range(0, 101, 10)),
+                     dressings=("10 %",), sweep_dressings=PAPER_SWEEP_DRESSINGS + (FIXED_DRESSING,),
+                     sweep_grits=None, map_grits=(20, 80), abrasive="C", base=base)
+
+
+def _quick(base: RunConfig) -> StudySpec:
+    return StudySpec(grits=(20, 46, 80), levels_of_max=(0.0, 50.0, 100.0),
+                     dressings=("10 %",), sweep_dressings=("30 %", "60 %", FIXED_DRESSING),
+                     map_grits=(20, 80), abrasive="C",
+                     base=replace(base, packing=replace(base.packing, n_edge=10)))
+
+
+PRESETS = {"paper": _paper, "quick": _quick}
+"""Named studies: ``paper`` is the paper's whole study (MODEL.md §11; the paper's
+wheels are silicon carbide, C); ``quick`` a small one that runs in minutes."""
+
+
+def preset(name: str, base: RunConfig | None = None) -> StudySpec:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}: expected one of {', '.join(PRESETS)}")
+    return PRESETS[name](base or RunConfig())
+
+
+_LIST_KEYS = {"grits": int, "seeds": int, "levels_of_max": None, "dressings": str,
+              "sweep_dressings": str, "sweep_grits": int, "map_grits": int}
+
+
+def load_study(path: str | Path, spec: StudySpec | None = None) -> StudySpec:
+    """A study from a TOML file: a ``[study]`` section and any run sections."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such study file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    study = data.pop("study", {})
+    spec = spec or StudySpec()
+    base = config_from_dict(data, str(path), spec.base)
+    changes = {}
+    for key, value in study.items():
+        where = f"{path}: [study] {key}"
+        if key in ("preset",):
+            spec = preset(value, base)
+            continue
+        if key in ("abrasive", "grade"):
+            changes[key] = str(value)
+            continue
+        if key == "structure":
+            changes[key] = None if value in ("", None) else int(value)
+            continue
+        if key not in _LIST_KEYS:
+            raise ConfigError(f"{where}: unknown key: expected one of preset, abrasive, grade, "
+                              f"structure, {', '.join(_LIST_KEYS)}")
+        if not isinstance(value, list):
+            raise ConfigError(f"{where}: expected a list, e.g. [20, 46, 80]")
+        try:
+            if key == "levels_of_max":
+                from ..quantities import parse_quantity
+                changes[key] = tuple(parse_quantity(v, "percent", where) if isinstance(v, str)
+                                     else float(v) for v in value)
+            else:
+                changes[key] = tuple(_LIST_KEYS[key](v) for v in value)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+    try:
+        return replace(spec, base=base, **changes)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: [study] {exc}") from None

@@ -1,0 +1,200 @@
+"""The work of a study, as plain functions that a Dask worker runs.
+
+Every result is cached under a hash of all of its inputs (the package version
+and every setting, as the texts with units that ``summary.json`` shows):
+
+- ``cache/press-<hash>/``: ``press.json`` (the press's results), ``curve.csv``
+  (pressure against compression) and ``snapshots/m<level>.npz``;
+- ``cache/point-<hash>.json``: the table rows of one (grit, seed, level), one row
+  per dressing depth and surface depth definition;
+- ``cache/maps-<hash>-<dressing>.npz``: surface maps, for the grits that keep them.
+
+A press directory is built under a temporary name and renamed into place when
+complete; a point file is written atomically. So a killed study leaves either a
+finished result or none, and a rerun computes only what is missing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..config import RunConfig, dressing_depth, settings_table
+from ..dressing import dress
+from ..evaluation import count_states, measure
+from ..firing import fire
+from ..io.snapshot import load_snapshot, save_snapshot
+from ..io.tables import to_jsonable, write_csv, write_json
+from ..io.wheel_files import layer_summary
+from ..pipeline import PressJob, run_press
+from ..units import MM, N_PER_MM2, PSI
+
+__all__ = ["press_hash", "point_hash", "run_press_task", "run_point_task", "load_rows",
+           "CACHE"]
+
+CACHE = "cache"
+"""The cache folder inside a study's output folder."""
+
+
+def _digest(obj) -> str:
+    text = json.dumps(to_jsonable(obj), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
+
+
+def _press_inputs(cfg: RunConfig) -> dict:
+    t = settings_table(cfg)
+    return {"version": __version__, "sample": t["sample"], "recipe": t["recipe"],
+            "grains": t["grains"], "packing": t["packing"], "compression": t["compression"],
+            "threads": t["run"]["threads"]}
+
+
+def press_hash(cfg: RunConfig) -> str:
+    """Hash of everything the pour and press depend on."""
+    return _digest(_press_inputs(cfg))
+
+
+def point_hash(cfg: RunConfig, level: float, dressings: tuple[str, ...], maps: bool) -> str:
+    t = settings_table(cfg)
+    return _digest({"press": _press_inputs(cfg), "level_of_max": level,
+                    "dressings": list(dressings), "firing": t["firing"],
+                    "dressing": {k: v for k, v in t["dressing"].items() if k != "depth"},
+                    "measures": t["measures"], "maps": maps})
+
+
+def _level_label(level: float) -> str:
+    return f"m{level:g}"
+
+
+def run_press_task(cfg: RunConfig, out: str) -> dict:
+    """Pour and press one (grit, seed) unless its cache entry exists; its press.json."""
+    cache = Path(out) / CACHE
+    final = cache / f"press-{press_hash(cfg)}"
+    done = final / "press.json"
+    if done.exists():
+        info = json.loads(done.read_text())
+        info["cached"] = True
+        return info
+    t0 = time.perf_counter()
+    outcome = run_press(PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed,
+                                 threads=cfg.run.threads, recipe=cfg.recipe,
+                                 grains=cfg.grains.distribution(), packing=cfg.packing,
+                                 compression=cfg.compression))
+    comp = outcome.compression
+    cache.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=cache))
+    try:
+        for s in comp.snapshots:
+            save_snapshot(tmp / "snapshots" / f"{s.label}.npz", s,
+                          {"marking": cfg.sample.marking, "seed": cfg.sample.seed})
+        rec = comp.record
+        write_csv(tmp / "curve.csv", {"compression_percent": rec.compression_percent,
+                                      "pressure_psi": rec.pressure / PSI,
+                                      "pressure_n_mm2": rec.pressure / N_PER_MM2})
+        info = {
+            "dir": final.name, "marking": cfg.sample.marking, "seed": cfg.sample.seed,
+            "grit": outcome.spec.grit, "particle_count": comp.particle_count,
+            "mould_side_mm": comp.side / MM, "stop_reason": comp.stop_reason,
+            "max_feasible_compression_percent": comp.max_feasible_percent,
+            "pressure_at_max_psi": None if comp.max_feasible_pressure is None
+            else comp.max_feasible_pressure / PSI,
+            "poured_packing_fraction": outcome.packing.packing_fraction,
+            "labels": [s.label for s in comp.snapshots],
+            "wall_seconds": time.perf_counter() - t0, "cached": False,
+        }
+        write_json(tmp / "press.json", info)
+        try:
+            os.replace(tmp, final)
+        except OSError:  # another run finished the same press first: keep that one
+            shutil.rmtree(tmp, ignore_errors=True)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return info
+
+
+def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[str, ...],
+                   grit: int, maps: bool, out: str) -> dict:
+    """Fire the snapshot of one level, dress and measure it at every depth: its rows."""
+    cache = Path(out) / CACHE
+    key = point_hash(cfg, level, dressings, maps)
+    target = cache / f"point-{key}.json"
+    if target.exists():
+        return {**json.loads(target.read_text()), "cached": True}
+    t0 = time.perf_counter()
+    snap, _ = load_snapshot(cache / press["dir"] / "snapshots" / f"{_level_label(level)}.npz")
+    fired = fire(snap, cfg.firing)
+    rows = []
+    for d in dressings:
+        dcfg = replace(cfg.dressing, **dressing_depth(d, f"dressing {d!r}"))
+        dressed = dress(fired, dcfg)
+        m = measure(dressed, cfg.measures)
+        common = {
+            "grit": grit, "seed": cfg.sample.seed, "marking": cfg.sample.marking,
+            "level_of_max_percent": level, "compression_percent": snap.compression_percent,
+            "pressure_psi": snap.pressure / PSI, "pressure_n_mm2": snap.pressure / N_PER_MM2,
+            "max_feasible_compression_percent": press["max_feasible_compression_percent"],
+            "dressing": dcfg.describe(), "dressing_depth_mm": dressed.depth / MM,
+            "dressing_depth_of_d_mean_percent": 100.0 * dressed.depth / m.mean_grain_diameter,
+            "dresser_force_n": dressed.dresser_force,
+            "mean_bonding_strength_n": m.mean_bonding_strength,
+            "grain_fraction_percent": 100.0 * m.fractions.grain,
+            "bond_fraction_percent": 100.0 * m.fractions.bond,
+            "pore_fraction_percent": 100.0 * m.fractions.pore,
+            "structure_number": m.fractions.structure_number,
+            "mean_grain_diameter_mm": m.mean_grain_diameter / MM,
+            "mean_fired_radius_mm": m.mean_fired_radius / MM,
+            "necks_per_particle": float(np.mean(fired.neck_counts())),
+            "mass_balance_residual": fired.mass_balance_residual,
+            "limited_particles": fired.limited_particles,
+            **{f"particles_{k}": v for k, v in count_states(dressed).items()},
+            "Sa_um": m.areal.Sa * 1e6, "Sq_um": m.areal.Sq * 1e6, "Sz_um": m.areal.Sz * 1e6,
+            "Ssk": m.areal.Ssk, "Sku": m.areal.Sku, "Sdq": m.areal.Sdq,
+            "Sdr_percent": m.areal.Sdr,
+        }
+        maps_file = None
+        if maps:
+            maps_file = f"maps-{key}-{dcfg.describe().replace(' ', '')}.npz"
+            _save_maps(cache / maps_file, m, dressed)
+        for name, lay in (("standard", m.standard), ("alternative", m.alternative)):
+            s = layer_summary(lay, m, m.surface_bonding_strength[name])
+            s.pop("protrusion_histogram")
+            s["surface_bonding_strength_n"] = s.pop("mean_bonding_strength_n")
+            rows.append({**common, "surface_depth_definition": name, **s, "maps_file": maps_file})
+    result = {"rows": rows, "wall_seconds": time.perf_counter() - t0}
+    write_json(target, result)
+    return {**result, "cached": False}
+
+
+def _save_maps(path: Path, m, dressed) -> None:
+    from ..io.atomic import atomic_path
+
+    hm = m.height_map
+    owner = hm.owner
+    has = owner >= 0
+    idx = np.maximum(owner, 0)
+    maps = {"height": hm.heights.astype(np.float32),
+            "bonding_force": np.where(has, dressed.bonding_force[idx], np.nan).astype(np.float32),
+            "spacing": np.array(hm.spacing), "origin": np.array(hm.origin)}
+    for name, lay in (("standard", m.standard), ("alternative", m.alternative)):
+        inlayer = np.zeros(dressed.fired.count, dtype=bool)
+        inlayer[m.tip_particles[lay.in_layer]] = True
+        above = hm.heights - lay.bond_level
+        maps[f"protrusion_{name}"] = np.where(has & inlayer[idx] & (above > 0), above,
+                                              np.nan).astype(np.float32)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **maps)
+
+
+def load_rows(results: list[dict]) -> list[dict]:
+    return [r for res in results for r in res["rows"]]
+

@@ -1,0 +1,135 @@
+"""Studies on Dask: a tiny study end to end, the cache, a killed worker, a killed run."""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import replace
+
+import pandas as pd
+import pytest
+
+from virtualwheel.config import RunConfig
+from virtualwheel.report.html import write_report
+from virtualwheel.study.runner import run_study
+from virtualwheel.study.spec import StudySpec, load_study, preset
+
+N_EDGE = 5
+"""Tiny beds (~150 particles): the study machinery, not the physics, is under test."""
+ARGS = ["--grits", "46,80", "--levels-of-max", "0,50,100", "--dressing", "10%,0.1mm",
+        "--n-edge", str(N_EDGE), "--workers", "2"]
+
+
+def tiny_spec(**kw) -> StudySpec:
+    base = RunConfig()
+    base = replace(base, packing=replace(base.packing, n_edge=N_EDGE))
+    kw.setdefault("map_grits", (80,))
+    return StudySpec(grits=(46, 80), levels_of_max=(0.0, 50.0, 100.0),
+                     dressings=("10 %", "0.1 mm"), base=base, **kw)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    return out, run_study(tiny_spec(), out, workers=2)
+
+
+def test_tiny_study_table(tiny):
+    out, res = tiny
+    t = res.table
+    assert len(t) == 2 * 3 * 2 * 2  # grits x levels x dressings x surface depths
+    assert res.computed == 6 and res.cached == 0
+    assert set(t.dressing) == {"10 %", "0.1 mm"}
+    assert set(t.surface_depth_definition) == {"standard", "alternative"}
+    for col in ("static_grain_count_per_cm2", "mean_protrusion_mm", "mean_pore_volume_mm3",
+                "total_pore_volume_mm3_per_mm2", "mean_bonding_strength_n", "pressure_psi"):
+        assert col in t and t[col].notna().all(), col
+    assert (t.dressing_depth_mm[t.dressing == "0.1 mm"] == 0.1).all()
+    assert pd.read_parquet(out / "results.parquet").equals(t)
+    # every level's bed is pressed once: one press per grit, levels from its snapshots
+    assert len(res.presses) == 2
+    assert t.groupby("grit").max_feasible_compression_percent.nunique().eq(1).all()
+
+
+def test_a_rerun_hits_the_cache(tiny):
+    out, first = tiny
+    again = run_study(tiny_spec(), out, workers=1)
+    assert again.computed == 0 and again.cached == 6
+    assert again.table.equals(first.table)
+
+
+def test_figures_and_report_from_the_table(tiny):
+    out, _ = tiny
+    report, drawn, skipped = write_report(out)
+    for number in ("17", "18", "19", "20", "21", "22", "23", "24", "25", "29", "30", "33",
+                   "35", "37", "39", "41", "44"):
+        assert number in drawn and (out / "figures" / f"figure{number}.png").stat().st_size > 0
+    assert "38" in skipped  # no grit 20 in this study
+    text = report.read_text()
+    assert text.count("data:image/png;base64,") == len(drawn)
+    assert "http://" not in text and "https://" not in text  # opens with no network
+
+
+def test_a_killed_worker_changes_nothing(tiny, tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    _, reference = tiny
+    killed = []
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        result = {}
+        th = threading.Thread(target=lambda: result.update(
+            r=run_study(tiny_spec(), tmp_path, scheduler=cluster.scheduler_address)))
+        th.start()
+        deadline = time.time() + 120
+        while time.time() < deadline and not killed:
+            if list((tmp_path / "cache").glob("press-*")):
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+            time.sleep(0.05)
+        th.join(300)
+    assert killed, "the study ended before a worker could be killed"
+    pd.testing.assert_frame_equal(result["r"].table, reference.table)
+
+
+def test_a_killed_study_resumes(tiny, tmp_path):
+    _, reference = tiny
+    cmd = [sys.executable, "-m", "virtualwheel.cli", "study", *ARGS, "--out", str(tmp_path),
+           "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((tmp_path / "cache").glob("point-*.json")):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the run and its workers, as a killed job
+    proc.wait()
+    done = len(list((tmp_path / "cache").glob("point-*.json")))
+    assert 1 <= done
+    assert not (tmp_path / "results.parquet").exists() or done == 6
+    resumed = run_study(tiny_spec(map_grits=()), tmp_path, workers=2)  # the CLI keeps no maps
+    assert resumed.cached >= done  # nothing finished is lost ...
+    assert resumed.computed + resumed.cached == 6  # ... and nothing is counted twice
+    cols = [c for c in reference.table if c != "maps_file"]
+    pd.testing.assert_frame_equal(resumed.table[cols], reference.table[cols])
+
+
+def test_study_files_and_presets(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text('[study]\ngrits = [30, 60]\nlevels_of_max = ["0 %", "100 %"]\n'
+                 'dressings = ["10 %"]\n[packing]\nn_edge = 9\n')
+    spec = load_study(f)
+    assert spec.grits == (30, 60) and spec.levels_of_max == (0.0, 100.0)
+    assert spec.base.packing.n_edge == 9
+    paper = preset("paper")
+    assert paper.grits == (20, 24, 30, 36, 46, 54, 60, 70, 80)
+    assert len(paper.presses()) == 9 and len(paper.points()) == 99
+    at_max = [p for p in paper.points() if p.level_of_max == 100.0][0]
+    assert "0.1 mm" in at_max.dressings and "60 %" in at_max.dressings
+    spelled = StudySpec(dressings=("10%", "10 %", "0.10mm", "100 um"))
+    assert spelled.dressings == ("10 %", "0.1 mm")  # one spelling, one cache entry
+    f.write_text('[study]\ngrit = [30]\n')
+    with pytest.raises(ValueError, match=r"\[study\] grit: unknown key"):
+        load_study(f)
