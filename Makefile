@@ -6,7 +6,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 THREADS ?= 2
 
-.PHONY: install run test validate bench clean
+.PHONY: install run test validate bench bench-study clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ validate: install
 
 bench: install
 	$(PY) benchmarks/throughput.py --threads 1 2
+
+bench-study: install
+	$(PY) benchmarks/paper_study.py --preset paper --out benchmarks/out/paper
 
 clean:
 	rm -rf out benchmarks/out .pytest_cache

@@ -67,7 +67,11 @@ def test_figures_and_report_from_the_table(tiny):
                    "35", "37", "39", "41", "44"):
         assert number in drawn and (out / "figures" / f"figure{number}.png").stat().st_size > 0
     assert "38" in skipped  # no grit 20 in this study
+    findings = pd.read_csv(out / "findings.csv")
+    assert len(findings) == 13 and set(findings.here) <= {"reproduced", "partly", "not",
+                                                          "not tested"}
     text = report.read_text()
+    assert "The paper's findings" in text
     assert text.count("data:image/png;base64,") == len(drawn)
     assert "http://" not in text and "https://" not in text  # opens with no network
 
@@ -126,10 +130,30 @@ def test_study_files_and_presets(tmp_path):
     paper = preset("paper")
     assert paper.grits == (20, 24, 30, 36, 46, 54, 60, 70, 80)
     assert len(paper.presses()) == 9 and len(paper.points()) == 99
-    at_max = [p for p in paper.points() if p.level_of_max == 100.0][0]
-    assert "0.1 mm" in at_max.dressings and "60 %" in at_max.dressings
+    at_max = {p.grit: p.dressings for p in paper.points() if p.level_of_max == 100.0}
+    assert "0.1 mm" in at_max[20] and "60 %" in at_max[20]  # a grit of the sweep
+    assert at_max[24] == ("10 %", "0.1 mm")  # not in the paper's dressing sweep
+    assert sum(len(d) for d in at_max.values()) == 6 * 8 + 3 * 2  # 10 %, 0.1 mm, 6 more
     spelled = StudySpec(dressings=("10%", "10 %", "0.10mm", "100 um"))
     assert spelled.dressings == ("10 %", "0.1 mm")  # one spelling, one cache entry
     f.write_text('[study]\ngrit = [30]\n')
     with pytest.raises(ValueError, match=r"\[study\] grit: unknown key"):
         load_study(f)
+
+
+def test_report_command_and_bad_input(tiny, tmp_path):
+    from click.testing import CliRunner
+
+    from virtualwheel.cli import main
+
+    out, _ = tiny
+    r = CliRunner().invoke(main, ["report", str(out)])
+    assert r.exit_code == 0 and "figures (17, 18" in r.output, r.output
+    for args, words in ((["report", str(tmp_path)], "not a finished study folder"),
+                        (["study", "--grits", "46,x"], "--grits"),
+                        (["study", "--grits", "46", "--dressing", "deep"], "neither a depth"),
+                        (["study", "--grits", "7"], "grit")):
+        r = CliRunner().invoke(main, args)
+        assert r.exit_code != 0 and words in r.output, (args, r.output)
+        errors = [line for line in r.output.splitlines() if "rror" in line]
+        assert "Traceback" not in r.output and len(errors) == 1, r.output  # one line

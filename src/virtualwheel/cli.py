@@ -399,6 +399,21 @@ def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge
     click.echo(f"{len(result.table)} rows in {out}/results.parquet ({result.computed} points "
                f"computed, {result.cached} from the cache); {len(drawn)} figures and "
                f"{report} ({time.perf_counter() - t0:.0f} s)")
+    _echo_findings(result.table, out)
+
+
+def _echo_findings(table, out) -> None:
+    from collections import Counter
+
+    from .report.findings import VERDICTS, check_findings
+
+    found = check_findings(table)
+    for f in found:
+        click.echo(f"  {f.verdict:<11} {f.statement}")
+    counts = Counter(f.verdict for f in found)
+    click.echo("the paper's findings: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS
+                                                    if counts[v])
+               + f" (evidence in {out}/findings.csv)")
 
 
 @main.command("report", short_help="Redraw the figures and report.html of a finished study.")

@@ -11,7 +11,10 @@ from pathlib import Path
 import pandas as pd
 
 from ..io.atomic import atomic_open
-from .study_figures import MAX_LEVEL, draw_all
+from ..io.tables import write_csv
+from ..study.spec import MAX_LEVEL
+from .findings import check_findings, findings_table
+from .study_figures import draw_all
 
 __all__ = ["write_report", "summary_table"]
 
@@ -56,6 +59,8 @@ def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[st
     drawn, skipped = draw_all(table, curves, d / "cache", d / "figures")
     meta = json.loads((d / "study.json").read_text()) if (d / "study.json").exists() else {}
     summary = summary_table(table)
+    findings = findings_table(check_findings(table))
+    write_csv(d / "findings.csv", {c: findings[c].tolist() for c in findings})
     parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'>",
              "<title>virtualwheel study</title><style>body{font-family:sans-serif;max-width:"
              "1100px;margin:auto} img{max-width:100%} table{border-collapse:collapse}"
@@ -68,6 +73,10 @@ def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[st
              f"depths. virtualwheel {html.escape(str(meta.get('virtualwheel_version', '')))}."
              "</p>", "<h2>Summary at the maximum feasible compression</h2>",
              summary.to_html(index=False, float_format=lambda v: f"{v:.4g}"),
+             "<h2>The paper's findings</h2><p>Each judged by a stated rule "
+             "(virtualwheel.report.findings): within-grit trends must hold for every grit "
+             "(partly: for half), cross-grit trends need a rank correlation of 0.8 "
+             "(partly: 0.5).</p>", findings.to_html(index=False),
              "<h2>Figures</h2>"]
     for spec, path in drawn:
         parts.append(f"<h3>Figure {spec.number}: {html.escape(spec.title)}</h3>{_img(path)}")

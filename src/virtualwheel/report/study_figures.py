@@ -22,13 +22,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..io.atomic import atomic_path  # noqa: E402
+from ..study.spec import FIXED_DRESSING, MAX_LEVEL  # noqa: E402
 from ..units import MM  # noqa: E402
 from .figures import PAPER_MAX_PRESSURE_PSI  # noqa: E402
 
 __all__ = ["FigureSpec", "FIGURES", "draw_all"]
 
-MAX_LEVEL = 100.0
-FIXED_DRESSING = "0.1 mm"
 MAP_LEVELS = (0.0, 50.0, 100.0)
 """Levels of the contour maps, % of the maximum feasible compression (Figures 38-41)."""
 MAP_DRESSINGS = ("10 %", "30 %", "60 %")

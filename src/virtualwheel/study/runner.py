@@ -71,6 +71,15 @@ def _write_parquet(path: Path, df: pd.DataFrame) -> None:
         df.to_parquet(tmp, index=False)
 
 
+def _press_line(key: PressKey, info: dict, total: int) -> str:
+    how = "cached" if info.get("cached") else f"{info['wall_seconds']:.0f} s"
+    at = info.get("max_feasible_compression_percent")
+    where = (f"maximum feasible compression {at:.2f} % at {info['pressure_at_max_psi']:.0f} PSI"
+             if at is not None else f"stopped: {info['stop_reason']}")
+    return (f"[press] grit {key.grit}, seed {key.seed}: {info['particle_count']} particles, "
+            f"{where} ({how}; {total} presses in all)")
+
+
 def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = None,
               workers: int | None = None,
               progress: Callable[[str], None] = lambda line: None) -> StudyResult:
@@ -103,7 +112,13 @@ def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = N
             futures[fut] = pt
         results = {}
         computed = cached = 0
-        for k, fut in enumerate(as_completed(list(futures)), 1):
+        pressing = {fut: key for key, fut in press_futures.items()}
+        k = 0
+        for fut in as_completed(list(pressing) + list(futures)):
+            if fut in pressing:
+                progress(_press_line(pressing[fut], fut.result(), len(pressing)))
+                continue
+            k += 1
             pt = futures[fut]
             res = fut.result()
             results[pt] = res

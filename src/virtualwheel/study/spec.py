@@ -6,7 +6,8 @@ snapshot at every compression level, and of *points*, one per (grit, seed,
 level): a point fires its snapshot once and dresses and measures it at each of
 its dressing depths. Every level gets the study's ``dressings``; the level of
 100 % of the maximum (the paper's "potential maximum") also gets the
-``sweep_dressings``, for the grits in ``sweep_grits``.
+``max_dressings`` for every grit, and the ``sweep_dressings`` for the grits in
+``sweep_grits``.
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ class StudySpec:
     """More dressing depths at 100 % of the maximum only (the potential maximum)."""
     sweep_grits: tuple[int, ...] | None = None
     """Grits that get the sweep; None: all."""
+    max_dressings: tuple[str, ...] = ()
+    """More dressing depths at 100 % of the maximum for every grit (the paper's 0.1 mm)."""
     map_grits: tuple[int, ...] = ()
     """Grits whose surface maps are kept for the contour figures (38-43)."""
     abrasive: str = "A"
@@ -63,7 +66,7 @@ class StudySpec:
             if not (math.isfinite(lv) and 0.0 <= lv <= 100.0):
                 raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
         # one spelling per depth ("10%" and "10 %" are one point, one cache entry)
-        for name in ("dressings", "sweep_dressings"):
+        for name in ("dressings", "sweep_dressings", "max_dressings"):
             texts = dict.fromkeys(map(canonical_dressing, getattr(self, name)))
             object.__setattr__(self, name, tuple(texts))
         if len(set(self.grits)) != len(self.grits) or len(set(self.seeds)) != len(self.seeds):
@@ -87,8 +90,9 @@ class StudySpec:
     def dressings_at(self, grit: int, level: float) -> tuple[str, ...]:
         out = list(self.dressings)
         sweep = self.sweep_grits is None or grit in self.sweep_grits
-        if level == MAX_LEVEL and sweep:
-            out += [d for d in self.sweep_dressings if d not in out]
+        if level == MAX_LEVEL:
+            more = self.max_dressings + (self.sweep_dressings if sweep else ())
+            out += [d for d in more if d not in out]
         return tuple(out)
 
     def points(self) -> list["PointKey"]:
@@ -123,14 +127,15 @@ def marking_for(abrasive: str, grit: int, grade: str, structure: int | None) -> 
 
 def _paper(base: RunConfig) -> StudySpec:
     return StudySpec(grits=PAPER_GRITS, levels_of_max=tuple(float(x) for x in range(0, 101, 10)),
-                     dressings=("10 %",), sweep_dressings=PAPER_SWEEP_DRESSINGS + (FIXED_DRESSING,),
-                     sweep_grits=None, map_grits=(20, 80), abrasive="C", base=base)
+                     dressings=("10 %",), sweep_dressings=PAPER_SWEEP_DRESSINGS,
+                     sweep_grits=PAPER_SWEEP_GRITS, max_dressings=(FIXED_DRESSING,),
+                     map_grits=(20, 80), abrasive="C", base=base)
 
 
 def _quick(base: RunConfig) -> StudySpec:
     return StudySpec(grits=(20, 46, 80), levels_of_max=(0.0, 50.0, 100.0),
-                     dressings=("10 %",), sweep_dressings=("30 %", "60 %", FIXED_DRESSING),
-                     map_grits=(20, 80), abrasive="C",
+                     dressings=("10 %",), sweep_dressings=("30 %", "60 %"),
+                     max_dressings=(FIXED_DRESSING,), map_grits=(20, 80), abrasive="C",
                      base=replace(base, packing=replace(base.packing, n_edge=10)))
 
 
@@ -146,7 +151,8 @@ def preset(name: str, base: RunConfig | None = None) -> StudySpec:
 
 
 _LIST_KEYS = {"grits": int, "seeds": int, "levels_of_max": None, "dressings": str,
-              "sweep_dressings": str, "sweep_grits": int, "map_grits": int}
+              "sweep_dressings": str, "sweep_grits": int, "max_dressings": str,
+              "map_grits": int}
 
 
 def load_study(path: str | Path, spec: StudySpec | None = None) -> StudySpec:

@@ -1,0 +1,77 @@
+"""Benchmark: the paper's whole study (``virtualwheel study --preset paper``).
+
+Runs the study in a fresh output folder as a child process and reports its wall
+time, the peak of the summed resident memory of the whole process tree (the
+command, the Dask scheduler and its workers), sampled every ``--every`` seconds,
+and the CPU time the hypervisor took from this machine meanwhile (steal, from
+/proc/stat), which on a shared machine explains a slow run.
+
+    python benchmarks/paper_study.py --out benchmarks/out/paper [--preset quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil  # a dependency of dask.distributed
+
+STEAL_FIELD = 7
+"""Index of 'steal' among the cpu line's fields in /proc/stat (after the label)."""
+
+
+def _cpu_times() -> list[int]:
+    try:
+        with open("/proc/stat") as fh:
+            return [int(v) for v in fh.readline().split()[1:]]
+    except OSError:
+        return []
+
+
+def _tree_rss(proc: psutil.Process) -> int:
+    total = 0
+    for p in [proc, *proc.children(recursive=True)]:
+        try:
+            total += p.memory_info().rss
+        except psutil.Error:
+            pass
+    return total
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="paper", choices=["paper", "quick"])
+    ap.add_argument("--out", default="benchmarks/out/paper")
+    ap.add_argument("--every", type=float, default=2.0, help="memory sampling interval, s")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    shutil.rmtree(out, ignore_errors=True)  # a benchmark starts with an empty cache
+    exe = Path(sys.executable).with_name("virtualwheel")
+    cpu0 = _cpu_times()
+    t0 = time.perf_counter()
+    child = subprocess.Popen([str(exe), "study", "--preset", args.preset, "--out", str(out)])
+    proc = psutil.Process(child.pid)
+    peak = 0
+    while child.poll() is None:
+        peak = max(peak, _tree_rss(proc))
+        time.sleep(args.every)
+    wall = time.perf_counter() - t0
+    cpu1 = _cpu_times()
+    result = {"preset": args.preset, "exit_code": child.returncode, "wall_seconds": wall,
+              "peak_memory_gib": peak / 2**30, "cores": psutil.cpu_count(),
+              "date": time.strftime("%Y-%m-%d")}
+    if cpu0 and cpu1 and len(cpu1) > STEAL_FIELD:
+        spent = [b - a for a, b in zip(cpu0, cpu1)]
+        result["steal_percent"] = 100.0 * spent[STEAL_FIELD] / max(sum(spent), 1)
+    print(json.dumps(result, indent=1))
+    (out / "benchmark.json").write_text(json.dumps(result, indent=1))
+    return child.returncode
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,253 @@
+"""The paper's findings (MODEL.md §11, last paragraph), checked against a study's table.
+
+Each finding is a trend the paper reports. It is judged from the numbers by a
+rule stated here, so that the verdict cannot be chosen to please:
+
+- a trend *within* each grit (against compression or dressing depth) is
+  **reproduced** when it holds for every grit the study has, **partly** when it
+  holds for at least half of them, and **not** otherwise;
+- a trend *across* grits is judged by Spearman's rank correlation ρ between the
+  grit number and the measure: |ρ| ≥ :data:`STRONG_RANK_CORRELATION` in the
+  paper's direction is reproduced, ≥ :data:`WEAK_RANK_CORRELATION` partly;
+- a value the paper gives (2500-3000 PSI) is reproduced inside its range and
+  partly within a factor :data:`NEAR_FACTOR` of it.
+
+Where the study lacks the data (no dressing sweep, one level) the finding is
+"not tested". The verdict says *whether*, the text beside it *how much*; why a
+trend is not reproduced is for the reader of the numbers (the README discusses it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..study.spec import MAX_LEVEL
+from .figures import PAPER_MAX_PRESSURE_PSI
+
+__all__ = ["Finding", "check_findings", "VERDICTS", "findings_table", "STRONG_RANK_CORRELATION",
+           "WEAK_RANK_CORRELATION", "NEAR_FACTOR", "KNEE_COMPRESSION_PERCENT",
+           "LINEAR_R2", "FLAT_TOLERANCE", "DEEP_DRESSING_PERCENT"]
+
+STRONG_RANK_CORRELATION = 0.8
+"""|ρ| for a cross-grit trend to count as reproduced (9 grits: one-sided p ≈ 0.01)."""
+WEAK_RANK_CORRELATION = 0.5
+"""|ρ| for a cross-grit trend to count as partly reproduced."""
+NEAR_FACTOR = 2.0
+"""A value within this factor of the paper's range is partly reproduced."""
+KNEE_COMPRESSION_PERCENT = 3.0
+"""The paper's knee of the protrusion and pore volume curves, % compression."""
+LINEAR_R2 = 0.9
+"""R² of a straight line above which a curve is 'about linear'."""
+FLAT_TOLERANCE = 0.15
+"""A measure 'stays' when it changes by less than this fraction past the knee."""
+DEEP_DRESSING_PERCENT = 30.0
+"""The paper's 'beyond about 30 %' of dressing depth."""
+
+REPRODUCED, PARTLY, NOT, UNTESTED = "reproduced", "partly", "not", "not tested"
+VERDICTS = (REPRODUCED, PARTLY, NOT, UNTESTED)
+
+
+@dataclass(frozen=True)
+class Finding:
+    statement: str  # the paper's finding
+    verdict: str  # reproduced, partly, not, not tested
+    evidence: str  # the numbers behind the verdict
+
+
+def _share_verdict(holds: list[bool]) -> str:
+    if not holds:
+        return UNTESTED
+    share = sum(holds) / len(holds)
+    return REPRODUCED if share == 1.0 else PARTLY if share >= 0.5 else NOT
+
+
+def _rank_verdict(rho: float, sign: int) -> str:
+    if not np.isfinite(rho):
+        return UNTESTED
+    r = sign * rho
+    return (REPRODUCED if r >= STRONG_RANK_CORRELATION
+            else PARTLY if r >= WEAK_RANK_CORRELATION else NOT)
+
+
+def _spearman(x, y) -> float:
+    s = pd.DataFrame({"x": np.asarray(x, float), "y": np.asarray(y, float)}).dropna()
+    if len(s) < 3 or s.x.nunique() < 2 or s.y.nunique() < 2:
+        return float("nan")
+    return float(s.x.rank().corr(s.y.rank()))
+
+
+def _primary(t: pd.DataFrame) -> str:
+    return t.groupby("dressing")["level_of_max_percent"].nunique().idxmax()
+
+
+def _levels(t: pd.DataFrame) -> pd.DataFrame:
+    """Alternative surface depth, primary dressing, seeds averaged: one row per grit, level."""
+    d = t[(t.dressing == _primary(t)) & (t.surface_depth_definition == "alternative")]
+    return d.groupby(["grit", "level_of_max_percent"], as_index=False).mean(numeric_only=True)
+
+
+def _pressure(t: pd.DataFrame) -> Finding:
+    lo, hi = PAPER_MAX_PRESSURE_PSI
+    top = _levels(t)
+    top = top[top.level_of_max_percent == MAX_LEVEL].set_index("grit").pressure_psi
+    rising = [bool(np.all(np.diff(g.sort_values("level_of_max_percent").pressure_psi) > 0))
+              for _, g in _levels(t).groupby("grit")]
+    if top.empty or not rising:
+        return Finding("pressure rises with compression, reaching 2500-3000 PSI at the "
+                       "maximum", UNTESTED, "no level at 100 % of the maximum")
+    inside = ((top >= lo) & (top <= hi)).all()
+    near = ((top >= lo / NEAR_FACTOR) & (top <= hi * NEAR_FACTOR)).all()
+    verdict = (REPRODUCED if all(rising) and inside
+               else PARTLY if all(rising) else NOT)
+    evidence = (f"rises at every level for {sum(rising)} of {len(rising)} grits; "
+                f"{top.min():.0f}-{top.max():.0f} PSI at the maximum "
+                f"({top.mean() / np.mean(PAPER_MAX_PRESSURE_PSI):.2f} of the paper's mid-range"
+                f"{'' if near else ', beyond a factor 2'})")
+    return Finding("pressure rises with compression, reaching 2500-3000 PSI at the maximum",
+                   verdict, evidence)
+
+
+def _linear_in_compression(t: pd.DataFrame) -> Finding:
+    fits = []
+    for grit, g in _levels(t).groupby("grit"):
+        if len(g) < 3:
+            continue
+        x, y = g.compression_percent.to_numpy(), g.mean_bonding_strength_n.to_numpy()
+        slope, icpt = np.polyfit(x, y, 1)
+        ss = np.sum((y - y.mean()) ** 2)
+        r2 = 1.0 - np.sum((y - (slope * x + icpt)) ** 2) / ss if ss > 0 else 0.0
+        fits.append((grit, slope, r2))
+    holds = [s > 0 and r2 >= LINEAR_R2 for _, s, r2 in fits]
+    evidence = ("R² of a straight line " + ", ".join(f"{r2:.2f}" for _, _, r2 in fits)
+                + f" (grits {', '.join(str(g) for g, _, _ in fits)}); rising for "
+                f"{sum(s > 0 for _, s, _ in fits)} of {len(fits)}") if fits else "fewer than 3 levels"
+    return Finding("bonding strength grows about linearly with compression",
+                   _share_verdict(holds), evidence)
+
+
+def _across_grits(t: pd.DataFrame, column: str, statement: str, sign: int, unit: str,
+                  fmt: str = ".3g") -> Finding:
+    top = _levels(t)
+    top = top[top.level_of_max_percent == MAX_LEVEL].sort_values("grit")
+    rho = _spearman(top.grit, top[column])
+    values = ", ".join(f"{g}: {v:{fmt}}" for g, v in zip(top.grit, top[column]))
+    return Finding(statement, _rank_verdict(rho, sign),
+                   f"ρ(grit, measure) = {rho:+.2f}; at the maximum {values} {unit}"
+                   if np.isfinite(rho) else "fewer than 3 grits")
+
+
+def _finest_highest(t: pd.DataFrame) -> Finding:
+    top = _levels(t)
+    top = top[top.level_of_max_percent == MAX_LEVEL].set_index("grit")
+    if len(top) < 2:
+        return Finding("grain count is highest for the finest grit", UNTESTED, "one grit")
+    best = int(top.static_grain_count_per_cm2.idxmax())
+    finest = int(top.index.max())
+    c = top.static_grain_count_per_cm2
+    verdict = REPRODUCED if best == finest else PARTLY if c[finest] >= 0.9 * c.max() else NOT
+    return Finding("grain count is highest for the finest grit", verdict,
+                   f"highest for grit {best} ({c.max():.0f}/cm²); grit {finest}: "
+                   f"{c[finest]:.0f}/cm²")
+
+
+def _s_shaped(t: pd.DataFrame) -> Finding:
+    """Rising overall, and steepest in the middle third of the levels (an S)."""
+    rises, s_shapes = [], []
+    for _, g in _levels(t).groupby("grit"):
+        g = g.sort_values("level_of_max_percent")
+        if len(g) < 4:
+            continue
+        y = g.static_grain_count_per_cm2.to_numpy()
+        lv = g.level_of_max_percent.to_numpy()
+        rises.append(y[-1] > y[0])
+        thirds = [np.interp(f, lv, y) for f in (0.0, 100 / 3, 200 / 3, 100.0)]
+        steps = np.diff(thirds)
+        s_shapes.append(bool(steps[1] > max(steps[0], steps[2])))
+    holds = [r and s for r, s in zip(rises, s_shapes)]
+    verdict = _share_verdict(holds)
+    if verdict == NOT and rises and all(rises):
+        verdict = PARTLY  # it grows, but not as an S
+    return Finding("grain count grows with compression in an S-shaped curve", verdict,
+                   f"grows for {sum(rises)} of {len(rises)} grits; steepest in the middle "
+                   f"third for {sum(s_shapes)}" if rises else "fewer than 4 levels")
+
+
+def _knee(t: pd.DataFrame, column: str, statement: str, falls: bool, then_stays: bool
+          ) -> Finding:
+    """Change from no compression to the knee (3 %), and from the knee to the maximum."""
+    first, after, kinds = [], [], []
+    for grit, g in _levels(t).groupby("grit"):
+        g = g.sort_values("compression_percent")
+        x, y = g.compression_percent.to_numpy(), g[column].to_numpy()
+        if len(g) < 3 or x[-1] <= KNEE_COMPRESSION_PERCENT:
+            continue
+        yk = np.interp(KNEE_COMPRESSION_PERCENT, x, y)
+        first.append((yk - y[0]) / abs(y[0]) if y[0] else np.nan)
+        after.append((y[-1] - yk) / abs(yk) if yk else np.nan)
+        kinds.append(grit)
+    if not kinds:
+        return Finding(statement, UNTESTED, "no levels past 3 % compression")
+    sign = -1.0 if falls else 1.0
+    holds = [sign * f > 0 and (not then_stays or abs(a) < FLAT_TOLERANCE)
+             for f, a in zip(first, after)]
+    evidence = ("to 3 %: " + ", ".join(f"{100 * f:+.0f} %" for f in first)
+                + "; 3 % to the maximum: " + ", ".join(f"{100 * a:+.0f} %" for a in after)
+                + f" (grits {', '.join(map(str, kinds))})")
+    return Finding(statement, _share_verdict(holds), evidence)
+
+
+def _dressing_trend(t: pd.DataFrame, column: str, statement: str, sign: int,
+                    beyond: float = 0.0) -> Finding:
+    d = t[(t.level_of_max_percent == MAX_LEVEL) & (t.surface_depth_definition == "alternative")
+          & t.dressing.str.endswith("%")]
+    d = d.groupby(["grit", "dressing_depth_of_d_mean_percent"], as_index=False).mean(
+        numeric_only=True)
+    d = d[d.dressing_depth_of_d_mean_percent >= beyond - 1e-9]
+    rhos = {g: _spearman(x.dressing_depth_of_d_mean_percent, x[column])
+            for g, x in d.groupby("grit")}
+    rhos = {g: r for g, r in rhos.items() if np.isfinite(r)}
+    if not rhos:
+        return Finding(statement, UNTESTED, "no sweep of percentual dressing depths")
+    holds = [sign * r >= STRONG_RANK_CORRELATION for r in rhos.values()]
+    return Finding(statement, _share_verdict(holds),
+                   "ρ(depth, measure) " + ", ".join(f"grit {g}: {r:+.2f}"
+                                                   for g, r in rhos.items()))
+
+
+def check_findings(table: pd.DataFrame) -> list[Finding]:
+    """Every finding of MODEL.md §11 with its verdict and evidence."""
+    t = table
+    return [
+        _pressure(t),
+        _linear_in_compression(t),
+        _across_grits(t, "mean_bonding_strength_n", "bonding strength grows with particle size",
+                      -1, "N"),
+        _s_shaped(t),
+        _finest_highest(t),
+        _knee(t, "mean_protrusion_mm", "protrusion rises until about 3 % compression, then "
+              "stays", falls=False, then_stays=True),
+        _across_grits(t, "mean_protrusion_mm", "protrusion falls with finer grit", -1, "mm",
+                      ".4f"),
+        _knee(t, "mean_pore_volume_mm3", "pore volume falls until about 3 % compression",
+              falls=True, then_stays=False),
+        _across_grits(t, "mean_pore_volume_mm3", "pore volume falls with finer grit", -1,
+                      "mm³", ".2e"),
+        _dressing_trend(t, "surface_bonding_strength_n",
+                        "deeper dressing raises surface bonding strength", +1),
+        _dressing_trend(t, "static_grain_count_per_cm2", "deeper dressing raises grain count",
+                        +1),
+        _dressing_trend(t, "mean_protrusion_mm",
+                        "deeper dressing lowers protrusion beyond about 30 %", -1,
+                        DEEP_DRESSING_PERCENT),
+        _dressing_trend(t, "mean_pore_volume_mm3",
+                        "deeper dressing lowers pore volume beyond about 30 %", -1,
+                        DEEP_DRESSING_PERCENT),
+    ]
+
+
+def findings_table(findings: list[Finding]) -> pd.DataFrame:
+    return pd.DataFrame([{"finding of the paper": f.statement, "here": f.verdict,
+                          "evidence": f.evidence} for f in findings])

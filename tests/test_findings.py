@@ -1,0 +1,87 @@
+"""The findings check: a made-up study that follows the paper is judged reproduced,
+one that breaks a trend is judged not, and a missing sweep is 'not tested'."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from virtualwheel.report.findings import check_findings
+
+GRITS = (20, 46, 80)
+LEVELS = tuple(float(x) for x in range(0, 101, 10))
+SWEEP = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
+MAX_COMPRESSION = 6.0  # %
+
+
+def _row(grit, level, depth, layer, **over):
+    size = 20.0 / grit  # coarser grit, bigger grain
+    c = MAX_COMPRESSION * level / 100.0
+    s = 1.0 / (1.0 + np.exp(-(level - 50.0) / 10.0))  # S-shaped in the level
+    knee = min(c, 3.0) / 3.0  # rises to 3 %, then stays
+    row = {
+        "grit": grit, "seed": 0, "level_of_max_percent": level, "compression_percent": c,
+        "pressure_psi": 2750.0 * (level / 100.0) ** 2 + 1.0,
+        "dressing": f"{depth:g} %", "dressing_depth_of_d_mean_percent": depth,
+        "surface_depth_definition": layer,
+        "mean_bonding_strength_n": 300.0 * size**2 * (0.2 + c / MAX_COMPRESSION),
+        "static_grain_count_per_cm2": (100.0 + 600.0 * s) / size + depth,
+        "mean_protrusion_mm": 0.3 * size * (0.5 + 0.5 * knee) / (1.0 + 0.01 * depth),
+        "mean_pore_volume_mm3": 0.01 * size**3 * (1.5 - 0.5 * knee) / (1.0 + 0.01 * depth),
+        "surface_bonding_strength_n": 100.0 * size**2 * (1.0 + 0.01 * depth),
+    }
+    row.update(over)
+    return row
+
+
+def paper_like(sweep=True, **over) -> pd.DataFrame:
+    rows = [_row(g, lv, 10.0, layer, **over) for g in GRITS for lv in LEVELS
+            for layer in ("standard", "alternative")]
+    if sweep:
+        rows += [_row(g, 100.0, d, "alternative", **over) for g in GRITS for d in SWEEP
+                 if d != 10.0]
+    return pd.DataFrame(rows)
+
+
+def verdicts(table):
+    return {f.statement: f.verdict for f in check_findings(table)}
+
+
+def test_a_paper_like_study_reproduces_every_finding():
+    v = verdicts(paper_like())
+    assert set(v.values()) == {"reproduced"}, v
+    assert len(v) == 13
+
+
+def test_a_low_pressure_is_only_partly_reproduced():
+    t = paper_like()
+    t["pressure_psi"] /= 3.0  # rises, but to 920 PSI
+    v = verdicts(t)
+    assert v["pressure rises with compression, reaching 2500-3000 PSI at the maximum"] == "partly"
+
+
+def test_reversed_grit_trend_is_not_reproduced():
+    t = paper_like()
+    t["mean_protrusion_mm"] = t["mean_protrusion_mm"] * (t.grit / 20.0) ** 2  # finer: higher
+    assert verdicts(t)["protrusion falls with finer grit"] == "not"
+
+
+@pytest.mark.parametrize("shape, verdict", [("linear", "partly"), ("falling", "not")])
+def test_grain_count_shape(shape, verdict):
+    t = paper_like()
+    lv = t.level_of_max_percent
+    t["static_grain_count_per_cm2"] = (100.0 + 6.0 * lv) if shape == "linear" else 700 - 6 * lv
+    v = verdicts(t)
+    assert v["grain count grows with compression in an S-shaped curve"] == verdict
+
+
+def test_protrusion_that_keeps_rising_does_not_stay():
+    t = paper_like()
+    t["mean_protrusion_mm"] = 0.1 + 0.05 * t.compression_percent
+    assert verdicts(t)["protrusion rises until about 3 % compression, then stays"] == "not"
+
+
+def test_no_sweep_is_not_tested():
+    v = verdicts(paper_like(sweep=False))
+    for k in ("deeper dressing raises surface bonding strength",
+              "deeper dressing raises grain count"):
+        assert v[k] == "not tested"
