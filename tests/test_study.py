@@ -19,7 +19,7 @@ from virtualwheel.study.spec import StudySpec, load_study, preset
 N_EDGE = 5
 """Tiny beds (~150 particles): the study machinery, not the physics, is under test."""
 ARGS = ["--grits", "46,80", "--levels-of-max", "0,50,100", "--dressing", "10%,0.1mm",
-        "--n-edge", str(N_EDGE), "--workers", "2"]
+        "--n-edge", str(N_EDGE)]
 
 
 def tiny_spec(**kw) -> StudySpec:
@@ -33,7 +33,7 @@ def tiny_spec(**kw) -> StudySpec:
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
-    return out, run_study(tiny_spec(), out, workers=2)
+    return out, run_study(tiny_spec(), out)
 
 
 def test_tiny_study_table(tiny):
@@ -55,7 +55,7 @@ def test_tiny_study_table(tiny):
 
 def test_a_rerun_hits_the_cache(tiny):
     out, first = tiny
-    again = run_study(tiny_spec(), out, workers=1)
+    again = run_study(tiny_spec(), out, workers=2)  # another cluster shape, the same cache
     assert again.computed == 0 and again.cached == 6
     assert again.table.equals(first.table)
 
@@ -113,7 +113,7 @@ def test_a_killed_study_resumes(tiny, tmp_path):
     done = len(list((tmp_path / "cache").glob("point-*.json")))
     assert 1 <= done
     assert not (tmp_path / "results.parquet").exists() or done == 6
-    resumed = run_study(tiny_spec(map_grits=()), tmp_path, workers=2)  # the CLI keeps no maps
+    resumed = run_study(tiny_spec(map_grits=()), tmp_path)  # the CLI keeps no maps
     assert resumed.cached >= done  # nothing finished is lost ...
     assert resumed.computed + resumed.cached == 6  # ... and nothing is counted twice
     cols = [c for c in reference.table if c != "maps_file"]

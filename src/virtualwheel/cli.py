@@ -350,14 +350,16 @@ def _int_list(text: str | None, name: str) -> tuple[int, ...] | None:
               help="Particles along a mould edge.")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="An existing Dask scheduler (default: a LocalCluster on this machine).")
+@click.option("--threads", default=None, type=click.IntRange(1, 256),
+              help="Engine threads per press (default: 2, or 1 on one core).")
 @click.option("--workers", default=None, type=click.IntRange(1, 1024),
-              help="LocalCluster worker processes (default: one per core).")
+              help="LocalCluster worker processes (default: cores // threads).")
 @click.option("--out", default="study", show_default=True, type=click.Path(file_okay=False),
               help="Output folder (also the cache: a rerun skips what is done).")
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
 def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge, scheduler,
-              workers, out, quiet, debug):
+              threads, workers, out, quiet, debug):
     """Run a study on Dask; writes results.parquet, figures and report.html into --out."""
     from .report.html import write_report
     from .study.runner import run_study
@@ -380,6 +382,8 @@ def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge
         if n_edge is not None:
             changes["base"] = replace(spec.base, packing=replace(spec.base.packing,
                                                                  n_edge=n_edge))
+        if threads is not None:
+            changes["threads"] = threads
         spec = replace(spec, **changes)
         for g in spec.grits:
             mix_of(parse_marking(spec.marking(g)), recipe=spec.base.recipe)

@@ -34,12 +34,24 @@ from .atomic import atomic_path
 from .tables import write_csv, write_json
 from .vtk import write_vti, write_vtp
 
-__all__ = ["write_wheel_files", "layer_summary", "print_table"]
+__all__ = ["write_wheel_files", "body_summary", "layer_summary", "print_table"]
 
 HEIGHT_MAP_LOW_PERCENTILE = 2.0
 """The height map's colour scale starts at this percentile (deep holes go below it)."""
 PROTRUSION_BINS = 20
 """Bins of the protrusion height histogram in the summary, over 0 ... surface depth."""
+
+
+def body_summary(m: WheelMeasures) -> dict:
+    """The whole body's measures: bonding strength, fractions, structure number."""
+    return {
+        "mean_bonding_strength_n": m.mean_bonding_strength,
+        "grain_fraction_percent": 100.0 * m.fractions.grain,
+        "bond_fraction_percent": 100.0 * m.fractions.bond,
+        "pore_fraction_percent": 100.0 * m.fractions.pore,
+        "structure_number": m.fractions.structure_number,
+        "mean_grain_diameter_mm": m.mean_grain_diameter / MM,
+    }
 
 
 def layer_summary(lay: LayerMeasures, m: WheelMeasures, surface_bonding: float) -> dict:
@@ -101,14 +113,7 @@ def _measures_summary(o: WheelOutcome) -> dict:
             "cut_height_mm": d.cut_height / MM,
             "particles": count_states(d),
         },
-        "body": {
-            "mean_bonding_strength_n": m.mean_bonding_strength,
-            "grain_fraction_percent": 100.0 * m.fractions.grain,
-            "bond_fraction_percent": 100.0 * m.fractions.bond,
-            "pore_fraction_percent": 100.0 * m.fractions.pore,
-            "structure_number": m.fractions.structure_number,
-            "mean_grain_diameter_mm": m.mean_grain_diameter / MM,
-        },
+        "body": body_summary(m),
         "standard": layer_summary(m.standard, m, m.surface_bonding_strength["standard"]),
         "alternative": layer_summary(m.alternative, m, m.surface_bonding_strength["alternative"]),
         "areal": {"Sa_um": a.Sa * 1e6, "Sq_um": a.Sq * 1e6, "Sp_um": a.Sp * 1e6,

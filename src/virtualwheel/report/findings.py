@@ -9,8 +9,11 @@ rule stated here, so that the verdict cannot be chosen to please:
 - a trend *across* grits is judged by Spearman's rank correlation ρ between the
   grit number and the measure: |ρ| ≥ :data:`STRONG_RANK_CORRELATION` in the
   paper's direction is reproduced, ≥ :data:`WEAK_RANK_CORRELATION` partly;
-- a value the paper gives (2500-3000 PSI) is reproduced inside its range and
-  partly within a factor :data:`NEAR_FACTOR` of it.
+- a finding with a value (rising to 2500-3000 PSI) is reproduced when the trend
+  holds and the value lies in the range, partly when only the trend holds;
+- "highest for the finest grit" is partly reproduced when the finest grit comes
+  within :data:`NEAR_MAXIMUM` of the highest; "grows in an S-shaped curve" when
+  it grows for every grit but not as an S.
 
 Where the study lacks the data (no dressing sweep, one level) the finding is
 "not tested". The verdict says *whether*, the text beside it *how much*; why a
@@ -26,17 +29,18 @@ import pandas as pd
 
 from ..study.spec import MAX_LEVEL
 from .figures import PAPER_MAX_PRESSURE_PSI
+from .study_figures import nominal_percent, primary_dressing
 
 __all__ = ["Finding", "check_findings", "VERDICTS", "findings_table", "STRONG_RANK_CORRELATION",
-           "WEAK_RANK_CORRELATION", "NEAR_FACTOR", "KNEE_COMPRESSION_PERCENT",
+           "WEAK_RANK_CORRELATION", "NEAR_MAXIMUM", "KNEE_COMPRESSION_PERCENT",
            "LINEAR_R2", "FLAT_TOLERANCE", "DEEP_DRESSING_PERCENT"]
 
 STRONG_RANK_CORRELATION = 0.8
 """|ρ| for a cross-grit trend to count as reproduced (9 grits: one-sided p ≈ 0.01)."""
 WEAK_RANK_CORRELATION = 0.5
 """|ρ| for a cross-grit trend to count as partly reproduced."""
-NEAR_FACTOR = 2.0
-"""A value within this factor of the paper's range is partly reproduced."""
+NEAR_MAXIMUM = 0.9
+"""Share of the highest value within which the finest grit's count is 'nearly' highest."""
 KNEE_COMPRESSION_PERCENT = 3.0
 """The paper's knee of the protrusion and pore volume curves, % compression."""
 LINEAR_R2 = 0.9
@@ -79,13 +83,9 @@ def _spearman(x, y) -> float:
     return float(s.x.rank().corr(s.y.rank()))
 
 
-def _primary(t: pd.DataFrame) -> str:
-    return t.groupby("dressing")["level_of_max_percent"].nunique().idxmax()
-
-
 def _levels(t: pd.DataFrame) -> pd.DataFrame:
     """Alternative surface depth, primary dressing, seeds averaged: one row per grit, level."""
-    d = t[(t.dressing == _primary(t)) & (t.surface_depth_definition == "alternative")]
+    d = t[(t.dressing == primary_dressing(t)) & (t.surface_depth_definition == "alternative")]
     return d.groupby(["grit", "level_of_max_percent"], as_index=False).mean(numeric_only=True)
 
 
@@ -99,13 +99,11 @@ def _pressure(t: pd.DataFrame) -> Finding:
         return Finding("pressure rises with compression, reaching 2500-3000 PSI at the "
                        "maximum", UNTESTED, "no level at 100 % of the maximum")
     inside = ((top >= lo) & (top <= hi)).all()
-    near = ((top >= lo / NEAR_FACTOR) & (top <= hi * NEAR_FACTOR)).all()
     verdict = (REPRODUCED if all(rising) and inside
                else PARTLY if all(rising) else NOT)
     evidence = (f"rises at every level for {sum(rising)} of {len(rising)} grits; "
                 f"{top.min():.0f}-{top.max():.0f} PSI at the maximum "
-                f"({top.mean() / np.mean(PAPER_MAX_PRESSURE_PSI):.2f} of the paper's mid-range"
-                f"{'' if near else ', beyond a factor 2'})")
+                f"({top.mean() / np.mean(PAPER_MAX_PRESSURE_PSI):.2f} of the paper's mid-range)")
     return Finding("pressure rises with compression, reaching 2500-3000 PSI at the maximum",
                    verdict, evidence)
 
@@ -123,7 +121,8 @@ def _linear_in_compression(t: pd.DataFrame) -> Finding:
     holds = [s > 0 and r2 >= LINEAR_R2 for _, s, r2 in fits]
     evidence = ("R² of a straight line " + ", ".join(f"{r2:.2f}" for _, _, r2 in fits)
                 + f" (grits {', '.join(str(g) for g, _, _ in fits)}); rising for "
-                f"{sum(s > 0 for _, s, _ in fits)} of {len(fits)}") if fits else "fewer than 3 levels"
+                f"{sum(s > 0 for _, s, _ in fits)} of {len(fits)}"
+                ) if fits else "fewer than 3 levels"
     return Finding("bonding strength grows about linearly with compression",
                    _share_verdict(holds), evidence)
 
@@ -147,7 +146,7 @@ def _finest_highest(t: pd.DataFrame) -> Finding:
     best = int(top.static_grain_count_per_cm2.idxmax())
     finest = int(top.index.max())
     c = top.static_grain_count_per_cm2
-    verdict = REPRODUCED if best == finest else PARTLY if c[finest] >= 0.9 * c.max() else NOT
+    verdict = REPRODUCED if best == finest else PARTLY if c[finest] >= NEAR_MAXIMUM * c.max() else NOT
     return Finding("grain count is highest for the finest grit", verdict,
                    f"highest for grit {best} ({c.max():.0f}/cm²); grit {finest}: "
                    f"{c[finest]:.0f}/cm²")
@@ -178,7 +177,7 @@ def _s_shaped(t: pd.DataFrame) -> Finding:
 def _knee(t: pd.DataFrame, column: str, statement: str, falls: bool, then_stays: bool
           ) -> Finding:
     """Change from no compression to the knee (3 %), and from the knee to the maximum."""
-    first, after, kinds = [], [], []
+    first, after, grits = [], [], []
     for grit, g in _levels(t).groupby("grit"):
         g = g.sort_values("compression_percent")
         x, y = g.compression_percent.to_numpy(), g[column].to_numpy()
@@ -187,15 +186,15 @@ def _knee(t: pd.DataFrame, column: str, statement: str, falls: bool, then_stays:
         yk = np.interp(KNEE_COMPRESSION_PERCENT, x, y)
         first.append((yk - y[0]) / abs(y[0]) if y[0] else np.nan)
         after.append((y[-1] - yk) / abs(yk) if yk else np.nan)
-        kinds.append(grit)
-    if not kinds:
+        grits.append(grit)
+    if not grits:
         return Finding(statement, UNTESTED, "no levels past 3 % compression")
     sign = -1.0 if falls else 1.0
     holds = [sign * f > 0 and (not then_stays or abs(a) < FLAT_TOLERANCE)
              for f, a in zip(first, after)]
     evidence = ("to 3 %: " + ", ".join(f"{100 * f:+.0f} %" for f in first)
                 + "; 3 % to the maximum: " + ", ".join(f"{100 * a:+.0f} %" for a in after)
-                + f" (grits {', '.join(map(str, kinds))})")
+                + f" (grits {', '.join(map(str, grits))})")
     return Finding(statement, _share_verdict(holds), evidence)
 
 
@@ -203,10 +202,10 @@ def _dressing_trend(t: pd.DataFrame, column: str, statement: str, sign: int,
                     beyond: float = 0.0) -> Finding:
     d = t[(t.level_of_max_percent == MAX_LEVEL) & (t.surface_depth_definition == "alternative")
           & t.dressing.str.endswith("%")]
-    d = d.groupby(["grit", "dressing_depth_of_d_mean_percent"], as_index=False).mean(
-        numeric_only=True)
-    d = d[d.dressing_depth_of_d_mean_percent >= beyond - 1e-9]
-    rhos = {g: _spearman(x.dressing_depth_of_d_mean_percent, x[column])
+    d = d.assign(depth_percent=nominal_percent(d.dressing))
+    d = d.groupby(["grit", "depth_percent"], as_index=False).mean(numeric_only=True)
+    d = d[d.depth_percent >= beyond]
+    rhos = {g: _spearman(x.depth_percent, x[column])
             for g, x in d.groupby("grit")}
     rhos = {g: r for g, r in rhos.items() if np.isfinite(r)}
     if not rhos:

@@ -14,7 +14,7 @@ from ..io.atomic import atomic_open
 from ..io.tables import write_csv
 from ..study.spec import MAX_LEVEL
 from .findings import check_findings, findings_table
-from .study_figures import draw_all
+from .study_figures import draw_all, primary_dressing
 
 __all__ = ["write_report", "summary_table"]
 
@@ -33,8 +33,8 @@ SUMMARY_COLUMNS = {
 
 def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     """Per grit, means over seeds at 100 % of the maximum, the primary dressing."""
-    primary = table.groupby("dressing")["level_of_max_percent"].nunique().idxmax()
-    d = table[(table.level_of_max_percent == MAX_LEVEL) & (table.dressing == primary)
+    d = table[(table.level_of_max_percent == MAX_LEVEL)
+              & (table.dressing == primary_dressing(table))
               & (table.surface_depth_definition == "alternative")]
     cols = [c for c in SUMMARY_COLUMNS if c in d]
     return d[cols].groupby("grit", as_index=False).mean().rename(columns=SUMMARY_COLUMNS)

@@ -26,7 +26,7 @@ from ..study.spec import FIXED_DRESSING, MAX_LEVEL  # noqa: E402
 from ..units import MM  # noqa: E402
 from .figures import PAPER_MAX_PRESSURE_PSI  # noqa: E402
 
-__all__ = ["FigureSpec", "FIGURES", "draw_all"]
+__all__ = ["FigureSpec", "FIGURES", "draw_all", "nominal_percent", "primary_dressing"]
 
 MAP_LEVELS = (0.0, 50.0, 100.0)
 """Levels of the contour maps, % of the maximum feasible compression (Figures 38-41)."""
@@ -48,7 +48,7 @@ def _save(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def _primary(t: pd.DataFrame) -> str:
+def primary_dressing(t: pd.DataFrame) -> str:
     """The dressing every level got: the one present at the most levels."""
     return t.groupby("dressing")["level_of_max_percent"].nunique().idxmax()
 
@@ -66,7 +66,7 @@ def _by_grit(ax, df: pd.DataFrame, x: str, y: str, scale: float = 1.0) -> bool:
 
 def _levels(t, y, xlabel, ylabel, path, x="compression_percent", layer="alternative",
             of_max_bonding=False, scale=1.0):
-    d = t[(t.dressing == _primary(t)) & (t.surface_depth_definition == layer)].copy()
+    d = t[(t.dressing == primary_dressing(t)) & (t.surface_depth_definition == layer)].copy()
     if of_max_bonding:
         top = d[d.level_of_max_percent == MAX_LEVEL].groupby(["grit", "seed"])[
             "mean_bonding_strength_n"].mean()
@@ -104,13 +104,21 @@ def _at_max(t, layer="alternative"):
     return t[(t.level_of_max_percent == MAX_LEVEL) & (t.surface_depth_definition == layer)]
 
 
+def nominal_percent(dressing: pd.Series) -> pd.Series:
+    """The percentual dressing depth as written ("30 %" -> 30.0), for grouping: the
+    depth in % of the sample's d_mean differs from it in the last digits."""
+    return dressing.str.rstrip(" %").astype(float)
+
+
 def _sweep(t, y, ylabel, path, scale=1.0):
     d = _at_max(t)
     d = d[d.dressing.str.endswith("%")]
-    if d.dressing.nunique() < 2:
+    swept = d.groupby("grit").dressing.transform("nunique") >= 2
+    d = d[swept].assign(depth_percent=lambda x: nominal_percent(x.dressing))
+    if d.empty:
         return False
     fig, ax = plt.subplots(figsize=(6.0, 4.2), dpi=110)
-    _by_grit(ax, d, "dressing_depth_of_d_mean_percent", y, scale)
+    _by_grit(ax, d, "depth_percent", y, scale)
     ax.set_xlabel("percentual dressing depth (% of d_mean)")
     ax.set_ylabel(ylabel)
     _save(fig, path)
@@ -122,7 +130,7 @@ def _vs_grit(t, y, ylabel, path, dressing=None, layers=("alternative",), scale=1
     drawn = False
     for layer in layers:
         d = _at_max(t, layer)
-        d = d[d.dressing == (dressing or _primary(t))]
+        d = d[d.dressing == (dressing or primary_dressing(t))]
         if d.empty:
             continue
         m = d.groupby("grit", as_index=False)[y].mean()
@@ -175,7 +183,7 @@ def _maps(panels, cache, path, field, label, cmap):
 
 
 def _level_maps(t, cache, path, grit, field, label, cmap, scale_mm=True):
-    d = _map_rows(t, grit, _primary(t))
+    d = _map_rows(t, grit, primary_dressing(t))
     panels = []
     for lv in MAP_LEVELS:
         near = d.iloc[(d.level_of_max_percent - lv).abs().argsort()[:1]] if not d.empty else d
@@ -197,7 +205,7 @@ def _fig42(t, c, cache, path):
 
 def _fig43(t, c, cache, path):
     grit = 20 if 20 in set(t.grit) else int(t.grit.min())
-    d = _map_rows(t, grit, _primary(t))
+    d = _map_rows(t, grit, primary_dressing(t))
     d = d[d.level_of_max_percent == MAX_LEVEL]
     if d.empty:
         return False
@@ -223,7 +231,7 @@ def _maps_two(cache, f, path, grit):
 
 def _fig44(t, c, cache, path):
     d = _at_max(t)
-    d = d[d.dressing == _primary(t)]
+    d = d[d.dressing == primary_dressing(t)]
     if d.empty:
         return False
     measures = [("mean_bonding_strength_n", "bonding strength"),
@@ -240,6 +248,8 @@ def _fig44(t, c, cache, path):
         ax.plot(np.r_[ang, ang[:1]], vals, lw=1.2, label=f"grit {grit}")
     ax.set_xticks(ang)
     ax.set_xticklabels([n for _, n in measures], fontsize=8)
+    ax.tick_params(axis="x", pad=12)
+    ax.set_rlabel_position(45)
     ax.set_ylim(0, 100)
     ax.legend(fontsize=7, loc="upper right", bbox_to_anchor=(1.3, 1.1))
     _save(fig, path)

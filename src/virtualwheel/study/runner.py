@@ -1,10 +1,11 @@
 """Running a study on Dask: a LocalCluster on this machine, or an existing cluster.
 
 Each press and each point is one Dask task (:mod:`.tasks`); points depend on
-their press. A LocalCluster gets one single-threaded worker process per core
-(the engine's threads set to one), its dashboard off and everything bound to
-127.0.0.1; ``scheduler="tcp://HOST:PORT"`` sends the same tasks to a running
-cluster, whose workers must see the output folder (a shared file system).
+their press. A LocalCluster gets ``cores // threads`` worker processes (each
+press runs the engine on the study's ``threads``), one task at a time each, its
+dashboard off and everything bound to 127.0.0.1; ``scheduler="tcp://HOST:PORT"``
+sends the same tasks to a running cluster, whose workers must see the output
+folder (a shared file system).
 
 The results are assembled from the cache in the order of the study's plan, so a
 rerun, a resumed study and an uninterrupted one give the same table.
@@ -37,8 +38,9 @@ ROW_ORDER = ["grit", "seed", "level_of_max_percent", "dressing_depth_mm",
 """The table's sort order."""
 
 
-def default_workers() -> int:
-    return max(os.cpu_count() or 1, 1)
+def default_workers(threads: int = 1) -> int:
+    """Worker processes that fit the cores with ``threads`` engine threads each."""
+    return max((os.cpu_count() or 1) // max(threads, 1), 1)
 
 
 @dataclass(frozen=True)
@@ -52,15 +54,14 @@ class StudyResult:
 
 
 @contextlib.contextmanager
-def _client(scheduler: str | None, workers: int | None) -> Iterator:
+def _client(scheduler: str | None, workers: int) -> Iterator:
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         with Client(scheduler) as client:
             yield client
         return
-    n = workers or default_workers()
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         yield client
@@ -96,7 +97,7 @@ def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = N
         "settings": settings_table(spec.config(spec.grits[0], spec.seeds[0])),
     })
     points = spec.points()
-    with _client(scheduler, workers) as client:
+    with _client(scheduler, workers or default_workers(spec.press_threads())) as client:
         press_futures = {}
         for p in spec.presses():
             cfg = spec.config(p.grit, p.seed)

@@ -13,6 +13,7 @@ its dressing depths. Every level gets the study's ``dressings``; the level of
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -21,7 +22,7 @@ from ..config import ConfigError, RunConfig, config_from_dict, dressing_depth
 from ..units import MM
 
 __all__ = ["StudySpec", "PressKey", "PointKey", "PRESETS", "preset", "load_study",
-           "marking_for", "canonical_dressing", "PAPER_GRITS"]
+           "marking_for", "canonical_dressing", "PAPER_GRITS", "PRESS_THREADS"]
 
 PAPER_GRITS = (20, 24, 30, 36, 46, 54, 60, 70, 80)
 """The grits of the paper's study (Table 2)."""
@@ -31,6 +32,10 @@ PAPER_SWEEP_DRESSINGS = ("5 %", "10 %", "20 %", "30 %", "40 %", "50 %", "60 %")
 """The paper's percentual dressing depths (Figures 31-37: 5 to 60 %)."""
 FIXED_DRESSING = "0.1 mm"
 """The older studies' fixed dressing depth (Figures 33, 35, 37)."""
+PRESS_THREADS = 2
+"""Engine threads per press by default. On the project's 2-core machine one press
+on 2 threads at a time finishes a study's presses sooner than two presses on one
+thread each side by side (benchmarks/RESULTS.md, "Threads or workers")."""
 MAX_LEVEL = 100.0
 """The level of the potential maximum, % of the maximum feasible compression."""
 
@@ -53,6 +58,9 @@ class StudySpec:
     """More dressing depths at 100 % of the maximum for every grit (the paper's 0.1 mm)."""
     map_grits: tuple[int, ...] = ()
     """Grits whose surface maps are kept for the contour figures (38-43)."""
+    threads: int | None = None
+    """Engine threads of each press; None: :data:`PRESS_THREADS`, or fewer on a
+    smaller machine. Results depend on the count, so it is in the cache key."""
     abrasive: str = "A"
     grade: str = "K"
     structure: int | None = 5
@@ -71,16 +79,23 @@ class StudySpec:
             object.__setattr__(self, name, tuple(texts))
         if len(set(self.grits)) != len(self.grits) or len(set(self.seeds)) != len(self.seeds):
             raise ValueError("grits and seeds must not repeat")
+        if self.threads is not None and not (isinstance(self.threads, int)
+                                             and self.threads >= 1):
+            raise ValueError(f"threads {self.threads!r} must be a whole number >= 1")
+
+    def press_threads(self) -> int:
+        return self.threads or min(PRESS_THREADS, os.cpu_count() or 1)
 
     def marking(self, grit: int) -> str:
         return marking_for(self.abrasive, grit, self.grade, self.structure)
 
     def config(self, grit: int, seed: int) -> RunConfig:
-        """The run configuration of one press: one thread, every level a snapshot."""
+        """The run configuration of one press: the study's threads, every level a
+        snapshot."""
         base = self.base
         return replace(
             base, sample=replace(base.sample, marking=self.marking(grit), seed=seed),
-            run=replace(base.run, threads=1),
+            run=replace(base.run, threads=self.press_threads()),
             compression=replace(base.compression, levels_percent=(),
                                 levels_of_max_percent=tuple(sorted(set(self.levels_of_max)))))
 
@@ -176,12 +191,15 @@ def load_study(path: str | Path, spec: StudySpec | None = None) -> StudySpec:
         if key in ("abrasive", "grade"):
             changes[key] = str(value)
             continue
+        if key == "threads":
+            changes[key] = value
+            continue
         if key == "structure":
             changes[key] = None if value in ("", None) else int(value)
             continue
         if key not in _LIST_KEYS:
             raise ConfigError(f"{where}: unknown key: expected one of preset, abrasive, grade, "
-                              f"structure, {', '.join(_LIST_KEYS)}")
+                              f"structure, threads, {', '.join(_LIST_KEYS)}")
         if not isinstance(value, list):
             raise ConfigError(f"{where}: expected a list, e.g. [20, 46, 80]")
         try:

@@ -34,7 +34,7 @@ from ..evaluation import count_states, measure
 from ..firing import fire
 from ..io.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
-from ..io.wheel_files import layer_summary
+from ..io.wheel_files import body_summary, layer_summary
 from ..pipeline import PressJob, run_press
 from ..units import MM, N_PER_MM2, PSI
 
@@ -145,12 +145,7 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
             "dressing": dcfg.describe(), "dressing_depth_mm": dressed.depth / MM,
             "dressing_depth_of_d_mean_percent": 100.0 * dressed.depth / m.mean_grain_diameter,
             "dresser_force_n": dressed.dresser_force,
-            "mean_bonding_strength_n": m.mean_bonding_strength,
-            "grain_fraction_percent": 100.0 * m.fractions.grain,
-            "bond_fraction_percent": 100.0 * m.fractions.bond,
-            "pore_fraction_percent": 100.0 * m.fractions.pore,
-            "structure_number": m.fractions.structure_number,
-            "mean_grain_diameter_mm": m.mean_grain_diameter / MM,
+            **body_summary(m),
             "mean_fired_radius_mm": m.mean_fired_radius / MM,
             "necks_per_particle": float(np.mean(fired.neck_counts())),
             "mass_balance_residual": fired.mass_balance_residual,
