@@ -1,7 +1,7 @@
 """The marking parser: the paper's and ISO 525's examples, errors, and properties."""
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from virtualwheel.spec import (ABRASIVES, BONDS, GRIT_RANGE, STRUCTURE_RANGE, MarkingError,
                                parse_marking)
@@ -76,6 +76,9 @@ def test_generated_markings_parse_back(prefix, abrasive, grit, grade, structure,
 
 
 @given(st.text(max_size=20))
+@example("Z²")  # a digit to str.isdigit(), not to int(): found by this test on CI
+@example("A4²6K5V")
+@example("A٤6K5V")  # an Arabic-Indic digit
 @settings(max_examples=500, deadline=None)
 def test_any_text_parses_or_fails_cleanly(text):
     try:

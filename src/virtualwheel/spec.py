@@ -152,7 +152,16 @@ def structure_for_grain_fraction(grain_fraction: float) -> float:
     return 32.0 - 100.0 * grain_fraction / 2.0
 
 
-_TOKEN = re.compile(r"\s*(\d+|[A-Z]+|\S)")
+def _is_number(token: str) -> bool:
+    """ASCII digits only: str.isdigit() also takes '²', which int() refuses."""
+    return token.isascii() and token.isdigit()
+
+
+def _is_letters(token: str) -> bool:
+    return token.isascii() and token.isalpha()
+
+
+_TOKEN = re.compile(r"\s*(\d+|[A-Z]+|\S)", re.ASCII)
 
 
 def _tokens(text: str) -> list[str]:
@@ -187,12 +196,12 @@ def parse_marking(marking: str) -> WheelSpec:
         raise MarkingError("empty wheel marking: expected e.g. 'A46K5V'")
     text = marking.strip().upper()
     toks = _tokens(text)
-    bad = [t for t in toks if not (t.isdigit() or t.isalpha())]
+    bad = [t for t in toks if not (_is_number(t) or _is_letters(t))]
     if bad:
         raise _fail(marking, f"{bad[0]!r} is not allowed: a marking holds letters, digits and spaces")
     i = 0
     prefix = ""
-    if toks[i].isdigit():
+    if _is_number(toks[i]):
         prefix = toks[i]
         i += 1
     if i >= len(toks):
@@ -201,14 +210,14 @@ def parse_marking(marking: str) -> WheelSpec:
     if abrasive_code not in ABRASIVES:
         raise _fail(marking, f"{abrasive_code!r} is not an abrasive: expected {_ABRASIVE_LIST}")
     i += 1
-    if i >= len(toks) or not toks[i].isdigit():
+    if i >= len(toks) or not _is_number(toks[i]):
         raise _fail(marking, f"{_what(toks, i)} is not a grit: expected a sieve number "
                     f"{GRIT_RANGE[0]}-{GRIT_RANGE[1]} after the abrasive")
     grit = int(toks[i])
     if not GRIT_RANGE[0] <= grit <= GRIT_RANGE[1]:
         raise _fail(marking, f"grit {grit} is out of range: expected {GRIT_RANGE[0]}-{GRIT_RANGE[1]}")
     i += 1
-    if i >= len(toks) or not toks[i].isalpha():
+    if i >= len(toks) or not _is_letters(toks[i]):
         raise _fail(marking, f"{_what(toks, i)} is not a grade: expected one letter "
                     "A (soft) ... Z (hard)")
     letters = toks[i]
@@ -216,14 +225,14 @@ def parse_marking(marking: str) -> WheelSpec:
     rest = letters[1:]
     i += 1
     structure: int | None = None
-    if not rest and i < len(toks) and toks[i].isdigit():
+    if not rest and i < len(toks) and _is_number(toks[i]):
         structure = int(toks[i])
         if not STRUCTURE_RANGE[0] <= structure <= STRUCTURE_RANGE[1]:
             raise _fail(marking, f"structure {structure} is out of range: expected "
                         f"{STRUCTURE_RANGE[0]} (dense) ... {STRUCTURE_RANGE[1]} (open)")
         i += 1
     if not rest:
-        if i >= len(toks) or not toks[i].isalpha():
+        if i >= len(toks) or not _is_letters(toks[i]):
             raise _fail(marking, f"{_what(toks, i)} is not a bond: expected "
                         f"{', '.join(BONDS)} (vitrified, resinoid, shellac, metal, rubber)")
         rest = toks[i]
