@@ -34,6 +34,7 @@ from .progress import Progress, silent
 from .units import N_PER_MM2
 
 __all__ = [
+    "level_of_max_label",
     "CompressionSettings",
     "CompressionRecord",
     "CompressionResult",
@@ -231,6 +232,11 @@ class _Kept:
     positions: np.ndarray
 
 
+def level_of_max_label(level: float) -> str:
+    """The snapshot label of a level in % of the maximum feasible compression."""
+    return f"m{level:g}"
+
+
 def make_snapshot(label: str, req: float | None, req_max: float | None, c: float, p: float,
                   plate_height: float, side: float, ids: np.ndarray, positions: np.ndarray,
                   radii: np.ndarray, grain_radii: np.ndarray) -> Snapshot:
@@ -343,9 +349,10 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                 want = lv / 100.0 * max_c
                 k = next((k for k in kept if k.compression_percent >= want), None)
                 if lv >= 100.0 or k is None:
-                    snaps.append(replace(final, label=f"m{lv:g}", requested_of_max_percent=lv))
+                    snaps.append(replace(final, label=level_of_max_label(lv),
+                                         requested_of_max_percent=lv))
                 else:
-                    snaps.append(snap(f"m{lv:g}", None, lv, k.compression_percent, k.pressure,
+                    snaps.append(snap(level_of_max_label(lv), None, lv, k.compression_percent, k.pressure,
                                       k.plate_height, k.positions))
     frames.append(sim.frame())
     arr = np.array(rows, dtype=float).reshape(-1, 10)

@@ -13,7 +13,8 @@ import pandas as pd
 from ..io.atomic import atomic_open
 from ..io.tables import write_csv
 from ..study.spec import MAX_LEVEL
-from .findings import check_findings, findings_table
+from .findings import (STRONG_RANK_CORRELATION, WEAK_RANK_CORRELATION, check_findings,
+                       findings_table)
 from .study_figures import draw_all, primary_dressing
 
 __all__ = ["write_report", "summary_table"]
@@ -75,8 +76,9 @@ def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[st
              summary.to_html(index=False, float_format=lambda v: f"{v:.4g}"),
              "<h2>The paper's findings</h2><p>Each judged by a stated rule "
              "(virtualwheel.report.findings): within-grit trends must hold for every grit "
-             "(partly: for half), cross-grit trends need a rank correlation of 0.8 "
-             "(partly: 0.5).</p>", findings.to_html(index=False),
+             "(partly: for half), cross-grit trends need a rank correlation of "
+             f"{STRONG_RANK_CORRELATION:g} (partly: {WEAK_RANK_CORRELATION:g}).</p>",
+             findings.to_html(index=False),
              "<h2>Figures</h2>"]
     for spec, path in drawn:
         parts.append(f"<h3>Figure {spec.number}: {html.escape(spec.title)}</h3>{_img(path)}")

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..config import ConfigError, RunConfig, config_from_dict, dressing_depth
+from ..quantities import parse_quantity
 from ..units import MM
 
 __all__ = ["StudySpec", "PressKey", "PointKey", "PRESETS", "preset", "load_study",
@@ -33,9 +34,10 @@ PAPER_SWEEP_DRESSINGS = ("5 %", "10 %", "20 %", "30 %", "40 %", "50 %", "60 %")
 FIXED_DRESSING = "0.1 mm"
 """The older studies' fixed dressing depth (Figures 33, 35, 37)."""
 PRESS_THREADS = 2
-"""Engine threads per press by default. On the project's 2-core machine one press
-on 2 threads at a time finishes a study's presses sooner than two presses on one
-thread each side by side (benchmarks/RESULTS.md, "Threads or workers")."""
+"""Engine threads per press by default. On the project's 2-core machine the paper
+study took as long this way as with two one-thread presses side by side (39 min
+39 s against 40 min 1 s), with no idle core in a last round of one press and half
+the memory (benchmarks/RESULTS.md, "The paper's whole study")."""
 MAX_LEVEL = 100.0
 """The level of the potential maximum, % of the maximum feasible compression."""
 
@@ -185,7 +187,7 @@ def load_study(path: str | Path, spec: StudySpec | None = None) -> StudySpec:
     changes = {}
     for key, value in study.items():
         where = f"{path}: [study] {key}"
-        if key in ("preset",):
+        if key == "preset":
             spec = preset(value, base)
             continue
         if key in ("abrasive", "grade"):
@@ -204,7 +206,6 @@ def load_study(path: str | Path, spec: StudySpec | None = None) -> StudySpec:
             raise ConfigError(f"{where}: expected a list, e.g. [20, 46, 80]")
         try:
             if key == "levels_of_max":
-                from ..quantities import parse_quantity
                 changes[key] = tuple(parse_quantity(v, "percent", where) if isinstance(v, str)
                                      else float(v) for v in value)
             else:

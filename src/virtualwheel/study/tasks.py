@@ -32,14 +32,15 @@ from ..config import RunConfig, dressing_depth, settings_table
 from ..dressing import dress
 from ..evaluation import count_states, measure
 from ..firing import fire
+from ..compression import level_of_max_label
+from ..io.atomic import atomic_path
 from ..io.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
 from ..io.wheel_files import body_summary, layer_summary
 from ..pipeline import PressJob, run_press
 from ..units import MM, N_PER_MM2, PSI
 
-__all__ = ["press_hash", "point_hash", "run_press_task", "run_point_task", "load_rows",
-           "CACHE"]
+__all__ = ["press_hash", "point_hash", "run_press_task", "run_point_task", "CACHE"]
 
 CACHE = "cache"
 """The cache folder inside a study's output folder."""
@@ -68,10 +69,6 @@ def point_hash(cfg: RunConfig, level: float, dressings: tuple[str, ...], maps: b
                     "dressings": list(dressings), "firing": t["firing"],
                     "dressing": {k: v for k, v in t["dressing"].items() if k != "depth"},
                     "measures": t["measures"], "maps": maps})
-
-
-def _level_label(level: float) -> str:
-    return f"m{level:g}"
 
 
 def run_press_task(cfg: RunConfig, out: str) -> dict:
@@ -130,7 +127,7 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
     if target.exists():
         return {**json.loads(target.read_text()), "cached": True}
     t0 = time.perf_counter()
-    snap, _ = load_snapshot(cache / press["dir"] / "snapshots" / f"{_level_label(level)}.npz")
+    snap, _ = load_snapshot(cache / press["dir"] / "snapshots" / f"{level_of_max_label(level)}.npz")
     fired = fire(snap, cfg.firing)
     rows = []
     for d in dressings:
@@ -170,8 +167,6 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
 
 
 def _save_maps(path: Path, m, dressed) -> None:
-    from ..io.atomic import atomic_path
-
     hm = m.height_map
     owner = hm.owner
     has = owner >= 0
@@ -190,6 +185,4 @@ def _save_maps(path: Path, m, dressed) -> None:
             np.savez_compressed(fh, **maps)
 
 
-def load_rows(results: list[dict]) -> list[dict]:
-    return [r for res in results for r in res["rows"]]
 
