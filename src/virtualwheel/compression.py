@@ -352,8 +352,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                     snaps.append(replace(final, label=level_of_max_label(lv),
                                          requested_of_max_percent=lv))
                 else:
-                    snaps.append(snap(level_of_max_label(lv), None, lv, k.compression_percent, k.pressure,
-                                      k.plate_height, k.positions))
+                    snaps.append(snap(level_of_max_label(lv), None, lv, k.compression_percent,
+                                      k.pressure, k.plate_height, k.positions))
     frames.append(sim.frame())
     arr = np.array(rows, dtype=float).reshape(-1, 10)
     record = CompressionRecord(*[arr[:, k].copy() for k in range(10)])

@@ -146,7 +146,8 @@ def _finest_highest(t: pd.DataFrame) -> Finding:
     best = int(top.static_grain_count_per_cm2.idxmax())
     finest = int(top.index.max())
     c = top.static_grain_count_per_cm2
-    verdict = REPRODUCED if best == finest else PARTLY if c[finest] >= NEAR_MAXIMUM * c.max() else NOT
+    near = c[finest] >= NEAR_MAXIMUM * c.max()
+    verdict = REPRODUCED if best == finest else PARTLY if near else NOT
     return Finding("grain count is highest for the finest grit", verdict,
                    f"highest for grit {best} ({c.max():.0f}/cm²); grit {finest}: "
                    f"{c[finest]:.0f}/cm²")
