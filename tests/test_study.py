@@ -18,6 +18,9 @@ from virtualwheel.study.spec import StudySpec, load_study, preset
 
 N_EDGE = 5
 """Tiny beds (~150 particles): the study machinery, not the physics, is under test."""
+WAIT_S = 600
+"""How long a kill test waits for its first result: a bound, not a timing (a fresh
+clone compiles the kernels in new worker processes; on a slow day that took > 120 s)."""
 ARGS = ["--grits", "46,80", "--levels-of-max", "0,50,100", "--dressing", "10%,0.1mm",
         "--n-edge", str(N_EDGE)]
 
@@ -88,13 +91,13 @@ def test_a_killed_worker_changes_nothing(tiny, tmp_path):
         th = threading.Thread(target=lambda: result.update(
             r=run_study(tiny_spec(), tmp_path, scheduler=cluster.scheduler_address)))
         th.start()
-        deadline = time.time() + 120
+        deadline = time.time() + WAIT_S
         while time.time() < deadline and not killed:
             if list((tmp_path / "cache").glob("press-*")):
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
             time.sleep(0.05)
-        th.join(300)
+        th.join(WAIT_S)
     assert killed, "the study ended before a worker could be killed"
     pd.testing.assert_frame_equal(result["r"].table, reference.table)
 
@@ -105,7 +108,7 @@ def test_a_killed_study_resumes(tiny, tmp_path):
            "--quiet"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
+    deadline = time.time() + WAIT_S
     while time.time() < deadline and not list((tmp_path / "cache").glob("point-*.json")):
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)  # the run and its workers, as a killed job
