@@ -13,7 +13,7 @@ import pytest
 
 from virtualwheel.config import RunConfig
 from virtualwheel.report.html import write_report
-from virtualwheel.study.runner import run_study
+from virtualwheel.study.runner import default_workers, run_study
 from virtualwheel.study.spec import StudySpec, load_study, preset
 
 N_EDGE = 5
@@ -58,8 +58,11 @@ def test_tiny_study_table(tiny):
 
 def test_a_rerun_hits_the_cache(tiny):
     out, first = tiny
-    again = run_study(tiny_spec(), out, workers=2)  # another cluster shape, the same cache
-    assert again.computed == 0 and again.cached == 6
+    lines = []
+    again = run_study(tiny_spec(), out, workers=2, progress=lines.append)  # another cluster
+    assert again.computed == 0 and again.cached == 6  # shape, the same cache
+    oversubscribed = 2 * tiny_spec().press_threads() > (os.cpu_count() or 1)
+    assert any(line.startswith("[warning] 2 workers x 2") for line in lines) == oversubscribed
     assert again.table.equals(first.table)
 
 
@@ -84,7 +87,10 @@ def test_a_killed_worker_changes_nothing(tiny, tmp_path):
 
     _, reference = tiny
     killed = []
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+    # as many workers as the cores hold presses of the spec's thread count: more would
+    # oversubscribe the cores, and OpenMP's spinning barriers then slow a press ~50x
+    workers = default_workers(tiny_spec().press_threads())
+    with LocalCluster(n_workers=workers, threads_per_worker=1, host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client:
         pids = list(client.run(os.getpid).values())
         result = {}
