@@ -158,7 +158,7 @@ def tsuji_alpha(restitution: float) -> float:
     return float(brentq(lambda a: restitution_of_alpha(a) - restitution, 0.0, 20.0, xtol=1e-10))
 
 
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
                   r_eff, m_eff, e_star, g_star, alpha, mu, dt):
     """Force of the law on body i for one contact (see module docstring).
@@ -193,17 +193,19 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     ftz = -kt * sz - eta_t * vtz
     ft2 = ftx * ftx + fty * fty + ftz * ftz
     fmax = mu * fn
-    if ft2 > fmax * fmax:
-        # sliding: the force at the Coulomb limit, the history consistent with it
-        # (LAMMPS/LIGGGHTS convention); ft2 > 0 here and kt > 0 since delta > 0
-        scale = fmax / math.sqrt(ft2)
-        ftx *= scale
-        fty *= scale
-        ftz *= scale
-        inv_kt = 1.0 / kt
-        sx = -(ftx + eta_t * vtx) * inv_kt
-        sy = -(fty + eta_t * vty) * inv_kt
-        sz = -(ftz + eta_t * vtz) * inv_kt
+    # sliding: the force at the Coulomb limit, the history consistent with it
+    # (LAMMPS/LIGGGHTS convention). Written as selects, not a branch, so that the
+    # compiler can vectorise a loop over contacts; where it slides, ft2 > 0 and
+    # kt > 0 since delta > 0 (the values where it does not slide are discarded)
+    slide = ft2 > fmax * fmax
+    scale = fmax / math.sqrt(ft2) if slide else 1.0
+    ftx *= scale
+    fty *= scale
+    ftz *= scale
+    inv_kt = 1.0 / kt
+    sx = -(ftx + eta_t * vtx) * inv_kt if slide else sx
+    sy = -(fty + eta_t * vty) * inv_kt if slide else sy
+    sz = -(ftz + eta_t * vtz) * inv_kt if slide else sz
     fx = fn * nx + ftx
     fy = fn * ny + fty
     fz = fn * nz + ftz

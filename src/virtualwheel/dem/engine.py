@@ -71,6 +71,9 @@ class EngineSettings:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.skin) and self.skin > 0):
             raise ValueError(f"skin {self.skin!r} m must be positive")
+        if not (isinstance(self.max_neighbours, int) and 1 <= self.max_neighbours <= K.BLOCK):
+            raise ValueError(f"max_neighbours {self.max_neighbours!r}: expected an integer "
+                             f"1-{K.BLOCK} (the force loop's block of pairs)")
         if not (isinstance(self.threads, int) and 1 <= self.threads <= 256):
             raise ValueError(f"threads {self.threads!r}: expected an integer 1-256")
         if self.threads > numba.config.NUMBA_NUM_THREADS:
@@ -172,6 +175,7 @@ class Simulation:
         self._nbr_start = np.zeros(1, np.int64)
         self._nbr = np.zeros(0, np.int64)
         self._shear = np.zeros((0, 3))
+        self._touched = np.zeros(0, np.uint8)
         self._x_ref = np.zeros((0, 3))
         self._forces_valid = False
         self._prm = np.zeros(K.N_PARAMS)
@@ -201,6 +205,11 @@ class Simulation:
         """Put the plate at ``height`` (m) moving at ``velocity`` (m/s, < 0 down), or remove it."""
         self.plate_height = None if height is None else float(height)
         self.plate_velocity = float(velocity)
+        # the force loop reads a wall's history only within R + skin of it: a plate
+        # put (or taken) away leaves none behind for particles beyond that
+        far = np.ones(self.count, bool) if height is None else \
+            self.plate_height - self.x[:, 2] >= self.radius + self.settings.skin
+        self.wall_shear[far, 1] = 0.0
         self._set_params()
         self._forces_valid = False
 
@@ -300,6 +309,9 @@ class Simulation:
         self._shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
                                        old_of_new)
         self._nbr_start, self._nbr = start, nbr
+        # a pair may have touched where it has a history (a touching pair with none
+        # needs no clearing when it parts; the force loop sets the flags again)
+        self._touched = np.any(self._shear != 0.0, axis=1).astype(np.uint8)
         self._x_ref = self.x.copy()
         self.rebuild_count += 1
         self._refresh_mass()
@@ -324,10 +336,11 @@ class Simulation:
             self._wall_force = np.zeros((c, K.N_WALLS, 3))
             self._flags = np.zeros((c, 2), np.int64)
             self._power = np.zeros((c, 5))
-        row_max = int(np.diff(start).max()) if n else 0
-        if getattr(self, "_touching", None) is None or self._touching.shape[1] < row_max \
-                or self._touching.shape[0] != c:
-            self._touching = np.zeros((c, max(row_max, self.settings.max_neighbours)), np.int64)
+        if getattr(self, "_blk", None) is None or self._blk.shape[0] != c:
+            self._blk_k = np.zeros((c, K.BLOCK), np.int64)
+            self._blk_i = np.zeros((c, K.BLOCK), np.int64)
+            self._blk_end = np.zeros((c, K.BLOCK), np.int64)
+            self._blk = np.zeros((c, K.BLOCK_FIELDS * K.BLOCK))
 
     def _sort_spatially(self) -> None:
         order = cell_order(self.x, self.radius, self.settings.skin)
@@ -359,9 +372,10 @@ class Simulation:
             status, done = K.run_steps(
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
-                self._nbr_start, self._nbr, self._shear, self.wall_shear, self._chunks,
-                self._defer_j, self._defer_f, self._defer_n, self._touching, self._wall_force,
-                self._flags, self._power, self._prm, stats)
+                self._nbr_start, self._nbr, self._shear, self._touched, self.wall_shear,
+                self._chunks, self._defer_j, self._defer_f, self._defer_n, self._blk_k,
+                self._blk_i, self._blk_end, self._blk, self._wall_force, self._flags,
+                self._power, self._prm, stats)
             if status == K.NEED_REBUILD:
                 remaining -= done
                 rebuilds += 1
@@ -412,12 +426,13 @@ class Simulation:
         """Forces at the current state, outside a step: the tangential histories are
         left as they are (the kernel would advance them by one step)."""
         numba.set_num_threads(self.settings.threads)
-        shear, wall_shear = self._shear.copy(), self.wall_shear.copy()
+        kept = self._shear.copy(), self._touched.copy(), self.wall_shear.copy()
         K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, self._nbr_start,
-                         self._nbr, self._shear, self.wall_shear, self._chunks, self._defer_j,
-                         self._defer_f, self._defer_n, self._touching, self._wall_force,
-                         self.force, self.torque, self._prm)
-        self._shear, self.wall_shear = shear, wall_shear
+                         self._nbr, self._shear, self._touched, self.wall_shear, self._chunks,
+                         self._defer_j, self._defer_f, self._defer_n, self._blk_k, self._blk_i,
+                         self._blk_end, self._blk, self._wall_force, self.force, self.torque,
+                         self._prm)
+        self._shear, self._touched, self.wall_shear = kept
         self._forces_valid = True
 
     def _check_time_step(self) -> None:

@@ -3,7 +3,8 @@
 Array conventions (SI): positions, velocities, angular velocities (N, 3) in m,
 m/s, rad/s; radii (N,) m; masses (N,) kg. The neighbour list is a half list in
 compressed rows: the partners j > i of particle i are ``nbr_j[nbr_start[i]:
-nbr_start[i+1]]``; ``shear`` (K, 3) holds each listed pair's tangential history.
+nbr_start[i+1]]``; ``shear`` (K, 3) holds each listed pair's tangential history
+(zero where the pair does not touch), ``touched`` (K,) uint8 whether it touched.
 Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
 y = Ly) keep a history per particle in ``wall_shear`` (N, 6, 3).
 
@@ -55,6 +56,14 @@ FIRE_N_MIN = 5
 
 N_WALLS = 6
 
+BLOCK = 256
+"""Touching pairs per block of the force loop: the block (25 fields) stays in the
+first-level cache (measured: 128 and 256 alike, 512 1.8x slower)."""
+# fields of a block: the law's inputs, then its results
+(B_DX, B_DY, B_DZ, B_RSUM, B_RR, B_MI, B_MJ, B_VX, B_VY, B_VZ, B_WX, B_WY, B_WZ,
+ B_SX, B_SY, B_SZ, B_FX, B_FY, B_FZ, B_CX, B_CY, B_CZ, B_NSX, B_NSY, B_NSZ) = range(25)
+BLOCK_FIELDS = 25
+
 # status codes returned by run_steps
 DONE = 0
 NEED_REBUILD = 1
@@ -86,18 +95,55 @@ def _wall_geometry(w, x, y, z, lx, ly, hz):
     return ly - y, 0.0, -1.0, 0.0
 
 
-@numba.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
-                   chunks, defer_j, defer_f, defer_n, touching, wall_force, force, torque, prm):
-    """Contact forces and torques on every particle; wall forces per chunk.
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
+    """The contact law on the ``nt`` pairs of one block ``b`` (fields B_IN_*, results
+    into B_OUT_*). The loop reads and writes one array at fixed distances, so the
+    compiler vectorises it (4 pairs per instruction with AVX2)."""
+    for q in range(nt):
+        dx = b[B_DX * BLOCK + q]
+        dy = b[B_DY * BLOCK + q]
+        dz = b[B_DZ * BLOCK + q]
+        rsum = b[B_RSUM * BLOCK + q]
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        inv_r = 1.0 / r
+        nx = dx * inv_r
+        ny = dy * inv_r
+        nz = dz * inv_r
+        delta = rsum - r
+        # contact-point velocity of i relative to j: v_i - v_j - (R_i w_i + R_j w_j) x n
+        wx = b[B_WX * BLOCK + q]
+        wy = b[B_WY * BLOCK + q]
+        wz = b[B_WZ * BLOCK + q]
+        vrx = b[B_VX * BLOCK + q] - (wy * nz - wz * ny)
+        vry = b[B_VY * BLOCK + q] - (wz * nx - wx * nz)
+        vrz = b[B_VZ * BLOCK + q] - (wx * ny - wy * nx)
+        mi = b[B_MI * BLOCK + q]
+        mj = b[B_MJ * BLOCK + q]
+        r_eff = b[B_RR * BLOCK + q] / rsum
+        m_eff = mi * mj / (mi + mj)
+        fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
+            delta, nx, ny, nz, vrx, vry, vrz,
+            b[B_SX * BLOCK + q], b[B_SY * BLOCK + q], b[B_SZ * BLOCK + q],
+            r_eff, m_eff, e_star, g_star, alpha, mu, dt)
+        b[B_FX * BLOCK + q] = fx
+        b[B_FY * BLOCK + q] = fy
+        b[B_FZ * BLOCK + q] = fz
+        # n x F_t: the torque on i is -R_i n x F_t, on j -R_j n x F_t
+        b[B_CX * BLOCK + q] = ny * ftz - nz * fty
+        b[B_CY * BLOCK + q] = nz * ftx - nx * ftz
+        b[B_CZ * BLOCK + q] = nx * fty - ny * ftx
+        b[B_NSX * BLOCK + q] = sx
+        b[B_NSY * BLOCK + q] = sy
+        b[B_NSZ * BLOCK + q] = sz
 
-    Chunk c owns particles chunks[c] <= i < chunks[c+1] and writes their forces
-    directly. The reaction on a partner j beyond its range is kept in
-    ``defer_j[c], defer_f[c]`` (count ``defer_n[c]``) and added afterwards, in
-    chunk order. ``wall_force`` (C, 6, 3) receives the force of the particles on
-    each wall, per chunk.
-    """
-    nchunks = chunks.shape[0] - 1
+
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wall_shear,
+                  chunks, defer_j, defer_f, blk_k, blk_i, blk_end, blk, wall_force, force,
+                  torque, prm):
+    """The forces of chunk c (see compute_forces); returns its count of deferred
+    reactions."""
     dt = prm[P_DT]
     e_star = prm[P_ESTAR]
     g_star = prm[P_GSTAR]
@@ -113,40 +159,28 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
     plate_on = prm[P_PLATE_ON] != 0.0
     sides_on = prm[P_SIDES_ON] != 0.0
     skin = 2.0 * prm[P_HALF_SKIN]
-    for c in prange(nchunks):
-        lo = chunks[c]
-        hi = chunks[c + 1]
-        wf = wall_force[c]
-        nd = 0
-        for k in range(N_WALLS):
-            for d in range(3):
-                wf[k, d] = 0.0
-        for i in range(lo, hi):
-            for d in range(3):
-                force[i, d] = 0.0
-                torque[i, d] = 0.0
-        for i in range(lo, hi):
+    lo = chunks[c]
+    hi = chunks[c + 1]
+    nd = 0
+    for k in range(N_WALLS):
+        for d in range(3):
+            wall_force[c, k, d] = 0.0
+    for i in range(lo, hi):
+        for d in range(3):
+            force[i, d] = 0.0
+            torque[i, d] = 0.0
+    i0 = lo
+    while i0 < hi:
+        # (1) the touching pairs of particles i0 <= i < i1, gathered without a
+        # branch on contact (a mispredicted branch per pair stalls the pipeline:
+        # measured 3x slower); blk_end[c, i - i0] ends particle i's pairs
+        nt = 0
+        i = i0
+        while i < hi and i - i0 < BLOCK and nt + nbr_start[i + 1] - nbr_start[i] <= BLOCK:
             xi = x[i, 0]
             yi = x[i, 1]
             zi = x[i, 2]
             ri = radius[i]
-            mi = mass[i]
-            vxi = v[i, 0]
-            vyi = v[i, 1]
-            vzi = v[i, 2]
-            wxi = ri * w[i, 0]
-            wyi = ri * w[i, 1]
-            wzi = ri * w[i, 2]
-            fxi = 0.0
-            fyi = 0.0
-            fzi = 0.0
-            txi = 0.0
-            tyi = 0.0
-            tzi = 0.0
-            # pass 1: the touching partners, gathered without a branch on contact (a
-            # mispredicted branch per pair stalls the pipeline: measured 3x slower);
-            # the history of a pair that is not touching is cleared by a multiply
-            nt = 0
             for k in range(nbr_start[i], nbr_start[i + 1]):
                 j = nbr_j[k]
                 dx = xi - x[j, 0]
@@ -154,51 +188,71 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
                 dz = zi - x[j, 2]
                 rsum = ri + radius[j]
                 touch = dx * dx + dy * dy + dz * dz < rsum * rsum
-                touching[c, nt] = k
+                blk_k[c, nt] = k
+                blk_i[c, nt] = i
                 nt += touch
-                keep = 1.0 if touch else 0.0
-                shear[k, 0] *= keep
-                shear[k, 1] *= keep
-                shear[k, 2] *= keep
-            # pass 2: the contact law on the touching pairs
-            for q in range(nt):
-                k = touching[c, q]
+                # a pair that stops touching loses its history (a branch almost
+                # never taken costs nothing)
+                if touched[k] > touch:
+                    shear[k, 0] = 0.0
+                    shear[k, 1] = 0.0
+                    shear[k, 2] = 0.0
+                touched[k] = touch
+            blk_end[c, i - i0] = nt
+            i += 1
+        i1 = i
+        # (2) what the law needs of the touching pairs, contiguous
+        for q in range(nt):
+            k = blk_k[c, q]
+            i = blk_i[c, q]
+            j = nbr_j[k]
+            ri = radius[i]
+            rj = radius[j]
+            blk[c, B_DX * BLOCK + q] = x[i, 0] - x[j, 0]
+            blk[c, B_DY * BLOCK + q] = x[i, 1] - x[j, 1]
+            blk[c, B_DZ * BLOCK + q] = x[i, 2] - x[j, 2]
+            blk[c, B_RSUM * BLOCK + q] = ri + rj
+            blk[c, B_RR * BLOCK + q] = ri * rj
+            blk[c, B_MI * BLOCK + q] = mass[i]
+            blk[c, B_MJ * BLOCK + q] = mass[j]
+            blk[c, B_VX * BLOCK + q] = v[i, 0] - v[j, 0]
+            blk[c, B_VY * BLOCK + q] = v[i, 1] - v[j, 1]
+            blk[c, B_VZ * BLOCK + q] = v[i, 2] - v[j, 2]
+            blk[c, B_WX * BLOCK + q] = ri * w[i, 0] + rj * w[j, 0]
+            blk[c, B_WY * BLOCK + q] = ri * w[i, 1] + rj * w[j, 1]
+            blk[c, B_WZ * BLOCK + q] = ri * w[i, 2] + rj * w[j, 2]
+            blk[c, B_SX * BLOCK + q] = shear[k, 0]
+            blk[c, B_SY * BLOCK + q] = shear[k, 1]
+            blk[c, B_SZ * BLOCK + q] = shear[k, 2]
+        # (3) the law
+        _law_block(blk[c], nt, e_star, g_star, alpha, mu, dt)
+        # (4) per particle: its pairs' forces, the reactions, its walls
+        q0 = 0
+        for i in range(i0, i1):
+            ri = radius[i]
+            fxi = 0.0
+            fyi = 0.0
+            fzi = 0.0
+            txi = 0.0
+            tyi = 0.0
+            tzi = 0.0
+            q1 = blk_end[c, i - i0]
+            for q in range(q0, q1):
+                k = blk_k[c, q]
                 j = nbr_j[k]
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1]
-                dz = zi - x[j, 2]
                 rj = radius[j]
-                rsum = ri + rj
-                r2 = dx * dx + dy * dy + dz * dz
-                r = math.sqrt(r2)
-                inv_r = 1.0 / r
-                nx = dx * inv_r
-                ny = dy * inv_r
-                nz = dz * inv_r
-                delta = rsum - r
-                # contact-point velocity of i relative to j: v_i - v_j - (R_i w_i + R_j w_j) x n
-                wx = wxi + rj * w[j, 0]
-                wy = wyi + rj * w[j, 1]
-                wz = wzi + rj * w[j, 2]
-                vrx = vxi - v[j, 0] - (wy * nz - wz * ny)
-                vry = vyi - v[j, 1] - (wz * nx - wx * nz)
-                vrz = vzi - v[j, 2] - (wx * ny - wy * nx)
-                mj = mass[j]
-                r_eff = ri * rj / rsum
-                m_eff = mi * mj / (mi + mj)
-                fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
-                    delta, nx, ny, nz, vrx, vry, vrz, shear[k, 0], shear[k, 1], shear[k, 2],
-                    r_eff, m_eff, e_star, g_star, alpha, mu, dt)
-                shear[k, 0] = sx
-                shear[k, 1] = sy
-                shear[k, 2] = sz
+                shear[k, 0] = blk[c, B_NSX * BLOCK + q]
+                shear[k, 1] = blk[c, B_NSY * BLOCK + q]
+                shear[k, 2] = blk[c, B_NSZ * BLOCK + q]
+                fx = blk[c, B_FX * BLOCK + q]
+                fy = blk[c, B_FY * BLOCK + q]
+                fz = blk[c, B_FZ * BLOCK + q]
+                cx = blk[c, B_CX * BLOCK + q]
+                cy = blk[c, B_CY * BLOCK + q]
+                cz = blk[c, B_CZ * BLOCK + q]
                 fxi += fx
                 fyi += fy
                 fzi += fz
-                # torque on i: (-R_i n) x F_t ; on j: (R_j n) x (-F_t) = -R_j n x F_t
-                cx = ny * ftz - nz * fty
-                cy = nz * ftx - nx * ftz
-                cz = nx * fty - ny * ftx
                 txi -= ri * cx
                 tyi -= ri * cy
                 tzi -= ri * cz
@@ -218,56 +272,97 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
                     defer_f[c, nd, 4] = -rj * cy
                     defer_f[c, nd, 5] = -rj * cz
                     nd += 1
-            # walls: only for particles within R + skin of one (a particle cannot
-            # leave that zone in one step, so wall histories are still cleared)
+            q0 = q1
+            # walls: only those within R + skin of the particle. A particle cannot
+            # cross that zone in one step, so a history is still cleared as its
+            # contact ends, and a wall farther away has none to read
+            xi = x[i, 0]
+            yi = x[i, 1]
+            zi = x[i, 2]
             reach = ri + skin
             near = zi < reach or (plate_on and hz - zi < reach)
             if sides_on:
                 near = near or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
-            for wl in range(N_WALLS if near else 0):
-                if wl == 1 and not plate_on:
-                    continue
-                if wl >= 2 and not sides_on:
-                    continue
-                dist, nx, ny, nz = _wall_geometry(wl, xi, yi, zi, lx, ly, hz)
-                delta = ri - dist
-                if delta <= 0.0:
-                    if wall_shear[i, wl, 0] != 0.0 or wall_shear[i, wl, 1] != 0.0 \
-                            or wall_shear[i, wl, 2] != 0.0:
-                        wall_shear[i, wl, 0] = 0.0
-                        wall_shear[i, wl, 1] = 0.0
-                        wall_shear[i, wl, 2] = 0.0
-                    continue
-                wvz = plate_v if wl == 1 else 0.0
-                vrx = vxi - (wyi * nz - wzi * ny)
-                vry = vyi - (wzi * nx - wxi * nz)
-                vrz = vzi - wvz - (wxi * ny - wyi * nx)
-                fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
-                    delta, nx, ny, nz, vrx, vry, vrz,
-                    wall_shear[i, wl, 0], wall_shear[i, wl, 1], wall_shear[i, wl, 2],
-                    ri, mi, e_star_w, g_star_w, alpha, mu_w, dt)
-                wall_shear[i, wl, 0] = sx
-                wall_shear[i, wl, 1] = sy
-                wall_shear[i, wl, 2] = sz
-                fxi += fx
-                fyi += fy
-                fzi += fz
-                wf[wl, 0] -= fx
-                wf[wl, 1] -= fy
-                wf[wl, 2] -= fz
-                cx = ny * ftz - nz * fty
-                cy = nz * ftx - nx * ftz
-                cz = nx * fty - ny * ftx
-                txi -= ri * cx
-                tyi -= ri * cy
-                tzi -= ri * cz
+            if near:
+                mi = mass[i]
+                vxi = v[i, 0]
+                vyi = v[i, 1]
+                vzi = v[i, 2]
+                wxi = ri * w[i, 0]
+                wyi = ri * w[i, 1]
+                wzi = ri * w[i, 2]
+                for wl in range(N_WALLS):
+                    if wl == 1 and not plate_on:
+                        continue
+                    if wl >= 2 and not sides_on:
+                        continue
+                    dist, nx, ny, nz = _wall_geometry(wl, xi, yi, zi, lx, ly, hz)
+                    if dist >= reach:
+                        continue
+                    delta = ri - dist
+                    if delta <= 0.0:
+                        if wall_shear[i, wl, 0] != 0.0 or wall_shear[i, wl, 1] != 0.0 \
+                                or wall_shear[i, wl, 2] != 0.0:
+                            wall_shear[i, wl, 0] = 0.0
+                            wall_shear[i, wl, 1] = 0.0
+                            wall_shear[i, wl, 2] = 0.0
+                        continue
+                    wvz = plate_v if wl == 1 else 0.0
+                    vrx = vxi - (wyi * nz - wzi * ny)
+                    vry = vyi - (wzi * nx - wxi * nz)
+                    vrz = vzi - wvz - (wxi * ny - wyi * nx)
+                    fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
+                        delta, nx, ny, nz, vrx, vry, vrz,
+                        wall_shear[i, wl, 0], wall_shear[i, wl, 1], wall_shear[i, wl, 2],
+                        ri, mi, e_star_w, g_star_w, alpha, mu_w, dt)
+                    wall_shear[i, wl, 0] = sx
+                    wall_shear[i, wl, 1] = sy
+                    wall_shear[i, wl, 2] = sz
+                    fxi += fx
+                    fyi += fy
+                    fzi += fz
+                    wall_force[c, wl, 0] -= fx
+                    wall_force[c, wl, 1] -= fy
+                    wall_force[c, wl, 2] -= fz
+                    cx = ny * ftz - nz * fty
+                    cy = nz * ftx - nx * ftz
+                    cz = nx * fty - ny * ftx
+                    txi -= ri * cx
+                    tyi -= ri * cy
+                    tzi -= ri * cz
             force[i, 0] += fxi
             force[i, 1] += fyi
             force[i, 2] += fzi
             torque[i, 0] += txi
             torque[i, 1] += tyi
             torque[i, 2] += tzi
-        defer_n[c] = nd
+        i0 = i1
+    return nd
+
+@numba.njit(cache=True, parallel=True)
+def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
+                   wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk_i, blk_end, blk,
+                   wall_force, force, torque, prm):
+    """Contact forces and torques on every particle; wall forces per chunk.
+
+    Chunk c owns particles chunks[c] <= i < chunks[c+1] and writes their forces
+    directly. The reaction on a partner j beyond its range is kept in
+    ``defer_j[c], defer_f[c]`` (count ``defer_n[c]``) and added afterwards, in
+    chunk order. ``wall_force`` (C, 6, 3) receives the force of the particles on
+    each wall, per chunk. ``touched[k]`` is 1 where listed pair k touched at the
+    last force computation (or may have a history).
+
+    A chunk goes through its particles in blocks of whole particles with at most
+    BLOCK touching pairs: (1) find the touching pairs, (2) gather what the law
+    needs into the block ``blk[c]``, (3) the law on the block, vectorised, (4) sums
+    per particle in list order, reactions, walls. The sums are made in the same
+    order as a plain loop over the list would make them.
+    """
+    nchunks = chunks.shape[0] - 1
+    for c in prange(nchunks):
+        defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
+                                   wall_shear, chunks, defer_j, defer_f, blk_k, blk_i, blk_end,
+                                   blk, wall_force, force, torque, prm)
     # the reactions across chunk boundaries, in chunk order
     for c in range(nchunks):
         for q in range(defer_n[c]):
@@ -412,8 +507,9 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
 
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
-              inv_inertia, x_ref, nbr_start, nbr_j, shear, wall_shear, chunks, defer_j,
-              defer_f, defer_n, touching, wall_force, flags, power, prm, stats):
+              inv_inertia, x_ref, nbr_start, nbr_j, shear, touched, wall_shear, chunks,
+              defer_j, defer_f, defer_n, blk_k, blk_i, blk_end, blk, wall_force, flags,
+              power, prm, stats):
     """Advance up to ``nsteps`` velocity-Verlet steps.
 
     Returns (status, steps done). On NEED_REBUILD the particles have drifted but
@@ -439,9 +535,9 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
                 need |= flags[c, 0]
             if need:
                 return NEED_REBUILD, s
-        compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, wall_shear,
-                       chunks, defer_j, defer_f, defer_n, touching, wall_force, force, torque,
-                       prm)
+        compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
+                       wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk_i, blk_end,
+                       blk, wall_force, force, torque, prm)
         for c in range(nchunks):
             stats[S_PLATE_FZ] += wall_force[c, 1, 2]
             stats[S_FLOOR_FZ] += wall_force[c, 0, 2]
