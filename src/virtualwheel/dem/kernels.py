@@ -159,6 +159,10 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
     plate_on = prm[P_PLATE_ON] != 0.0
     sides_on = prm[P_SIDES_ON] != 0.0
     skin = 2.0 * prm[P_HALF_SKIN]
+    b = blk[c]  # this chunk's block and its pair indices
+    bk = blk_k[c]
+    bi = blk_i[c]
+    be = blk_end[c]
     lo = chunks[c]
     hi = chunks[c + 1]
     nd = 0
@@ -173,7 +177,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
     while i0 < hi:
         # (1) the touching pairs of particles i0 <= i < i1, gathered without a
         # branch on contact (a mispredicted branch per pair stalls the pipeline:
-        # measured 3x slower); blk_end[c, i - i0] ends particle i's pairs
+        # measured 3x slower); be[i - i0] ends particle i's pairs
         nt = 0
         i = i0
         while i < hi and i - i0 < BLOCK and nt + nbr_start[i + 1] - nbr_start[i] <= BLOCK:
@@ -188,8 +192,8 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
                 dz = zi - x[j, 2]
                 rsum = ri + radius[j]
                 touch = dx * dx + dy * dy + dz * dz < rsum * rsum
-                blk_k[c, nt] = k
-                blk_i[c, nt] = i
+                bk[nt] = k
+                bi[nt] = i
                 nt += touch
                 # a pair that stops touching loses its history (a branch almost
                 # never taken costs nothing)
@@ -198,34 +202,34 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
                     shear[k, 1] = 0.0
                     shear[k, 2] = 0.0
                 touched[k] = touch
-            blk_end[c, i - i0] = nt
+            be[i - i0] = nt
             i += 1
         i1 = i
         # (2) what the law needs of the touching pairs, contiguous
         for q in range(nt):
-            k = blk_k[c, q]
-            i = blk_i[c, q]
+            k = bk[q]
+            i = bi[q]
             j = nbr_j[k]
             ri = radius[i]
             rj = radius[j]
-            blk[c, B_DX * BLOCK + q] = x[i, 0] - x[j, 0]
-            blk[c, B_DY * BLOCK + q] = x[i, 1] - x[j, 1]
-            blk[c, B_DZ * BLOCK + q] = x[i, 2] - x[j, 2]
-            blk[c, B_RSUM * BLOCK + q] = ri + rj
-            blk[c, B_RR * BLOCK + q] = ri * rj
-            blk[c, B_MI * BLOCK + q] = mass[i]
-            blk[c, B_MJ * BLOCK + q] = mass[j]
-            blk[c, B_VX * BLOCK + q] = v[i, 0] - v[j, 0]
-            blk[c, B_VY * BLOCK + q] = v[i, 1] - v[j, 1]
-            blk[c, B_VZ * BLOCK + q] = v[i, 2] - v[j, 2]
-            blk[c, B_WX * BLOCK + q] = ri * w[i, 0] + rj * w[j, 0]
-            blk[c, B_WY * BLOCK + q] = ri * w[i, 1] + rj * w[j, 1]
-            blk[c, B_WZ * BLOCK + q] = ri * w[i, 2] + rj * w[j, 2]
-            blk[c, B_SX * BLOCK + q] = shear[k, 0]
-            blk[c, B_SY * BLOCK + q] = shear[k, 1]
-            blk[c, B_SZ * BLOCK + q] = shear[k, 2]
+            b[B_DX * BLOCK + q] = x[i, 0] - x[j, 0]
+            b[B_DY * BLOCK + q] = x[i, 1] - x[j, 1]
+            b[B_DZ * BLOCK + q] = x[i, 2] - x[j, 2]
+            b[B_RSUM * BLOCK + q] = ri + rj
+            b[B_RR * BLOCK + q] = ri * rj
+            b[B_MI * BLOCK + q] = mass[i]
+            b[B_MJ * BLOCK + q] = mass[j]
+            b[B_VX * BLOCK + q] = v[i, 0] - v[j, 0]
+            b[B_VY * BLOCK + q] = v[i, 1] - v[j, 1]
+            b[B_VZ * BLOCK + q] = v[i, 2] - v[j, 2]
+            b[B_WX * BLOCK + q] = ri * w[i, 0] + rj * w[j, 0]
+            b[B_WY * BLOCK + q] = ri * w[i, 1] + rj * w[j, 1]
+            b[B_WZ * BLOCK + q] = ri * w[i, 2] + rj * w[j, 2]
+            b[B_SX * BLOCK + q] = shear[k, 0]
+            b[B_SY * BLOCK + q] = shear[k, 1]
+            b[B_SZ * BLOCK + q] = shear[k, 2]
         # (3) the law
-        _law_block(blk[c], nt, e_star, g_star, alpha, mu, dt)
+        _law_block(b, nt, e_star, g_star, alpha, mu, dt)
         # (4) per particle: its pairs' forces, the reactions, its walls
         q0 = 0
         for i in range(i0, i1):
@@ -236,20 +240,20 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
             txi = 0.0
             tyi = 0.0
             tzi = 0.0
-            q1 = blk_end[c, i - i0]
+            q1 = be[i - i0]
             for q in range(q0, q1):
-                k = blk_k[c, q]
+                k = bk[q]
                 j = nbr_j[k]
                 rj = radius[j]
-                shear[k, 0] = blk[c, B_NSX * BLOCK + q]
-                shear[k, 1] = blk[c, B_NSY * BLOCK + q]
-                shear[k, 2] = blk[c, B_NSZ * BLOCK + q]
-                fx = blk[c, B_FX * BLOCK + q]
-                fy = blk[c, B_FY * BLOCK + q]
-                fz = blk[c, B_FZ * BLOCK + q]
-                cx = blk[c, B_CX * BLOCK + q]
-                cy = blk[c, B_CY * BLOCK + q]
-                cz = blk[c, B_CZ * BLOCK + q]
+                shear[k, 0] = b[B_NSX * BLOCK + q]
+                shear[k, 1] = b[B_NSY * BLOCK + q]
+                shear[k, 2] = b[B_NSZ * BLOCK + q]
+                fx = b[B_FX * BLOCK + q]
+                fy = b[B_FY * BLOCK + q]
+                fz = b[B_FZ * BLOCK + q]
+                cx = b[B_CX * BLOCK + q]
+                cy = b[B_CY * BLOCK + q]
+                cz = b[B_CZ * BLOCK + q]
                 fxi += fx
                 fyi += fy
                 fzi += fz
