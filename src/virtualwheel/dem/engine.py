@@ -311,7 +311,8 @@ class Simulation:
         self._nbr_start, self._nbr = start, nbr
         # a pair may have touched where it has a history (a touching pair with none
         # needs no clearing when it parts; the force loop sets the flags again)
-        self._touched = np.any(self._shear != 0.0, axis=1).astype(np.uint8)
+        self._touched = np.empty(len(nbr), np.uint8)
+        K.has_history(self._shear, self._touched)
         self._x_ref = self.x.copy()
         self.rebuild_count += 1
         self._refresh_mass()

@@ -379,6 +379,13 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
             torque[j, 2] += defer_f[c, q, 5]
 
 
+@numba.njit(cache=True)
+def has_history(shear, out):
+    """out[k] = 1 where pair k has a non-zero tangential history, else 0."""
+    for k in range(shear.shape[0]):
+        out[k] = (shear[k, 0] != 0.0) | (shear[k, 1] != 0.0) | (shear[k, 2] != 0.0)
+
+
 @numba.njit(cache=True, inline="always")
 def _half_kick(i, v, w, force, torque, im, ii, half, gz):
     """v += h (F/m + g), w += h T/I for particle i, with h the kick's time."""

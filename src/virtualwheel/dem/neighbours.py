@@ -45,33 +45,44 @@ def _bin(x, lo, cell, dims):
     return cid, counts, order
 
 
+@numba.njit(cache=True)
+def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, count_only):
+    """Partners j > i of particle i within its cut-off; written from ``nbr[pos]``
+    unless ``count_only``. Returns their count."""
+    c = cid[i]
+    ix = c % dims[0]
+    iy = (c // dims[0]) % dims[1]
+    iz = c // (dims[0] * dims[1])
+    xi = x[i, 0]
+    yi = x[i, 1]
+    zi = x[i, 2]
+    ri = radius[i]
+    m = 0
+    jx0 = max(ix - 1, 0)
+    jx1 = min(ix + 1, dims[0] - 1)
+    for jz in range(max(iz - 1, 0), min(iz + 2, dims[2])):
+        for jy in range(max(iy - 1, 0), min(iy + 2, dims[1])):
+            # the three cells along x are consecutive: their particles too
+            row = (jz * dims[1] + jy) * dims[0]
+            for q in range(cstart[row + jx0], cstart[row + jx1 + 1]):
+                j = order[q]
+                dx = xi - x[j, 0]
+                dy = yi - x[j, 1]
+                dz = zi - x[j, 2]
+                rc = ri + radius[j] + skin
+                if (j > i) & (dx * dx + dy * dy + dz * dz < rc * rc):
+                    if not count_only:
+                        nbr[pos + m] = j
+                    m += 1
+    return m
+
+
 @numba.njit(cache=True, parallel=True)
 def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, count_only):
     """Count (count_only) or fill the half list rows of every particle."""
     n = x.shape[0]
     for i in prange(n):
-        c = cid[i]
-        ix = c % dims[0]
-        iy = (c // dims[0]) % dims[1]
-        iz = c // (dims[0] * dims[1])
-        m = 0
-        pos = start[i]
-        for jz in range(max(iz - 1, 0), min(iz + 2, dims[2])):
-            for jy in range(max(iy - 1, 0), min(iy + 2, dims[1])):
-                for jx in range(max(ix - 1, 0), min(ix + 2, dims[0])):
-                    cc = (jz * dims[1] + jy) * dims[0] + jx
-                    for q in range(cstart[cc], cstart[cc + 1]):
-                        j = order[q]
-                        if j <= i:
-                            continue
-                        dx = x[i, 0] - x[j, 0]
-                        dy = x[i, 1] - x[j, 1]
-                        dz = x[i, 2] - x[j, 2]
-                        rc = radius[i] + radius[j] + skin
-                        if dx * dx + dy * dy + dz * dz < rc * rc:
-                            if not count_only:
-                                nbr[pos + m] = j
-                            m += 1
+        m = _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, start[i], count_only)
         if count_only:
             start[i + 1] = m
 
