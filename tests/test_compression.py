@@ -1,5 +1,7 @@
 """The press: units, stop rules, snapshots at levels, snapshot files."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -56,6 +58,35 @@ def test_snapshots_at_levels(pressed):
     assert len(by["m50"].contacts) < len(by["m100"].contacts)
 
 
+def test_unsteady_snapshots_are_relaxed_at_the_held_plate(bed, pressed):
+    # a level taken above the quasi-static inertial number (1e-3, MODEL.md §5) is
+    # relaxed; the others are the press's own states
+    by = {s.label: s for s in pressed.snapshots}
+    for s in pressed.snapshots:
+        assert (s.relaxation_steps > 0) == (not s.inertial_number <= 1e-3), s.label
+    assert by["c1"].relaxation_steps > 0 and by["m100"].relaxation_steps == 0
+    moving = {s.label: s for s in press(bed, replace(pressed.settings,
+                                                     relax_unsteady_snapshots=False),
+                                        threads=2).snapshots}
+    for label in ("c1", "c2"):
+        relaxed, unrelaxed = by[label], moving[label]
+        assert relaxed.compression_percent == unrelaxed.compression_percent
+        # the plate met the loose top at its approach speed and threw particles into
+        # flight; at rest they touch again (measured: 112 -> 24 without a contact at
+        # c1; the drained bed has 9). Half is a wide margin over that
+        free = [int(np.sum(s.contact_counts() == 0)) for s in (relaxed, unrelaxed)]
+        assert free[0] < 0.5 * free[1], (label, free)
+        # positions still belong to their radii: no overlap beyond a press's
+        d = np.linalg.norm(relaxed.positions[relaxed.contacts[:, 0]]
+                           - relaxed.positions[relaxed.contacts[:, 1]], axis=1)
+        r = relaxed.radii
+        overlap = (r[relaxed.contacts[:, 0]] + r[relaxed.contacts[:, 1]] - d) / r.min()
+        assert overlap.max() < 0.05
+        assert np.all(relaxed.positions[:, 2] + r <= relaxed.plate_height + 0.05 * r.min())
+    # levels at and beyond the quasi-static point are the same either way
+    assert np.array_equal(by["m100"].positions, moving["m100"].positions)
+
+
 def test_snapshot_contacts_are_the_geometric_ones(pressed):
     s = pressed.snapshots[-1]
     d = np.linalg.norm(s.positions[:, None] - s.positions[None], axis=2)
@@ -80,13 +111,16 @@ def test_touching_pairs_small_case():
 
 
 def test_snapshot_file_roundtrip_and_corruption(pressed, tmp_path):
-    s = pressed.snapshots[-1]
-    f = tmp_path / "s.npz"
-    save_snapshot(f, s, {"marking": "A46K5V"})
-    back, meta = load_snapshot(f)
-    assert np.array_equal(back.positions, s.positions)
-    assert np.array_equal(back.contacts, s.contacts)
-    assert back.compression_percent == s.compression_percent and meta["marking"] == "A46K5V"
+    by = {s.label: s for s in pressed.snapshots}
+    for s in (by["max"], by["c1"], by["m0"]):  # m0: I infinite (no load on the plate)
+        f = tmp_path / "s.npz"
+        save_snapshot(f, s, {"marking": "A46K5V"})
+        back, meta = load_snapshot(f)
+        assert np.array_equal(back.positions, s.positions)
+        assert np.array_equal(back.contacts, s.contacts)
+        assert back.compression_percent == s.compression_percent and meta["marking"] == "A46K5V"
+        assert (back.relaxation_steps, back.inertial_number) == (s.relaxation_steps,
+                                                                 s.inertial_number)
     raw = f.read_bytes()
     (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
     with pytest.raises(SnapshotFormatError, match="cut.npz"):

@@ -17,6 +17,13 @@ particle's centre than its grain radius. Snapshots are taken at requested levels
 given in absolute % or in % of the maximum feasible compression; for the latter
 the press keeps candidate states every ``keep_every_percent`` of compression and
 picks, once the maximum is known, the first state at or beyond each level.
+
+A snapshot taken while the press is not quasi-static (inertial number above
+1e-3, MODEL.md §5: at the start, where the plate meets the loose top of the bed
+at its approach speed and throws top particles into flight) is not a state a
+slow press would pass through. It is relaxed first: the particles, from rest, at
+the held plate, by FIRE until the bed is at rest (the drain's criterion); its
+pressure stays the press curve's, and it records the steps this took.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ import numpy as np
 
 from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineSettings, Simulation,
                          stable_time_step)
-from .packing import PackingResult
+from .packing import DRAIN_CHECK_TIME, PackingResult
 from .progress import Progress, silent
 from .units import N_PER_MM2
 
@@ -100,13 +107,23 @@ class CompressionSettings:
     """A press that passes this without reaching any stop is an error."""
     frame_every_percent: float = 0.25
     """Compression between frames of the ParaView series of the press (%)."""
+    relax_unsteady_snapshots: bool = True
+    """Relax a snapshot taken above the quasi-static inertial number at the held plate
+    before it is kept (module docstring). Measured on A46K5V (n_edge 25): at 10 % of
+    the maximum (0.54 %, I = 4.8e-3) 2232 particles had no contact in the moving bed,
+    213 after relaxing (91 in the drained bed before the press)."""
+    relax_energy_ratio: float = 1e-5
+    """Relaxed when the kinetic energy stays below this share of sum(m g d_p,mean) at
+    two consecutive checks (the drain's criterion, PackingSettings.drain_energy_ratio)."""
+    max_relax_steps: int = 200_000
+    """A relaxation that has not come to rest after this many steps is an error."""
 
     def __post_init__(self) -> None:
         if not 0 < self.min_strain_rate <= self.max_strain_rate:
             raise ValueError(f"strain rates must satisfy 0 < min_strain_rate <= max_strain_rate, "
                              f"got {self.min_strain_rate!r}, {self.max_strain_rate!r} 1/s")
         for name in ("inertial_number", "record_every_percent", "keep_every_percent", "pressure_limit",
-                     "core_share_limit", "time_step_fraction"):
+                     "core_share_limit", "time_step_fraction", "relax_energy_ratio"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} {v!r} must be positive")
@@ -116,6 +133,8 @@ class CompressionSettings:
         for lv in self.levels_of_max_percent:
             if not 0.0 <= lv <= 100.0:
                 raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
+        if not (isinstance(self.max_relax_steps, int) and self.max_relax_steps > 0):
+            raise ValueError(f"max_relax_steps {self.max_relax_steps!r} must be a positive integer")
         if self.target_percent is not None and not 0 < self.target_percent < 100:
             raise ValueError(f"target compression {self.target_percent!r} % must lie in (0, 100)")
 
@@ -154,6 +173,8 @@ class Snapshot:
     grain_radii: np.ndarray  # (N,) m
     contacts: np.ndarray  # (M, 2) int
     plane_distances: np.ndarray  # (M, 2) m: centre of i / of j to the contact plane
+    inertial_number: float = math.nan  # of the press when the state was taken
+    relaxation_steps: int = 0  # steps of relaxation at the held plate (0: none)
 
     @property
     def count(self) -> int:
@@ -229,6 +250,7 @@ class _Kept:
     compression_percent: float
     pressure: float
     plate_height: float
+    inertial_number: float
     positions: np.ndarray
 
 
@@ -239,7 +261,8 @@ def level_of_max_label(level: float) -> str:
 
 def make_snapshot(label: str, req: float | None, req_max: float | None, c: float, p: float,
                   plate_height: float, side: float, ids: np.ndarray, positions: np.ndarray,
-                  radii: np.ndarray, grain_radii: np.ndarray) -> Snapshot:
+                  radii: np.ndarray, grain_radii: np.ndarray, inertial_number: float = math.nan,
+                  relaxation_steps: int = 0) -> Snapshot:
     """A :class:`Snapshot`, its contacts found from the geometry."""
     pairs, r = touching_pairs(positions, radii)
     d = contact_plane_distances(r, radii[pairs[:, 0]], radii[pairs[:, 1]])
@@ -247,7 +270,30 @@ def make_snapshot(label: str, req: float | None, req_max: float | None, c: float
         label=label, requested_percent=req, requested_of_max_percent=req_max,
         compression_percent=c, pressure=p, plate_height=plate_height, side=side,
         ids=ids, positions=positions, radii=radii, grain_radii=grain_radii,
-        contacts=pairs, plane_distances=d)
+        contacts=pairs, plane_distances=d, inertial_number=inertial_number,
+        relaxation_steps=relaxation_steps)
+
+
+def relax_at_plate(sim: Simulation, plate_height: float, energy_ratio: float,
+                   max_steps: int, d_p: float) -> int:
+    """Bring the particles of ``sim`` (put in at rest) to rest by FIRE under a plate
+    held at ``plate_height``; returns the steps taken. At rest: kinetic energy below
+    ``energy_ratio`` x sum(m g d_p) at two consecutive checks."""
+    sim.set_plate(plate_height, 0.0)
+    sim.quench = True
+    scale = float(np.sum(sim.mass * sim.settings.gravity * d_p))
+    check = max(int(DRAIN_CHECK_TIME / sim.dt), 1)
+    steps = calm = 0
+    while calm < 2:
+        if steps >= max_steps:
+            raise CompressionError(
+                f"a snapshot did not come to rest at the held plate in {steps} steps "
+                f"(KE = {ke:.2e} m g d); raise max_relax_steps")
+        sim.run(check)
+        steps += check
+        ke = sim.kinetic_energy() / scale
+        calm = calm + 1 if ke < energy_ratio else 0
+    return steps
 
 
 def press(packing: PackingResult, settings: CompressionSettings = CompressionSettings(),
@@ -278,9 +324,19 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     levels_max = sorted(set(settings.levels_of_max_percent))
     ref = sim.state()
 
-    def snap(label, req, req_max, c, p, h, positions):
+    def snap(label, req, req_max, c, p, h, inertial, positions):
+        steps_ = 0
+        if settings.relax_unsteady_snapshots and not inertial <= INERTIAL_NUMBER_LIMIT:
+            still = Simulation(box, law, rho, dt, sim.settings)
+            still.add(positions, ref.radii, ref.core_radii)
+            steps_ = relax_at_plate(still, h, settings.relax_energy_ratio,
+                                    settings.max_relax_steps, d_p)
+            positions = still.state().positions
+            progress("press", min(c / (target or 20.0), 0.999),
+                     f"{label}: taken at I = {inertial:.1e} > "
+                     f"{INERTIAL_NUMBER_LIMIT:g}, relaxed at the held plate in {steps_} steps")
         return make_snapshot(label, req, req_max, c, p, h, side, ref.ids, positions,
-                             ref.radii, ref.core_radii)
+                             ref.radii, ref.core_radii, inertial, steps_)
 
     rows: list[tuple] = []
     snaps: list[Snapshot] = []
@@ -306,11 +362,11 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         rows.append((t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial, share,
                      worst))
         if c >= next_keep and levels_max:
-            kept.append(_Kept(c, p, h, sim.state().positions))
+            kept.append(_Kept(c, p, h, inertial, sim.state().positions))
             next_keep = c + settings.keep_every_percent
         while levels and c >= levels[0]:
             lv = levels.pop(0)
-            snaps.append(snap(f"c{lv:g}", lv, None, c, p, h, sim.state().positions))
+            snaps.append(snap(f"c{lv:g}", lv, None, c, p, h, inertial, sim.state().positions))
         if c >= next_frame:
             frames.append(sim.frame())
             next_frame = c + settings.frame_every_percent
@@ -336,7 +392,7 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                 f"compression passed {settings.max_compression_percent:g} % without reaching "
                 "the maximum feasible compression or the pressure limit")
     final = snap("max" if max_c is not None else "final", None,
-                 100.0 if max_c is not None else None, c, p, h, sim.state().positions)
+                 100.0 if max_c is not None else None, c, p, h, inertial, sim.state().positions)
     for lv in levels:
         progress("press", 1.0, f"level {lv:g} % not reached: the press stopped at {c:.3f} % "
                  f"({stop})")
@@ -353,7 +409,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                                          requested_of_max_percent=lv))
                 else:
                     snaps.append(snap(level_of_max_label(lv), None, lv, k.compression_percent,
-                                      k.pressure, k.plate_height, k.positions))
+                                      k.pressure, k.plate_height, k.inertial_number,
+                                      k.positions))
     frames.append(sim.frame())
     arr = np.array(rows, dtype=float).reshape(-1, 10)
     record = CompressionRecord(*[arr[:, k].copy() for k in range(10)])

@@ -74,6 +74,8 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "pressure_n_mm2": s.pressure / N_PER_MM2, "pressure_psi": s.pressure / PSI,
             "grain_fraction_percent": 100.0 * grain_volume / (s.side ** 2 * s.plate_height),
             "contacts": int(len(s.contacts)),
+            "inertial_number": s.inertial_number,
+            "relaxation_steps": s.relaxation_steps,
         })
     marks = [(f"max {comp.max_feasible_percent:.2f} %", comp.max_feasible_percent,
               comp.max_feasible_pressure)] if comp.max_feasible_percent is not None else []

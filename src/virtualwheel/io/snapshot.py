@@ -14,7 +14,9 @@ array               shape     dtype  meaning
 ``contacts``        (M, 2)    int64  touching pairs (i < j), indices into the arrays
 ``plane_distances`` (M, 2)    f8     centre of i / of j to the radical plane, m
 ``meta``            ()        str    JSON: label, compression_percent, pressure_pa,
-                                     plate_height_m, side_m, requested levels, ...
+                                     plate_height_m, side_m, requested levels,
+                                     inertial_number (null: infinite),
+                                     relaxation_steps, ...
 ==================  ========  =====  =============================================
 
 Contacts are geometric (overlapping spheres) and can be recomputed from the
@@ -55,6 +57,8 @@ def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = 
         "pressure_pa": snap.pressure,
         "plate_height_m": snap.plate_height,
         "side_m": snap.side,
+        "inertial_number": snap.inertial_number,
+        "relaxation_steps": snap.relaxation_steps,
         **(extra or {}),
     }
     with atomic_path(path) as tmp:
@@ -64,6 +68,15 @@ def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = 
                 positions=snap.positions, radii=snap.radii, grain_radii=snap.grain_radii,
                 contacts=snap.contacts, plane_distances=snap.plane_distances,
                 meta=np.array(json.dumps(to_jsonable(meta))), **(arrays or {}))
+
+
+def _inertial_number(meta: dict) -> float:
+    """The metadata's inertial number: absent (older files) NaN; null infinite (the
+    plate carried no load: JSON has no infinity)."""
+    if "inertial_number" not in meta:
+        return float("nan")
+    v = meta["inertial_number"]
+    return float("inf") if v is None else float(v)
 
 
 def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
@@ -110,5 +123,7 @@ def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
         plate_height=float(meta.get("plate_height_m", float("nan"))),
         side=float(meta.get("side_m", float("nan"))),
         ids=data["ids"], positions=data["positions"], radii=data["radii"],
-        grain_radii=data["grain_radii"], contacts=c, plane_distances=data["plane_distances"])
+        grain_radii=data["grain_radii"], contacts=c, plane_distances=data["plane_distances"],
+        inertial_number=_inertial_number(meta),
+        relaxation_steps=int(meta.get("relaxation_steps", 0)))
     return (snap, meta, data) if with_arrays else (snap, meta)

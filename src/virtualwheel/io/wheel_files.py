@@ -88,6 +88,8 @@ def _measures_summary(o: WheelOutcome) -> dict:
             "pressure_psi": snap.pressure / 6894.757,
             "particle_count": snap.count,
             "mould_side_mm": snap.side / MM,
+            "inertial_number": snap.inertial_number,
+            "relaxation_steps": snap.relaxation_steps,
         },
         "firing": {
             "neck_growth_factor": f.growth_factor,
