@@ -73,7 +73,7 @@ def test_unsteady_snapshots_are_relaxed_at_the_held_plate(bed, pressed):
         assert relaxed.compression_percent == unrelaxed.compression_percent
         # the plate met the loose top at its approach speed and threw particles into
         # flight; at rest they touch again (measured: 112 -> 24 without a contact at
-        # c1; the drained bed has 9). Half is a wide margin over that
+        # c1; 9 at m0, where the plate has only just met the bed). Half is a wide margin
         free = [int(np.sum(s.contact_counts() == 0)) for s in (relaxed, unrelaxed)]
         assert free[0] < 0.5 * free[1], (label, free)
         # positions still belong to their radii: no overlap beyond a press's

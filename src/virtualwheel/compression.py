@@ -111,7 +111,7 @@ class CompressionSettings:
     """Relax a snapshot taken above the quasi-static inertial number at the held plate
     before it is kept (module docstring). Measured on A46K5V (n_edge 25): at 10 % of
     the maximum (0.54 %, I = 4.8e-3) 2232 particles had no contact in the moving bed,
-    213 after relaxing (91 in the drained bed before the press)."""
+    213 after relaxing (199 in the drained bed before the press)."""
     relax_energy_ratio: float = 1e-5
     """Relaxed when the kinetic energy stays below this share of sum(m g d_p,mean) at
     two consecutive checks (the drain's criterion, PackingSettings.drain_energy_ratio)."""
