@@ -88,7 +88,8 @@ def test_a_killed_worker_changes_nothing(tiny, tmp_path):
     _, reference = tiny
     killed = []
     # as many workers as the cores hold presses of the spec's thread count: more would
-    # oversubscribe the cores, and OpenMP's spinning barriers then slow a press ~50x
+    # oversubscribe the cores, and OpenMP's spinning barriers then slow the presses
+    # (measured: 285 s for this test with 2 workers x 2 threads on 2 cores, 8 s now)
     workers = default_workers(tiny_spec().press_threads())
     with LocalCluster(n_workers=workers, threads_per_worker=1, host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client:

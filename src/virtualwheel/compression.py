@@ -134,7 +134,8 @@ class CompressionSettings:
             if not 0.0 <= lv <= 100.0:
                 raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
         if not (isinstance(self.max_relax_steps, int) and self.max_relax_steps > 0):
-            raise ValueError(f"max_relax_steps {self.max_relax_steps!r} must be a positive integer")
+            raise ValueError(f"max_relax_steps {self.max_relax_steps!r} must be a positive "
+                             "integer")
         if self.target_percent is not None and not 0 < self.target_percent < 100:
             raise ValueError(f"target compression {self.target_percent!r} % must lie in (0, 100)")
 
@@ -285,14 +286,14 @@ def relax_at_plate(sim: Simulation, plate_height: float, energy_ratio: float,
     check = max(int(DRAIN_CHECK_TIME / sim.dt), 1)
     steps = calm = 0
     while calm < 2:
-        if steps >= max_steps:
-            raise CompressionError(
-                f"a snapshot did not come to rest at the held plate in {steps} steps "
-                f"(KE = {ke:.2e} m g d); raise max_relax_steps")
         sim.run(check)
         steps += check
         ke = sim.kinetic_energy() / scale
         calm = calm + 1 if ke < energy_ratio else 0
+        if calm < 2 and steps >= max_steps:
+            raise CompressionError(
+                f"a snapshot did not come to rest at the held plate in {steps} steps "
+                f"(KE = {ke:.2e} m g d); raise max_relax_steps")
     return steps
 
 

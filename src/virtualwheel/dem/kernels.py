@@ -97,9 +97,10 @@ def _wall_geometry(w, x, y, z, lx, ly, hz):
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
-    """The contact law on the ``nt`` pairs of one block ``b`` (fields B_IN_*, results
-    into B_OUT_*). The loop reads and writes one array at fixed distances, so the
-    compiler vectorises it (4 pairs per instruction with AVX2)."""
+    """The contact law on the ``nt`` pairs of one block ``b``: field f of pair q at
+    ``b[f * BLOCK + q]``, inputs B_DX ... B_SZ, results B_FX ... B_NSZ. The loop reads
+    and writes one array at fixed distances, so the compiler vectorises it (4 pairs
+    per instruction with AVX2)."""
     for q in range(nt):
         dx = b[B_DX * BLOCK + q]
         dy = b[B_DY * BLOCK + q]
@@ -342,6 +343,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
             torque[i, 2] += tzi
         i0 = i1
     return nd
+
 
 @numba.njit(cache=True, parallel=True)
 def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,

@@ -97,12 +97,13 @@ def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = N
         "settings": settings_table(spec.config(spec.grits[0], spec.seeds[0])),
     })
     points = spec.points()
-    workers = workers or default_workers(spec.press_threads())
+    threads = spec.press_threads()
+    workers = workers or default_workers(threads)
     cores = os.cpu_count() or 1
-    if not scheduler and workers * spec.press_threads() > cores:
-        progress(f"[warning] {workers} workers x {spec.press_threads()} engine threads on "
-                 f"{cores} cores: the engine's spinning thread barriers make oversubscribed "
-                 f"presses many times slower; use --workers {max(cores // spec.press_threads(), 1)}")
+    if not scheduler and workers * threads > cores:
+        progress(f"[warning] {workers} workers x {threads} engine threads on {cores} cores: "
+                 "the engine's spinning thread barriers make oversubscribed presses many "
+                 f"times slower; use --workers {default_workers(threads)}")
     with _client(scheduler, workers) as client:
         press_futures = {}
         for p in spec.presses():

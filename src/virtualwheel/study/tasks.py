@@ -28,11 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from ..compression import level_of_max_label
 from ..config import RunConfig, dressing_depth, settings_table
 from ..dressing import dress
 from ..evaluation import count_states, measure
 from ..firing import fire
-from ..compression import level_of_max_label
 from ..io.atomic import atomic_path
 from ..io.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
@@ -183,6 +183,3 @@ def _save_maps(path: Path, m, dressed) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, **maps)
-
-
-
