@@ -174,6 +174,7 @@ class Simulation:
         self.wall_shear = np.zeros((n, K.N_WALLS, 3))
         self._nbr_start = np.zeros(1, np.int64)
         self._nbr = np.zeros(0, np.int64)
+        self._nbr_i = np.zeros(0, np.int64)
         self._shear = np.zeros((0, 3))
         self._touched = np.zeros(0, np.uint8)
         self._x_ref = np.zeros((0, 3))
@@ -309,6 +310,7 @@ class Simulation:
         self._shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
                                        old_of_new)
         self._nbr_start, self._nbr = start, nbr
+        self._nbr_i = np.repeat(np.arange(n, dtype=nbr.dtype), np.diff(start))
         # a pair may have touched where it has a history (a touching pair with none
         # needs no clearing when it parts; the force loop sets the flags again)
         self._touched = np.empty(len(nbr), np.uint8)
@@ -339,8 +341,6 @@ class Simulation:
             self._power = np.zeros((c, 5))
         if getattr(self, "_blk", None) is None or self._blk.shape[0] != c:
             self._blk_k = np.zeros((c, K.BLOCK), np.int64)
-            self._blk_i = np.zeros((c, K.BLOCK), np.int64)
-            self._blk_end = np.zeros((c, K.BLOCK), np.int64)
             self._blk = np.zeros((c, K.BLOCK_FIELDS * K.BLOCK))
 
     def _sort_spatially(self) -> None:
@@ -373,9 +373,9 @@ class Simulation:
             status, done = K.run_steps(
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
-                self._nbr_start, self._nbr, self._shear, self._touched, self.wall_shear,
-                self._chunks, self._defer_j, self._defer_f, self._defer_n, self._blk_k,
-                self._blk_i, self._blk_end, self._blk, self._wall_force, self._flags,
+                self._nbr_start, self._nbr_i, self._nbr, self._shear, self._touched,
+                self.wall_shear, self._chunks, self._defer_j, self._defer_f, self._defer_n,
+                self._blk_k, self._blk, self._wall_force, self._flags,
                 self._power, self._prm, stats)
             if status == K.NEED_REBUILD:
                 remaining -= done
@@ -429,9 +429,9 @@ class Simulation:
         numba.set_num_threads(self.settings.threads)
         kept = self._shear.copy(), self._touched.copy(), self.wall_shear.copy()
         K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, self._nbr_start,
-                         self._nbr, self._shear, self._touched, self.wall_shear, self._chunks,
-                         self._defer_j, self._defer_f, self._defer_n, self._blk_k, self._blk_i,
-                         self._blk_end, self._blk, self._wall_force, self.force, self.torque,
+                         self._nbr_i, self._nbr, self._shear, self._touched, self.wall_shear,
+                         self._chunks, self._defer_j, self._defer_f, self._defer_n,
+                         self._blk_k, self._blk, self._wall_force, self.force, self.torque,
                          self._prm)
         self._shear, self._touched, self.wall_shear = kept
         self._forces_valid = True

@@ -3,7 +3,7 @@
 Array conventions (SI): positions, velocities, angular velocities (N, 3) in m,
 m/s, rad/s; radii (N,) m; masses (N,) kg. The neighbour list is a half list in
 compressed rows: the partners j > i of particle i are ``nbr_j[nbr_start[i]:
-nbr_start[i+1]]``; ``shear`` (K, 3) holds each listed pair's tangential history
+nbr_start[i+1]]`` and ``nbr_i`` repeats each i for its pairs; ``shear`` (K, 3) holds each listed pair's tangential history
 (zero where the pair does not touch), ``touched`` (K,) uint8 whether it touched.
 Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
 y = Ly) keep a history per particle in ``wall_shear`` (N, 6, 3).
@@ -140,9 +140,9 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wall_shear,
-                  chunks, defer_j, defer_f, blk_k, blk_i, blk_end, blk, wall_force, force,
-                  torque, prm):
+def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
+                       wall_shear, chunks, defer_j, defer_f, blk_k, blk, wall_force, force,
+                       torque, prm):
     """The forces of chunk c (see compute_forces); returns its count of deferred
     reactions."""
     dt = prm[P_DT]
@@ -150,20 +150,8 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
     g_star = prm[P_GSTAR]
     alpha = prm[P_ALPHA]
     mu = prm[P_MU]
-    e_star_w = prm[P_ESTAR_W]
-    g_star_w = prm[P_GSTAR_W]
-    mu_w = prm[P_MU_W]
-    lx = prm[P_LX]
-    ly = prm[P_LY]
-    hz = prm[P_PLATE_Z]
-    plate_v = prm[P_PLATE_V]
-    plate_on = prm[P_PLATE_ON] != 0.0
-    sides_on = prm[P_SIDES_ON] != 0.0
-    skin = 2.0 * prm[P_HALF_SKIN]
-    b = blk[c]  # this chunk's block and its pair indices
+    b = blk[c]
     bk = blk_k[c]
-    bi = blk_i[c]
-    be = blk_end[c]
     lo = chunks[c]
     hi = chunks[c + 1]
     nd = 0
@@ -174,49 +162,42 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
         for d in range(3):
             force[i, d] = 0.0
             torque[i, d] = 0.0
-    i0 = lo
-    while i0 < hi:
-        # (1) the touching pairs of particles i0 <= i < i1, gathered without a
-        # branch on contact (a mispredicted branch per pair stalls the pipeline:
-        # measured 3x slower); be[i - i0] ends particle i's pairs
+    k = nbr_start[lo]
+    ke = nbr_start[hi]
+    while k < ke:
+        # (1) the next touching pairs (at most BLOCK) of the chunk's listed pairs,
+        # gathered without a branch on contact (a mispredicted branch per pair stalls
+        # the pipeline: measured 3x slower); the distance vector is kept
         nt = 0
-        i = i0
-        while i < hi and i - i0 < BLOCK and nt + nbr_start[i + 1] - nbr_start[i] <= BLOCK:
-            xi = x[i, 0]
-            yi = x[i, 1]
-            zi = x[i, 2]
-            ri = radius[i]
-            for k in range(nbr_start[i], nbr_start[i + 1]):
-                j = nbr_j[k]
-                dx = xi - x[j, 0]
-                dy = yi - x[j, 1]
-                dz = zi - x[j, 2]
-                rsum = ri + radius[j]
-                touch = dx * dx + dy * dy + dz * dz < rsum * rsum
-                bk[nt] = k
-                bi[nt] = i
-                nt += touch
-                # a pair that stops touching loses its history (a branch almost
-                # never taken costs nothing)
-                if touched[k] > touch:
-                    shear[k, 0] = 0.0
-                    shear[k, 1] = 0.0
-                    shear[k, 2] = 0.0
-                touched[k] = touch
-            be[i - i0] = nt
-            i += 1
-        i1 = i
-        # (2) what the law needs of the touching pairs, contiguous
-        for q in range(nt):
-            k = bk[q]
-            i = bi[q]
+        while k < ke and nt < BLOCK:
+            i = nbr_i[k]
             j = nbr_j[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            rsum = radius[i] + radius[j]
+            touch = dx * dx + dy * dy + dz * dz < rsum * rsum
+            bk[nt] = k
+            b[B_DX * BLOCK + nt] = dx
+            b[B_DY * BLOCK + nt] = dy
+            b[B_DZ * BLOCK + nt] = dz
+            b[B_RSUM * BLOCK + nt] = rsum
+            nt += touch
+            # a pair that stops touching loses its history (a branch almost never
+            # taken costs nothing)
+            if touched[k] > touch:
+                shear[k, 0] = 0.0
+                shear[k, 1] = 0.0
+                shear[k, 2] = 0.0
+            touched[k] = touch
+            k += 1
+        # (2) the rest of what the law needs, contiguous
+        for q in range(nt):
+            kk = bk[q]
+            i = nbr_i[kk]
+            j = nbr_j[kk]
             ri = radius[i]
             rj = radius[j]
-            b[B_DX * BLOCK + q] = x[i, 0] - x[j, 0]
-            b[B_DY * BLOCK + q] = x[i, 1] - x[j, 1]
-            b[B_DZ * BLOCK + q] = x[i, 2] - x[j, 2]
-            b[B_RSUM * BLOCK + q] = ri + rj
             b[B_RR * BLOCK + q] = ri * rj
             b[B_MI * BLOCK + q] = mass[i]
             b[B_MJ * BLOCK + q] = mass[j]
@@ -226,128 +207,129 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched, wa
             b[B_WX * BLOCK + q] = ri * w[i, 0] + rj * w[j, 0]
             b[B_WY * BLOCK + q] = ri * w[i, 1] + rj * w[j, 1]
             b[B_WZ * BLOCK + q] = ri * w[i, 2] + rj * w[j, 2]
-            b[B_SX * BLOCK + q] = shear[k, 0]
-            b[B_SY * BLOCK + q] = shear[k, 1]
-            b[B_SZ * BLOCK + q] = shear[k, 2]
+            b[B_SX * BLOCK + q] = shear[kk, 0]
+            b[B_SY * BLOCK + q] = shear[kk, 1]
+            b[B_SZ * BLOCK + q] = shear[kk, 2]
         # (3) the law
         _law_block(b, nt, e_star, g_star, alpha, mu, dt)
-        # (4) per particle: its pairs' forces, the reactions, its walls
-        q0 = 0
-        for i in range(i0, i1):
+        # (4) the forces on i, the reactions on j (deferred beyond the chunk)
+        for q in range(nt):
+            kk = bk[q]
+            i = nbr_i[kk]
+            j = nbr_j[kk]
             ri = radius[i]
-            fxi = 0.0
-            fyi = 0.0
-            fzi = 0.0
-            txi = 0.0
-            tyi = 0.0
-            tzi = 0.0
-            q1 = be[i - i0]
-            for q in range(q0, q1):
-                k = bk[q]
-                j = nbr_j[k]
-                rj = radius[j]
-                shear[k, 0] = b[B_NSX * BLOCK + q]
-                shear[k, 1] = b[B_NSY * BLOCK + q]
-                shear[k, 2] = b[B_NSZ * BLOCK + q]
-                fx = b[B_FX * BLOCK + q]
-                fy = b[B_FY * BLOCK + q]
-                fz = b[B_FZ * BLOCK + q]
-                cx = b[B_CX * BLOCK + q]
-                cy = b[B_CY * BLOCK + q]
-                cz = b[B_CZ * BLOCK + q]
-                fxi += fx
-                fyi += fy
-                fzi += fz
-                txi -= ri * cx
-                tyi -= ri * cy
-                tzi -= ri * cz
-                if j < hi:
-                    force[j, 0] -= fx
-                    force[j, 1] -= fy
-                    force[j, 2] -= fz
-                    torque[j, 0] -= rj * cx
-                    torque[j, 1] -= rj * cy
-                    torque[j, 2] -= rj * cz
-                else:
-                    defer_j[c, nd] = j
-                    defer_f[c, nd, 0] = -fx
-                    defer_f[c, nd, 1] = -fy
-                    defer_f[c, nd, 2] = -fz
-                    defer_f[c, nd, 3] = -rj * cx
-                    defer_f[c, nd, 4] = -rj * cy
-                    defer_f[c, nd, 5] = -rj * cz
-                    nd += 1
-            q0 = q1
-            # walls: only those within R + skin of the particle. A particle cannot
-            # cross that zone in one step, so a history is still cleared as its
-            # contact ends, and a wall farther away has none to read
-            xi = x[i, 0]
-            yi = x[i, 1]
-            zi = x[i, 2]
-            reach = ri + skin
-            near = zi < reach or (plate_on and hz - zi < reach)
-            if sides_on:
-                near = near or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
-            if near:
-                mi = mass[i]
-                vxi = v[i, 0]
-                vyi = v[i, 1]
-                vzi = v[i, 2]
-                wxi = ri * w[i, 0]
-                wyi = ri * w[i, 1]
-                wzi = ri * w[i, 2]
-                for wl in range(N_WALLS):
-                    if wl == 1 and not plate_on:
-                        continue
-                    if wl >= 2 and not sides_on:
-                        continue
-                    dist, nx, ny, nz = _wall_geometry(wl, xi, yi, zi, lx, ly, hz)
-                    if dist >= reach:
-                        continue
-                    delta = ri - dist
-                    if delta <= 0.0:
-                        if wall_shear[i, wl, 0] != 0.0 or wall_shear[i, wl, 1] != 0.0 \
-                                or wall_shear[i, wl, 2] != 0.0:
-                            wall_shear[i, wl, 0] = 0.0
-                            wall_shear[i, wl, 1] = 0.0
-                            wall_shear[i, wl, 2] = 0.0
-                        continue
-                    wvz = plate_v if wl == 1 else 0.0
-                    vrx = vxi - (wyi * nz - wzi * ny)
-                    vry = vyi - (wzi * nx - wxi * nz)
-                    vrz = vzi - wvz - (wxi * ny - wyi * nx)
-                    fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
-                        delta, nx, ny, nz, vrx, vry, vrz,
-                        wall_shear[i, wl, 0], wall_shear[i, wl, 1], wall_shear[i, wl, 2],
-                        ri, mi, e_star_w, g_star_w, alpha, mu_w, dt)
-                    wall_shear[i, wl, 0] = sx
-                    wall_shear[i, wl, 1] = sy
-                    wall_shear[i, wl, 2] = sz
-                    fxi += fx
-                    fyi += fy
-                    fzi += fz
-                    wall_force[c, wl, 0] -= fx
-                    wall_force[c, wl, 1] -= fy
-                    wall_force[c, wl, 2] -= fz
-                    cx = ny * ftz - nz * fty
-                    cy = nz * ftx - nx * ftz
-                    cz = nx * fty - ny * ftx
-                    txi -= ri * cx
-                    tyi -= ri * cy
-                    tzi -= ri * cz
-            force[i, 0] += fxi
-            force[i, 1] += fyi
-            force[i, 2] += fzi
-            torque[i, 0] += txi
-            torque[i, 1] += tyi
-            torque[i, 2] += tzi
-        i0 = i1
+            rj = radius[j]
+            shear[kk, 0] = b[B_NSX * BLOCK + q]
+            shear[kk, 1] = b[B_NSY * BLOCK + q]
+            shear[kk, 2] = b[B_NSZ * BLOCK + q]
+            fx = b[B_FX * BLOCK + q]
+            fy = b[B_FY * BLOCK + q]
+            fz = b[B_FZ * BLOCK + q]
+            cx = b[B_CX * BLOCK + q]
+            cy = b[B_CY * BLOCK + q]
+            cz = b[B_CZ * BLOCK + q]
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            torque[i, 0] -= ri * cx
+            torque[i, 1] -= ri * cy
+            torque[i, 2] -= ri * cz
+            if j < hi:
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                force[j, 2] -= fz
+                torque[j, 0] -= rj * cx
+                torque[j, 1] -= rj * cy
+                torque[j, 2] -= rj * cz
+            else:
+                defer_j[c, nd] = j
+                defer_f[c, nd, 0] = -fx
+                defer_f[c, nd, 1] = -fy
+                defer_f[c, nd, 2] = -fz
+                defer_f[c, nd, 3] = -rj * cx
+                defer_f[c, nd, 4] = -rj * cy
+                defer_f[c, nd, 5] = -rj * cz
+                nd += 1
+    _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force, torque, prm)
     return nd
 
 
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force, torque, prm):
+    """The walls within R + skin of each particle of chunk c: their forces on it and
+    its on them. A particle cannot cross that zone in one step, so a history is
+    still cleared as its contact ends, and a wall farther away has none to read."""
+    dt = prm[P_DT]
+    alpha = prm[P_ALPHA]
+    e_star_w = prm[P_ESTAR_W]
+    g_star_w = prm[P_GSTAR_W]
+    mu_w = prm[P_MU_W]
+    lx = prm[P_LX]
+    ly = prm[P_LY]
+    hz = prm[P_PLATE_Z]
+    plate_v = prm[P_PLATE_V]
+    plate_on = prm[P_PLATE_ON] != 0.0
+    sides_on = prm[P_SIDES_ON] != 0.0
+    skin = 2.0 * prm[P_HALF_SKIN]
+    for i in range(chunks[c], chunks[c + 1]):
+        ri = radius[i]
+        xi = x[i, 0]
+        yi = x[i, 1]
+        zi = x[i, 2]
+        reach = ri + skin
+        near = zi < reach or (plate_on and hz - zi < reach)
+        if sides_on:
+            near = near or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
+        if not near:
+            continue
+        mi = mass[i]
+        vxi = v[i, 0]
+        vyi = v[i, 1]
+        vzi = v[i, 2]
+        wxi = ri * w[i, 0]
+        wyi = ri * w[i, 1]
+        wzi = ri * w[i, 2]
+        for wl in range(N_WALLS):
+            if wl == 1 and not plate_on:
+                continue
+            if wl >= 2 and not sides_on:
+                continue
+            dist, nx, ny, nz = _wall_geometry(wl, xi, yi, zi, lx, ly, hz)
+            if dist >= reach:
+                continue
+            delta = ri - dist
+            if delta <= 0.0:
+                if wall_shear[i, wl, 0] != 0.0 or wall_shear[i, wl, 1] != 0.0 \
+                        or wall_shear[i, wl, 2] != 0.0:
+                    wall_shear[i, wl, 0] = 0.0
+                    wall_shear[i, wl, 1] = 0.0
+                    wall_shear[i, wl, 2] = 0.0
+                continue
+            wvz = plate_v if wl == 1 else 0.0
+            vrx = vxi - (wyi * nz - wzi * ny)
+            vry = vyi - (wzi * nx - wxi * nz)
+            vrz = vzi - wvz - (wxi * ny - wyi * nx)
+            fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
+                delta, nx, ny, nz, vrx, vry, vrz,
+                wall_shear[i, wl, 0], wall_shear[i, wl, 1], wall_shear[i, wl, 2],
+                ri, mi, e_star_w, g_star_w, alpha, mu_w, dt)
+            wall_shear[i, wl, 0] = sx
+            wall_shear[i, wl, 1] = sy
+            wall_shear[i, wl, 2] = sz
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] += fz
+            wall_force[c, wl, 0] -= fx
+            wall_force[c, wl, 1] -= fy
+            wall_force[c, wl, 2] -= fz
+            torque[i, 0] -= ri * (ny * ftz - nz * fty)
+            torque[i, 1] -= ri * (nz * ftx - nx * ftz)
+            torque[i, 2] -= ri * (nx * fty - ny * ftx)
+
+
 @numba.njit(cache=True, parallel=True)
-def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
-                   wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk_i, blk_end, blk,
+def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
+                   wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk,
                    wall_force, force, torque, prm):
     """Contact forces and torques on every particle; wall forces per chunk.
 
@@ -356,20 +338,19 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
     ``defer_j[c], defer_f[c]`` (count ``defer_n[c]``) and added afterwards, in
     chunk order. ``wall_force`` (C, 6, 3) receives the force of the particles on
     each wall, per chunk. ``touched[k]`` is 1 where listed pair k touched at the
-    last force computation (or may have a history).
+    last force computation (or may have a history); ``nbr_i[k]`` is pair k's i.
 
-    A chunk goes through its particles in blocks of whole particles with at most
+    A chunk goes through its listed pairs as one flat run, in blocks of at most
     BLOCK touching pairs: (1) find the touching pairs, (2) gather what the law
-    needs into the block ``blk[c]``, (3) the law on the block, vectorised, (4) sums
-    per particle in list order, reactions, walls. The sums are made in the same
-    order as a plain loop over the list would make them.
+    needs into the block ``blk[c]``, (3) the law on the block, vectorised, (4) add
+    the forces; then the walls of its particles. The sums are made in list order,
+    so the result is the same from run to run for a given chunk count.
     """
     nchunks = chunks.shape[0] - 1
     for c in prange(nchunks):
-        defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
-                                   wall_shear, chunks, defer_j, defer_f, blk_k, blk_i, blk_end,
-                                   blk, wall_force, force, torque, prm)
-    # the reactions across chunk boundaries, in chunk order
+        defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
+                                        shear, touched, wall_shear, chunks, defer_j, defer_f,
+                                        blk_k, blk, wall_force, force, torque, prm)
     for c in range(nchunks):
         for q in range(defer_n[c]):
             j = defer_j[c, q]
@@ -520,8 +501,8 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
 
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
-              inv_inertia, x_ref, nbr_start, nbr_j, shear, touched, wall_shear, chunks,
-              defer_j, defer_f, defer_n, blk_k, blk_i, blk_end, blk, wall_force, flags,
+              inv_inertia, x_ref, nbr_start, nbr_i, nbr_j, shear, touched, wall_shear, chunks,
+              defer_j, defer_f, defer_n, blk_k, blk, wall_force, flags,
               power, prm, stats):
     """Advance up to ``nsteps`` velocity-Verlet steps.
 
@@ -548,9 +529,9 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
                 need |= flags[c, 0]
             if need:
                 return NEED_REBUILD, s
-        compute_forces(x, v, w, radius, mass, nbr_start, nbr_j, shear, touched,
-                       wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk_i, blk_end,
-                       blk, wall_force, force, torque, prm)
+        compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
+                       wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk,
+                       wall_force, force, torque, prm)
         for c in range(nchunks):
             stats[S_PLATE_FZ] += wall_force[c, 1, 2]
             stats[S_FLOOR_FZ] += wall_force[c, 0, 2]

@@ -1,0 +1,87 @@
+"""The engine of another commit against this one, side by side in one process.
+
+    python benchmarks/ab_engine.py COMMIT [--threads 1 2] [--rounds 8] [--steps 500]
+
+COMMIT's ``src/virtualwheel`` is extracted (git archive) into a temporary folder as
+the package ``vw_old``; both engines press the standard bed of throughput.py
+(benchmarks/out/bed-25.npz, made by it) from the same state, in alternating runs
+of ``--steps`` steps. Printed: the best rate of each, the median and range of the
+per-round ratios (this machine's speed drifts, so only ratios measured in the same
+minute count) and the largest position difference at the end.
+"""
+
+import argparse
+import dataclasses
+import importlib
+import io
+import subprocess
+import sys
+import tarfile
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import virtualwheel.dem.engine as new_engine
+from virtualwheel.mix import mix_of
+from virtualwheel.spec import parse_marking
+
+ap = argparse.ArgumentParser()
+ap.add_argument("commit")
+ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+ap.add_argument("--rounds", type=int, default=8)
+ap.add_argument("--steps", type=int, default=500)
+ap.add_argument("--plate-speed", type=float, default=0.2, help="m/s")
+a = ap.parse_args()
+
+root = Path(__file__).resolve().parent.parent
+bed = root / "benchmarks" / "out" / "bed-25.npz"
+if not bed.exists():
+    sys.exit(f"{bed} is missing: run benchmarks/throughput.py once to pour it")
+tmp = Path(tempfile.mkdtemp(prefix="vw-ab-"))
+blob = subprocess.run(["git", "-C", str(root), "archive", a.commit, "src/virtualwheel"],
+                      check=True, capture_output=True).stdout
+with tarfile.open(fileobj=io.BytesIO(blob)) as tar:
+    tar.extractall(tmp, filter="data")
+(tmp / "src" / "virtualwheel").rename(tmp / "vw_old")
+sys.path.insert(0, str(tmp))
+old_engine = importlib.import_module("vw_old.dem.engine")
+
+mix = mix_of(parse_marking("A46K5V"))
+z = np.load(bed)
+side = float(z["side"])
+
+
+def make(engine, threads):
+    cp = engine.EngineCheckpoint(**{f.name: (z[f.name] if z[f.name].ndim else z[f.name].item())
+                                    for f in dataclasses.fields(engine.EngineCheckpoint)})
+    dt = engine.stable_time_step(float(cp.radii.min()), mix.particle_density, mix.law)
+    sim = engine.Simulation(engine.Box(side, side, 4 * side), mix.law, mix.particle_density, dt,
+                            engine.EngineSettings(skin=0.05 * mix.mean_particle_diameter,
+                                                  threads=threads))
+    sim.restore(cp)
+    top = float(np.max(sim.x[:, 2] + sim.radius))
+    sim.set_plate(top - 0.02 * mix.mean_particle_diameter, -a.plate_speed)
+    sim.run(200)  # compile and warm the caches
+    return sim
+
+
+print(f"{time.strftime('%Y-%m-%d %H:%M')}: {a.commit} (old) against the working tree (new)")
+for th in a.threads:
+    sims = {"old": make(old_engine, th), "new": make(new_engine, th)}
+    best = dict.fromkeys(sims, 0.0)
+    ratios = []
+    for _ in range(a.rounds):
+        rate = {}
+        for name, sim in sims.items():
+            t = time.perf_counter()
+            sim.run(a.steps)
+            rate[name] = sim.count * a.steps / (time.perf_counter() - t)
+            best[name] = max(best[name], rate[name])
+        ratios.append(rate["new"] / rate["old"])
+    d = np.abs(sims["old"].state().positions - sims["new"].state().positions).max()
+    print(f"threads {th}: old {best['old']:.3e}, new {best['new']:.3e} particle-steps/s "
+          f"(best of {a.rounds} x {a.steps} steps); new/old per round: median "
+          f"{np.median(ratios):.2f}, range {min(ratios):.2f}-{max(ratios):.2f}; largest "
+          f"position difference at the end {d:.2e} m", flush=True)
