@@ -1,4 +1,5 @@
-"""The command line: ``virtualwheel press | run | fire | dress | measure | config``.
+"""The command line: ``virtualwheel press | run | fire | dress | measure | convert |
+study | report | config``.
 
 A user's mistake (a bad marking, a bad option) ends with one line on stderr and
 exit code 2; a simulation that cannot go on ends with one line and exit code 3.
@@ -163,6 +164,33 @@ def _stage_options(f):
     return f
 
 
+def _frame_options(f):
+    f = click.option("--length-unit", default="m", show_default=True,
+                     type=click.Choice(["m", "mm", "um"]),
+                     help="Length unit of the dump or data file (LIGGGHTS' units si: m).")(f)
+    f = click.option("--frame", default=-1, show_default=True, type=int,
+                     help="Which frame of a dump (0 the first, -1 the last).")(f)
+    return f
+
+
+def _dump_options(f):
+    f = _frame_options(f)
+    f = click.option("--from-dump", default=None, type=click.Path(dir_okay=False),
+                     metavar="FILE", help="A LAMMPS/LIGGGHTS text dump or data file "
+                     "(atom_style sphere) of a pressed bed; its box is the mould.")(f)
+    return f
+
+
+def _imported(path: str, frame: int, length_unit: str, cfg: RunConfig):
+    """The snapshot of a dumped or saved bed; grain radii by the recipe's shell factor."""
+    from .io.lammps_files import frame_to_snapshot, read_particles
+
+    mix = mix_of(parse_marking(cfg.sample.marking), recipe=cfg.recipe,
+                 grains=cfg.grains.distribution())
+    return frame_to_snapshot(read_particles(path, frame), mix.recipe.shell_factor, length_unit,
+                             label=Path(path).stem)
+
+
 def _echo_summary(summary: dict, out: str, seconds: float) -> None:
     from .io.wheel_files import print_table
 
@@ -182,22 +210,34 @@ def _echo_summary(summary: dict, out: str, seconds: float) -> None:
 @click.option("--threads", default=None, type=click.IntRange(1, 256), help="Engine threads.")
 @click.option("--n-edge", default=None, type=click.IntRange(3, 400),
               help="Particles along a mould edge (default 25).")
+@_dump_options
 @_stage_options
 def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n_edge,
-            config_file, out, quiet, debug):
-    """Pour, press, fire, dress and measure a sample of MARKING (default: the config's)."""
+            from_dump, frame, length_unit, config_file, out, quiet, debug):
+    """Pour, press, fire, dress and measure a sample of MARKING (default: the config's).
+    With --from-dump, fire, dress and measure a bed pressed elsewhere (LAMMPS,
+    LIGGGHTS) instead; MARKING then gives the grit, bond and recipe."""
     from .io.press_files import write_press_files
     from .io.wheel_files import write_wheel_files
-    from .pipeline import run_wheel
+    from .pipeline import finish_wheel, run_wheel
 
     t0 = time.perf_counter()
     try:
         cfg = _with_options(_config(config_file), marking=marking, seed=seed, threads=threads,
                             n_edge=n_edge, compression=compression,
                             compression_of_max=compression_of_max, dressing=dressing)
+        snap = _imported(from_dump, frame, length_unit, cfg) if from_dump else None
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet else PrintProgress()
+    if snap is not None:
+        try:
+            outcome = finish_wheel(snap, cfg, progress)
+            summary = write_wheel_files(outcome, cfg, out, extra={"source": str(from_dump)})
+        except SIM_ERRORS + USER_ERRORS as exc:
+            _fail(exc, EXIT_USAGE, debug)
+        _echo_summary(summary, out, time.perf_counter() - t0)
+        return
     try:
         outcome = run_wheel(cfg, progress)
         press_summary = write_press_files(outcome.press, f"{out}/press")
@@ -229,20 +269,31 @@ def _load_stage(path: str, want: str):
 
 
 @main.command("fire", short_help="Fire a saved snapshot: necks grow, particles shrink.")
-@click.argument("snapshot", type=click.Path(dir_okay=False))
+@click.argument("snapshot", type=click.Path(dir_okay=False), required=False)
+@click.option("--marking", default=None, help="The wheel's marking, for a bed from a dump "
+              "(its recipe gives the grain radii; default: the config's).")
+@_dump_options
 @_stage_options
-def fire_cmd(snapshot, config_file, out, quiet, debug):
-    """Fire SNAPSHOT (a .npz of virtualwheel press) and write DIR/fired.npz and necks.vtp."""
+def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out, quiet, debug):
+    """Fire SNAPSHOT (a .npz of virtualwheel press), or with --from-dump a bed pressed by
+    LAMMPS or LIGGGHTS, and write DIR/fired.npz and necks.vtp."""
     from .firing import fire
     from .io.stages import save_fired
     from .io.tables import write_json
     from .io.vtk import write_vtp
 
     try:
+        if (snapshot is None) == (from_dump is None):
+            raise click.UsageError("give a SNAPSHOT or --from-dump FILE (one of them)")
         cfg = _config(config_file)
-        stage, snap = _load_stage(snapshot, "fired")
-        if stage != "pressed":
-            raise click.UsageError(f"{snapshot} is already {stage}")
+        if from_dump:
+            cfg = _with_options(cfg, marking=marking)
+            snap = _imported(from_dump, frame, length_unit, cfg)
+            snapshot = from_dump
+        else:
+            stage, snap = _load_stage(snapshot, "fired")
+            if stage != "pressed":
+                raise click.UsageError(f"{snapshot} is already {stage}")
         fired = fire(snap, cfg.firing)
     except USER_ERRORS + (click.UsageError,) as exc:
         _fail(exc, EXIT_USAGE, debug)
@@ -324,6 +375,48 @@ def measure_cmd(snapshot, config_file, out, quiet, debug):
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     _echo_summary(summary, out, time.perf_counter() - t0)
+
+
+CONVERT_TARGETS = (".npz", ".dump", ".data")
+
+
+@main.command("convert", short_help="Convert a bed: snapshot <-> LAMMPS/LIGGGHTS dump or data.")
+@click.argument("source", type=click.Path(dir_okay=False))
+@click.argument("target", type=click.Path(dir_okay=False))
+@click.option("--marking", default=None, help="The wheel's marking: its recipe gives the grain "
+              "radii of a dumped bed, its density the data file's (default: the config's).")
+@click.option("--config", "config_file", default=None, type=click.Path(dir_okay=False),
+              help="TOML file of settings.")
+@_frame_options
+@click.option("--debug", is_flag=True, help="Show tracebacks.")
+def convert_cmd(source, target, marking, config_file, frame, length_unit, debug):
+    """Convert SOURCE (a snapshot .npz, a text dump or a data file) into TARGET, by its
+    suffix: .npz (snapshot), .dump (text dump: id type x y z radius grain_radius
+    contacts, SI) or .data (data file, atom_style sphere, SI)."""
+    from .io.lammps_files import snapshot_to_frame, write_data, write_dump
+    from .io.snapshot import load_snapshot, save_snapshot
+
+    try:
+        suffix = Path(target).suffix.lower()
+        if suffix not in CONVERT_TARGETS:
+            raise click.UsageError(f"target {target!r}: expected a name ending in "
+                                   f"{', '.join(CONVERT_TARGETS)}")
+        cfg = _with_options(_config(config_file), marking=marking)
+        if Path(source).suffix.lower() == ".npz":
+            snap = load_snapshot(source)[0]
+        else:
+            snap = _imported(source, frame, length_unit, cfg)
+        if suffix == ".npz":
+            save_snapshot(target, snap, {"source": str(source)})
+        elif suffix == ".dump":
+            write_dump(target, [snapshot_to_frame(snap)])
+        else:
+            mix = mix_of(parse_marking(cfg.sample.marking), recipe=cfg.recipe,
+                         grains=cfg.grains.distribution())
+            write_data(target, snapshot_to_frame(snap), mix.particle_density)
+    except USER_ERRORS + (click.UsageError,) as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    click.echo(f"{snap.count} particles: {source} -> {target}")
 
 
 def _int_list(text: str | None, name: str) -> tuple[int, ...] | None:

@@ -79,6 +79,12 @@ def _inertial_number(meta: dict) -> float:
     return float("inf") if v is None else float(v)
 
 
+def _float(meta: dict, key: str) -> float:
+    """A number of the metadata; absent or null (JSON's stand-in for NaN) is NaN."""
+    v = meta.get(key)
+    return float("nan") if v is None else float(v)
+
+
 def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
     """Read a snapshot: (snapshot, metadata), and with ``with_arrays`` also every array
     by name. Raises :class:`SnapshotFormatError` naming the file and fault."""
@@ -118,10 +124,9 @@ def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
     snap = Snapshot(
         label=meta.get("label", ""), requested_percent=meta.get("requested_percent"),
         requested_of_max_percent=meta.get("requested_of_max_percent"),
-        compression_percent=float(meta.get("compression_percent", float("nan"))),
-        pressure=float(meta.get("pressure_pa", float("nan"))),
-        plate_height=float(meta.get("plate_height_m", float("nan"))),
-        side=float(meta.get("side_m", float("nan"))),
+        compression_percent=_float(meta, "compression_percent"),
+        pressure=_float(meta, "pressure_pa"), plate_height=_float(meta, "plate_height_m"),
+        side=_float(meta, "side_m"),
         ids=data["ids"], positions=data["positions"], radii=data["radii"],
         grain_radii=data["grain_radii"], contacts=c, plane_distances=data["plane_distances"],
         inertial_number=_inertial_number(meta),

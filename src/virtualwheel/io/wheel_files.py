@@ -16,6 +16,7 @@ VTK files are in SI units (m, N); tables and the summary in the paper's units.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import platform
 from pathlib import Path
@@ -181,7 +182,9 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
                "particle": owner.astype(np.int64)})
     _write_x3p(out / "surface.x3p", m, f"{marking}, seed {cfg.sample.seed}, {snap.label}, "
                f"dressing {d.settings.describe()}")
-    title = (f"{marking}, {snap.compression_percent:.2f} % compression, dressing "
+    comp = f"{snap.compression_percent:.2f} %" if math.isfinite(snap.compression_percent) \
+        else "unknown"
+    title = (f"{marking}, {comp} compression, dressing "
              f"{d.settings.describe()}")
     plot_surface_map(out / "surface_height.png", hm, (hm.heights - m.standard.surface_height) / MM,
                      "height below the top (mm)", f"{title}: height",
@@ -254,8 +257,10 @@ def print_table(summary: dict) -> str:
     lines.append(f"{'grain / bond / pore (%)':<30} {b['grain_fraction_percent']:>6.1f} / "
                  f"{b['bond_fraction_percent']:.1f} / {b['pore_fraction_percent']:.1f} "
                  f"(structure {b['structure_number']:.1f})")
-    lines.append(f"{'compression, pressure':<30} {c['compression_percent']:.2f} % at "
-                 f"{c['pressure_psi']:.0f} PSI")
+    known = c["compression_percent"] is not None and math.isfinite(c["compression_percent"])
+    lines.append(f"{'compression, pressure':<30} " + (
+        f"{c['compression_percent']:.2f} % at {c['pressure_psi']:.0f} PSI" if known
+        else "not known (a bed from a file)"))
     p = dr["particles"]
     lines.append(f"{'dressing':<30} {dr['depth_mm']:.4f} mm, F_t {dr['dresser_force_n']:.2f} N: "
                  f"{p['cut']} cut, {p['pulled_out']} pulled out, {p['removed']} removed, "
