@@ -8,6 +8,8 @@ exit code 2; a simulation that cannot go on ends with one line and exit code 3.
 
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -18,8 +20,10 @@ import click
 from . import __version__
 from .compression import CompressionError, CompressionSettings
 from .config import RunConfig, dressing_depth, load_config, show_config
+from .dem.backends import ENGINES, engine_factory
 from .dem.engine import EngineSettings
 from .dem.errors import DemError
+from .dem.lammps_engine import LammpsUnavailableError, finish_ranks, is_root
 from .grains import GrainSizeDistribution, GrainSizeError
 from .mix import UnmodelledBondError, mix_of
 from .packing import PackingError, PackingSettings
@@ -30,7 +34,8 @@ from .units import MM
 EXIT_USAGE = 2
 EXIT_SIMULATION = 3
 
-USER_ERRORS = (MarkingError, UnmodelledBondError, GrainSizeError, ValueError)
+USER_ERRORS = (MarkingError, UnmodelledBondError, GrainSizeError, ValueError,
+               LammpsUnavailableError)
 SIM_ERRORS = (DemError, PackingError, CompressionError)
 
 
@@ -55,6 +60,46 @@ def _fail(exc: BaseException, code: int, debug: bool) -> None:
     sys.exit(code)
 
 
+MPI_CHILD = "VIRTUALWHEEL_MPI_CHILD"
+"""Set in the ranks of a command relaunched under mpirun, so that they do not relaunch."""
+
+
+def _engine_options(f):
+    f = click.option("--np", "ranks", default=1, show_default=True,
+                     type=click.IntRange(1, 4096),
+                     help="MPI ranks of the lammps engine (the command reruns under mpirun).")(f)
+    f = click.option("--engine", default=None, type=click.Choice(ENGINES),
+                     help="Particle engine of the pour and press [default: embedded]; lammps "
+                          "needs pip install 'virtualwheel[lammps]'.")(f)
+    return f
+
+
+def _check_engine(engine: str, ranks: int) -> None:
+    """A clear error before any work: --np without lammps, or lammps not installed."""
+    if ranks > 1 and engine != "lammps":
+        raise click.UsageError("--np needs --engine lammps (the embedded engine uses --threads)")
+    engine_factory(engine)
+
+
+def _relaunch_under_mpi(ranks: int) -> None:
+    """Run this very command again as ``ranks`` MPI ranks and exit with its status; in
+    a rank (or with one rank) do nothing. Every rank runs the same stages, LAMMPS
+    shares the particles among them, rank 0 writes the files."""
+    if ranks == 1 or os.environ.get(MPI_CHILD):
+        return
+    mpirun = Path(sys.prefix) / "bin" / "mpirun"
+    if not mpirun.exists():
+        raise LammpsUnavailableError(f"--np needs MPI's mpirun in {mpirun.parent}: pip install "
+                                     "'virtualwheel[lammps]'")
+    lib = str(Path(sys.prefix) / "lib")
+    env = dict(os.environ, **{MPI_CHILD: "1"},
+               LD_LIBRARY_PATH=os.pathsep.join(filter(None, [lib, os.environ.get(
+                   "LD_LIBRARY_PATH")])))
+    cmd = [str(mpirun), "-np", str(ranks), sys.executable, "-m", "virtualwheel.cli",
+           *sys.argv[1:]]
+    sys.exit(subprocess.run(cmd, env=env, check=False).returncode)
+
+
 @click.group()
 @click.version_option(__version__, prog_name="virtualwheel")
 def main() -> None:
@@ -77,9 +122,11 @@ def main() -> None:
               help="Grain diameters in mm (truncated normal) instead of the grit's Table 2 row.")
 @click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder.")
+@_engine_options
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out, quiet, debug):
+def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out, engine, ranks,
+              quiet, debug):
     """Pour and press a sample of MARKING (e.g. A46K5V) to its maximum feasible compression."""
     from .io.press_files import write_press_files
     from .pipeline import PressJob, run_press
@@ -96,14 +143,18 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
                 raise click.BadParameter("expected four sizes in mm: MEAN,SIGMA,MIN,MAX",
                                          param_hint="--grains")
             dist = GrainSizeDistribution(*(v * MM for v in vals), source="user (--grains)")
+        engine = engine or "embedded"
         job = PressJob(marking=marking, seed=seed, threads=threads, grains=dist,
                        packing=replace(PackingSettings(), n_edge=n_edge),
-                       compression=CompressionSettings(levels_percent=lv, levels_of_max_percent=lvm))
+                       compression=CompressionSettings(levels_percent=lv, levels_of_max_percent=lvm),
+                       engine=engine)
         mix_of(parse_marking(marking), grains=dist)  # check the input before any work
         EngineSettings(skin=1.0, threads=threads)  # a thread count this machine has
-    except USER_ERRORS as exc:
+        _check_engine(engine, ranks)
+        _relaunch_under_mpi(ranks)
+    except USER_ERRORS + (click.UsageError,) as exc:
         _fail(exc, EXIT_USAGE, debug)
-    progress = silent if quiet else PrintProgress()
+    progress = silent if quiet or not is_root() else PrintProgress()
     t0 = time.perf_counter()
     try:
         outcome = run_press(job, progress)
@@ -111,6 +162,9 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         _fail(exc, EXIT_SIMULATION, debug)
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
+    if not is_root():
+        finish_ranks()
+        return
     summary = write_press_files(outcome, out)
     r = summary["results"]
     click.echo(f"{outcome.spec.marking}: {r['particle_count']} particles in a "
@@ -123,6 +177,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         click.echo(f"stopped at {r['final_compression_percent']:.2f} % ({r['stop_reason']})")
     click.echo(f"{len(summary['snapshots'])} snapshots, results in {out}/ "
                f"({time.perf_counter() - t0:.0f} s)")
+    finish_ranks()
 
 
 def _config(config_file: str | None) -> RunConfig:
@@ -130,7 +185,8 @@ def _config(config_file: str | None) -> RunConfig:
 
 
 def _with_options(cfg: RunConfig, *, marking=None, seed=None, threads=None, n_edge=None,
-                  compression=None, compression_of_max=None, dressing=None) -> RunConfig:
+                  compression=None, compression_of_max=None, dressing=None,
+                  engine=None) -> RunConfig:
     """The configuration with the command line's options laid over it."""
     if compression is not None and compression_of_max is not None:
         raise click.UsageError("give --compression or --compression-of-max, not both")
@@ -139,6 +195,8 @@ def _with_options(cfg: RunConfig, *, marking=None, seed=None, threads=None, n_ed
     run = cfg.run
     if threads is not None:
         run = replace(run, threads=threads)
+    if engine is not None:
+        run = replace(run, engine=engine)
     if compression is not None:
         run = replace(run, compression_percent=compression, compression_of_max_percent=None)
     if compression_of_max is not None:
@@ -210,10 +268,11 @@ def _echo_summary(summary: dict, out: str, seconds: float) -> None:
 @click.option("--threads", default=None, type=click.IntRange(1, 256), help="Engine threads.")
 @click.option("--n-edge", default=None, type=click.IntRange(3, 400),
               help="Particles along a mould edge (default 25).")
+@_engine_options
 @_dump_options
 @_stage_options
 def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n_edge,
-            from_dump, frame, length_unit, config_file, out, quiet, debug):
+            engine, ranks, from_dump, frame, length_unit, config_file, out, quiet, debug):
     """Pour, press, fire, dress and measure a sample of MARKING (default: the config's).
     With --from-dump, fire, dress and measure a bed pressed elsewhere (LAMMPS,
     LIGGGHTS) instead; MARKING then gives the grit, bond and recipe."""
@@ -225,11 +284,15 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
     try:
         cfg = _with_options(_config(config_file), marking=marking, seed=seed, threads=threads,
                             n_edge=n_edge, compression=compression,
-                            compression_of_max=compression_of_max, dressing=dressing)
+                            compression_of_max=compression_of_max, dressing=dressing,
+                            engine=engine)
         snap = _imported(from_dump, frame, length_unit, cfg) if from_dump else None
-    except USER_ERRORS as exc:
+        if snap is None:
+            _check_engine(cfg.run.engine, ranks)
+            _relaunch_under_mpi(ranks)
+    except USER_ERRORS + (click.UsageError,) as exc:
         _fail(exc, EXIT_USAGE, debug)
-    progress = silent if quiet else PrintProgress()
+    progress = silent if quiet or not is_root() else PrintProgress()
     if snap is not None:
         try:
             outcome = finish_wheel(snap, cfg, progress)
@@ -240,6 +303,9 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
         return
     try:
         outcome = run_wheel(cfg, progress)
+        if not is_root():
+            finish_ranks()
+            return
         press_summary = write_press_files(outcome.press, f"{out}/press")
         r = press_summary["results"]
         summary = write_wheel_files(outcome, cfg, out, extra={"press": {
@@ -253,6 +319,7 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     _echo_summary(summary, out, time.perf_counter() - t0)
+    finish_ranks()
 
 
 def _load_stage(path: str, want: str):
@@ -546,4 +613,8 @@ def config_cmd(show, check_file, debug):
 
 
 if __name__ == "__main__":  # pragma: no cover
+    main()
+
+
+if __name__ == "__main__":  # mpirun runs the ranks as python -m virtualwheel.cli
     main()

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineSettings, Simulation,
-                         stable_time_step)
+from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineFactory, EngineSettings,
+                         Simulation, stable_time_step)
 from .packing import DRAIN_CHECK_TIME, PackingResult
 from .progress import Progress, silent
 from .units import N_PER_MM2
@@ -298,8 +298,10 @@ def relax_at_plate(sim: Simulation, plate_height: float, energy_ratio: float,
 
 
 def press(packing: PackingResult, settings: CompressionSettings = CompressionSettings(),
-          threads: int = 1, progress: Progress = silent) -> CompressionResult:
-    """Press the drained bed of ``packing``; see the module docstring."""
+          threads: int = 1, progress: Progress = silent,
+          engine: EngineFactory = Simulation) -> CompressionResult:
+    """Press the drained bed of ``packing``; see the module docstring. ``engine`` makes
+    the simulations (the embedded engine, or LAMMPS: dem.backends)."""
     t_wall = time.perf_counter()
     mix = packing.mix
     side = packing.side
@@ -309,8 +311,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     r_min = float(packing.checkpoint.radii.min())
     dt = stable_time_step(r_min, rho, law, settings.time_step_fraction)
     box = Box(lx=side, ly=side, ceiling=packing.fill_height * 4)
-    sim = Simulation(box, law, rho, dt,
-                     EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
+    sim = engine(box, law, rho, dt,
+                 EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
     sim.restore(packing.checkpoint)
     h0 = float(np.max(sim.x[:, 2] + sim.radius))
     speed = settings.min_strain_rate * h0
@@ -328,7 +330,7 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     def snap(label, req, req_max, c, p, h, inertial, positions):
         steps_ = 0
         if settings.relax_unsteady_snapshots and not inertial <= INERTIAL_NUMBER_LIMIT:
-            still = Simulation(box, law, rho, dt, sim.settings)
+            still = engine(box, law, rho, dt, sim.settings)
             still.add(positions, ref.radii, ref.core_radii)
             steps_ = relax_at_plate(still, h, settings.relax_energy_ratio,
                                     settings.max_relax_steps, d_p)

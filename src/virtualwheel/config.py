@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from .compression import CompressionSettings
+from .dem.backends import ENGINES
 from .dressing import DressingSettings
 from .evaluation import MeasureSettings
 from .firing import FiringSettings
@@ -62,10 +63,14 @@ class RunSettings:
     """Compression to fire, in %; leave out to use compression_of_max."""
     compression_of_max_percent: float | None = 100.0
     """Compression to fire, in % of the maximum feasible compression."""
+    engine: str = "embedded"
+    """Particle engine of the pour and press: embedded, or lammps (an optional extra)."""
 
     def __post_init__(self) -> None:
         if (self.compression_percent is None) == (self.compression_of_max_percent is None):
             raise ValueError("give one of compression and compression_of_max")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine {self.engine!r}: expected one of {', '.join(ENGINES)}")
 
 
 @dataclass(frozen=True)

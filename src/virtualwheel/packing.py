@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineCheckpoint, EngineSettings,
-                         Frame, Simulation, stable_time_step)
+from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineCheckpoint, EngineFactory,
+                         EngineSettings, Frame, Simulation, stable_time_step)
 from .geometry import sphere_volume, sphere_volume_below
 from .mix import Mix
 from .progress import Progress, silent
@@ -207,7 +207,7 @@ class _Pour:
     """The steps of one pour on one simulation; :func:`pour` runs them in order."""
 
     def __init__(self, mix: Mix, rng: np.random.Generator, settings: PackingSettings,
-                 threads: int, progress: Progress):
+                 threads: int, progress: Progress, engine: EngineFactory = Simulation):
         self.mix, self.rng, self.settings, self.progress = mix, rng, settings, progress
         self.side = mould_side(mix, settings.n_edge)
         self.fill_height = self.side
@@ -220,9 +220,9 @@ class _Pour:
                                         settings.time_step_fraction)
         box = Box(lx=self.side, ly=self.side,
                   ceiling=self.fill_height + CEILING_BATCHES * self.batch_height)
-        self.sim = Simulation(box, pour_law, self.rho, self.dt_pour,
-                              EngineSettings(skin=settings.skin_fraction * self.d_p,
-                                             threads=threads))
+        self.sim = engine(box, pour_law, self.rho, self.dt_pour,
+                          EngineSettings(skin=settings.skin_fraction * self.d_p,
+                                         threads=threads))
         self.v_mean = mix.mean_particle_volume()
         n_total = int(math.ceil(settings.expected_packing_fraction * (1 + settings.overfill)
                                 * self.side ** 2 * self.fill_height / self.v_mean))
@@ -358,8 +358,7 @@ class _Pour:
                         f"the bed still moves after {drained} steps of draining "
                         f"(KE = {ke:.2e} m g d); raise max_drain_steps")
         sim.quench = False
-        sim.v[:] = 0.0
-        sim.w[:] = 0.0
+        sim.stop()
         self.progress("drain", 1.0, f"drained in {drained} steps")
         return drained
 
@@ -373,10 +372,12 @@ class _Pour:
 
 
 def pour(mix: Mix, rng: np.random.Generator, settings: PackingSettings = PackingSettings(),
-         threads: int = 1, progress: Progress = silent) -> PackingResult:
-    """Pour, settle, fill, trim and drain a bed of ``mix`` in its mould."""
+         threads: int = 1, progress: Progress = silent,
+         engine: EngineFactory = Simulation) -> PackingResult:
+    """Pour, settle, fill, trim and drain a bed of ``mix`` in its mould; ``engine``
+    makes the simulation (the embedded engine, or LAMMPS: dem.backends)."""
     t0 = time.perf_counter()
-    job = _Pour(mix, rng, settings, threads, progress)
+    job = _Pour(mix, rng, settings, threads, progress, engine)
     job.fill()
     inserted = job.sim.count
     removed = job.trim()

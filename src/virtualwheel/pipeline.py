@@ -19,6 +19,7 @@ from .mix import Mix, mix_of
 from .packing import PackingResult, PackingSettings, pour
 from .progress import Progress, silent
 from .config import RunConfig
+from .dem.backends import engine_factory
 from .spec import WheelSpec, parse_marking
 from .units import MM
 
@@ -38,6 +39,8 @@ class PressJob:
     """A user's grain size distribution; None: the grit's row of Table 2."""
     packing: PackingSettings = field(default_factory=PackingSettings)
     compression: CompressionSettings = field(default_factory=CompressionSettings)
+    engine: str = "embedded"
+    """The particle engine: embedded, or lammps (dem.backends)."""
 
 
 @dataclass(frozen=True)
@@ -56,9 +59,11 @@ def run_press(job: PressJob, progress: Progress = silent) -> PressOutcome:
     spec = parse_marking(job.marking)
     mix = mix_of(spec, recipe=job.recipe, grains=job.grains)
     rng = np.random.default_rng(job.seed)
-    packing = pour(mix, rng, job.packing, threads=job.threads, progress=progress)
+    engine = engine_factory(job.engine)
+    packing = pour(mix, rng, job.packing, threads=job.threads, progress=progress, engine=engine)
     t1 = time.perf_counter()
-    result = press(packing, job.compression, threads=job.threads, progress=progress)
+    result = press(packing, job.compression, threads=job.threads, progress=progress,
+                   engine=engine)
     t2 = time.perf_counter()
     return PressOutcome(job=job, spec=spec, mix=mix, packing=packing, compression=result,
                         wall_seconds={"pour_and_drain": t1 - t0, "press": t2 - t1,
@@ -89,7 +94,7 @@ def press_job_of(cfg: RunConfig) -> PressJob:
                        levels_of_max_percent=(run.compression_of_max_percent,))
     return PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=run.threads,
                     recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
-                    compression=comp)
+                    compression=comp, engine=run.engine)
 
 
 def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numba
 import numpy as np
@@ -25,8 +26,8 @@ from .contact import ContactLaw, effective_moduli, rayleigh_time
 from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
 from .neighbours import build_half_list, cell_order, transfer_history
 
-__all__ = ["Box", "Frame", "EngineCheckpoint", "EngineSettings", "ParticleState", "RunStats",
-           "Simulation", "stable_time_step"]
+__all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
+           "ParticleState", "RunStats", "Simulation", "stable_time_step"]
 
 DEFAULT_TIME_STEP_FRACTION = 0.2
 """Time step as a fraction of the smallest particle's Rayleigh time, MODEL.md §4."""
@@ -294,6 +295,11 @@ class Simulation:
         self._forces_valid = False
         return int(mask.sum())
 
+    def stop(self) -> None:
+        """Set every velocity and angular velocity to zero."""
+        self.v[:] = 0.0
+        self.w[:] = 0.0
+
     def _permute(self, old_of_new: np.ndarray) -> None:
         for name in ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
                      "wall_shear"):
@@ -556,6 +562,11 @@ class Simulation:
         delta_w = self.radius[p] - dist
         energy += float(np.sum(8.0 / 15.0 * e_star_w * np.sqrt(self.radius[p]) * delta_w ** 2.5))
         return energy
+
+
+EngineFactory = Callable[[Box, ContactLaw, float, float, EngineSettings], Simulation]
+"""What makes a simulation: :class:`Simulation` itself, or another engine's class with
+its interface (dem.lammps_engine.LammpsSimulation); see dem.backends."""
 
 
 def stable_time_step(smallest_radius: float, density: float, law: ContactLaw,

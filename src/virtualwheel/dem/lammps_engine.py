@@ -1,0 +1,554 @@
+"""The particle stages on LAMMPS: a :class:`LammpsSimulation` behind the interface of
+the embedded engine's :class:`~virtualwheel.dem.engine.Simulation`.
+
+LAMMPS (GRANULAR package, PyPI's ``lammps[mpi]``: ``pip install
+"virtualwheel[lammps]"``) runs the same model as the embedded engine:
+
+========================  =================================================
+embedded engine           LAMMPS
+========================  =================================================
+Hertz, E* from E and nu   ``pair_style granular``, ``hertz/material E e nu``
+Tsuji damping, alpha(e)   ``damping tsuji``, handed the e' at which its fit of
+                          alpha(e) gives our exact alpha (lammps_restitution)
+F_n >= 0                  ``limit_damping``
+Mindlin, k_t = 8 G* a     ``tangential mindlin NULL x_gt mu``, x_gt = eta_t /
+                          eta_n = sqrt(4 G*/E*) (ours, contact.py)
+floor, side walls         ``fix wall/gran`` (``zplane``, ``xplane``, ``yplane``)
+plate                     ``fix wall/gran/region`` on a ``region plane`` moved
+                          by a variable; its ``contacts`` array gives the force
+gravity, velocity Verlet  ``fix gravity``, ``fix nve/sphere``
+FIRE relaxation (quench)  quick-min: motion stopped where F.v + T.w < 0,
+                          checked every QUENCH_CHECK_STEPS steps
+========================  =================================================
+
+Known differences, all within the cross-check's tolerance (RESULTS.md): the
+history is rotated into the tangent plane and rescaled (LAMMPS) rather than
+projected (ours); the relaxation is quick-min, not FIRE; a restored bed starts
+without tangential histories.
+
+Under MPI (``mpirun -np N``) every rank runs the same Python and holds the same
+gathered arrays (LAMMPS' gathers are collective), so every rank takes the same
+decisions; only rank 0 writes files (:func:`is_root`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..io.lammps_files import ParticleFrame, write_data
+from .contact import ContactLaw, effective_moduli, tsuji_alpha
+from .engine import Box, EngineCheckpoint, EngineSettings, Frame, ParticleState, RunStats
+from .errors import NonFiniteStateError, ParticleEscapedError
+
+__all__ = ["LammpsSimulation", "LammpsUnavailableError", "lammps_available", "is_root",
+           "world_size", "finish_ranks", "INSTALL_HINT"]
+
+INSTALL_HINT = 'pip install "virtualwheel[lammps]"'
+QUENCH_CHECK_STEPS = 20
+"""Relaxation on LAMMPS (``quench``): quick-min, the power checked every this many
+steps (LAMMPS has FIRE only as a minimiser, which its granular pair styles, with
+their contact histories, do not support; viscous damping would brake free fall)."""
+BOX_MARGIN = 0.05
+"""The LAMMPS box reaches this share of the mould side beyond each side wall (its
+boundaries are fixed: an atom that leaves it is lost, which is an error here)."""
+PLATE_FIX, FLOOR_FIX, XWALL_FIX, YWALL_FIX = "vwplate", "vwfloor", "vwxwall", "vwywall"
+CONTACT_FZ = 4
+"""Column (1-based) of the z force on the particle in a granular wall's contacts array."""
+
+
+class LammpsUnavailableError(RuntimeError):
+    """LAMMPS with GRANULAR is not installed."""
+
+
+def _load_lammps():
+    """The lammps module, with the venv's MPI library preloaded (its Python module
+    finds ``libmpi.so.12`` only on the loader path otherwise)."""
+    lib = Path(sys.prefix) / "lib" / "libmpi.so.12"
+    if lib.exists():
+        ctypes.CDLL(str(lib), mode=ctypes.RTLD_GLOBAL)
+    try:
+        import lammps  # noqa: PLC0415  (optional, GPL: imported only when asked for)
+    except ImportError:
+        raise LammpsUnavailableError(
+            f"--engine lammps needs LAMMPS with its GRANULAR package: {INSTALL_HINT}") from None
+    return lammps
+
+
+def lammps_available() -> bool:
+    try:
+        _load_lammps()
+    except (LammpsUnavailableError, OSError):
+        return False
+    return True
+
+
+def is_root() -> bool:
+    """True on MPI rank 0, or without MPI."""
+    for name in ("PMI_RANK", "OMPI_COMM_WORLD_RANK"):
+        if name in os.environ:
+            return os.environ[name] == "0"
+    return True
+
+
+def world_size() -> int:
+    """The number of MPI ranks this process runs among (1 without MPI)."""
+    for name in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE"):
+        if name in os.environ:
+            return int(os.environ[name])
+    return 1
+
+
+def finish_ranks() -> None:
+    """At the end of a command run as MPI ranks, on every rank: wait until all ranks
+    are here (MPI_Finalize is collective), so that no rank ends the job while rank 0
+    still writes the files."""
+    if world_size() > 1:
+        _load_lammps().lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"]).finalize()
+
+
+TSUJI_FIT = (1.2728, -4.2783, 11.087, -22.348, 27.467, -18.022, 4.8218)
+"""LAMMPS' ``damping tsuji``: alpha(e) = sum_k c_k e^k, Tsuji et al.'s polynomial fit."""
+
+
+def lammps_restitution(restitution: float) -> float:
+    """The e to give LAMMPS' ``damping tsuji`` so that it damps as the embedded engine
+    does. Both engines damp by eta_n = alpha sqrt(m* k_n); the embedded engine solves
+    alpha from e exactly (contact.tsuji_alpha), LAMMPS takes it from TSUJI_FIT, which
+    at e = 0.5 gives alpha = 0.341 instead of 0.571, and a rebound of 0.646 (measured
+    in both engines: tests/test_lammps_engine.py). So LAMMPS is handed the e' whose
+    fitted alpha is the exact one (e' = 0.297 for e = 0.5)."""
+    alpha = tsuji_alpha(restitution)
+    if alpha == 0.0:
+        return 1.0
+
+    def fit(e: float) -> float:
+        return sum(c * e ** k for k, c in enumerate(TSUJI_FIT)) - alpha
+
+    if fit(0.0) < 0.0:
+        raise ValueError(f"restitution {restitution!r}: damping beyond what LAMMPS' tsuji fit "
+                         f"reaches (alpha {alpha:.3f} > {TSUJI_FIT[0]})")
+    return float(brentq(fit, 0.0, 1.0, xtol=1e-12))
+
+
+def granular_model(law: ContactLaw, wall: bool = False) -> str:
+    """The LAMMPS granular model string of ``law`` (particle-particle or -wall)."""
+    mat = law.particle
+    e_star, g_star = effective_moduli(law.particle, law.wall if wall else law.particle)
+    x_gt = math.sqrt(4.0 * g_star / e_star)
+    mu = law.wall_friction if wall else law.friction
+    if wall and law.wall != law.particle:
+        raise ValueError("the LAMMPS backend needs walls of the particles' material")
+    e = lammps_restitution(law.restitution)
+    return (f"hertz/material {mat.youngs_modulus!r} {e!r} {mat.poisson_ratio!r} "
+            f"tangential mindlin NULL {x_gt!r} {mu!r} damping tsuji limit_damping")
+
+
+class LammpsSimulation:
+    """One DEM run on LAMMPS, with the methods the packing and compression stages
+    use of :class:`~virtualwheel.dem.engine.Simulation`. Arrays read from it
+    (``x``, ``v``, ``radius`` ...) are gathered copies, ordered as ``ids``; they are
+    read-only: change the state through the methods."""
+
+    def __init__(self, box: Box, law: ContactLaw, density: float, dt: float,
+                 settings: EngineSettings):
+        lammps = _load_lammps()
+        self.box = box
+        self.settings = settings
+        self.density = float(density)
+        self.time = 0.0
+        self.plate_height: float | None = None
+        self.plate_velocity = 0.0
+        self.quench = False
+        self._law = law
+        self._dt = float(dt)
+        self._next_id = 0
+        self._core: dict[int, float] = {}
+        self._cache: dict[str, np.ndarray] | None = None
+        self.lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+        m = BOX_MARGIN * max(box.lx, box.ly)
+        self._commands(f"""
+            units si
+            atom_style sphere
+            atom_modify map array
+            boundary f f f
+            newton off
+            comm_modify vel yes
+            processors * 1 1
+            region vwbox block {-m!r} {box.lx + m!r} {-m!r} {box.ly + m!r} {-m!r} {box.ceiling!r}
+            create_box 1 vwbox
+            neighbor {settings.skin!r} bin
+            neigh_modify delay 0 every 1 check yes
+            fix vwgrav all gravity {settings.gravity!r} vector 0 0 -1
+            fix vwnve all nve/sphere
+            thermo_modify lost error
+        """)
+        self._set_law()
+
+    # ------------------------------------------------------------------ plumbing
+    def _commands(self, text: str) -> None:
+        for line in text.strip().splitlines():
+            line = line.strip()
+            if line:
+                self.lmp.command(line)
+
+    def _set_law(self) -> None:
+        law = self._law
+        self._commands(f"""
+            pair_style granular
+            pair_coeff * * {granular_model(law)}
+            timestep {self._dt!r}
+        """)
+        wall = f"granular {granular_model(law, wall=True)}"
+        for fix in (FLOOR_FIX, XWALL_FIX, YWALL_FIX):
+            if self._has_fix(fix):
+                self.lmp.command(f"unfix {fix}")
+        self.lmp.command(f"fix {FLOOR_FIX} all wall/gran {wall} zplane 0.0 NULL contacts")
+        if self.box.side_walls:
+            self.lmp.command(f"fix {XWALL_FIX} all wall/gran {wall} xplane 0.0 "
+                             f"{self.box.lx!r} contacts")
+            self.lmp.command(f"fix {YWALL_FIX} all wall/gran {wall} yplane 0.0 "
+                             f"{self.box.ly!r} contacts")
+        if self.plate_height is not None:
+            self._define_plate(self.plate_height, self.plate_velocity)
+
+    def _has_fix(self, name: str) -> bool:
+        return self.lmp.has_id("fix", name)
+
+    def _invalidate(self) -> None:
+        self._cache = None
+
+    def _gathered(self) -> dict[str, np.ndarray]:
+        if self._cache is None:
+            n = self.lmp.get_natoms()
+            if n == 0:
+                z3 = np.zeros((0, 3))
+                self._cache = {"ids": np.zeros(0, np.int64), "x": z3, "v": z3, "w": z3,
+                               "f": z3, "radius": np.zeros(0)}
+            else:
+                raw = {}
+                for name, kind, width in (("id", 0, 1), ("x", 1, 3), ("v", 1, 3),
+                                          ("omega", 1, 3), ("f", 1, 3), ("radius", 1, 1)):
+                    data = self.lmp.gather_atoms_concat(name, kind, width)
+                    raw[name] = np.ctypeslib.as_array(data).reshape(n, width) if width > 1 \
+                        else np.ctypeslib.as_array(data).reshape(n)
+                order = np.argsort(raw["id"], kind="stable")
+                self._cache = {
+                    "ids": raw["id"][order].astype(np.int64) - 1, "x": raw["x"][order],
+                    "v": raw["v"][order], "w": raw["omega"][order], "f": raw["f"][order],
+                    "radius": raw["radius"][order].astype(float)}
+            for a in self._cache.values():
+                a.setflags(write=False)
+        return self._cache
+
+    # ------------------------------------------------------------------ arrays
+    @property
+    def count(self) -> int:
+        return int(self.lmp.get_natoms())
+
+    @property
+    def ids(self) -> np.ndarray:
+        return self._gathered()["ids"]
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._gathered()["x"]
+
+    @property
+    def v(self) -> np.ndarray:
+        return self._gathered()["v"]
+
+    @property
+    def w(self) -> np.ndarray:
+        return self._gathered()["w"]
+
+    @property
+    def force(self) -> np.ndarray:
+        return self._gathered()["f"]
+
+    @property
+    def radius(self) -> np.ndarray:
+        return self._gathered()["radius"]
+
+    @property
+    def core_radius(self) -> np.ndarray:
+        return np.array([self._core[int(i)] for i in self.ids])
+
+    @property
+    def mass(self) -> np.ndarray:
+        return self.density * (4.0 / 3.0) * np.pi * self.radius ** 3
+
+    @property
+    def law(self) -> ContactLaw:
+        return self._law
+
+    @property
+    def dt(self) -> float:
+        return self._dt
+
+    # ------------------------------------------------------------------ settings
+    def set_law(self, law: ContactLaw, dt: float) -> None:
+        self._law = law
+        self._dt = float(dt)
+        self._set_law()
+
+    def _step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def _define_plate(self, height: float, velocity: float) -> None:
+        """The plate: a plane region moved by ``vwpz`` (height + velocity x elapsed)."""
+        dz = velocity * self._dt
+        self.lmp.command(f"variable vwpz equal {height!r}+({dz!r})*(step-{self._step()})")
+        if not self.lmp.has_id("region", "vwplate"):
+            self.lmp.command("region vwplate plane 0.0 0.0 0.0 0.0 0.0 -1.0 side in "
+                             "move NULL NULL v_vwpz units box")
+        if not self._has_fix(PLATE_FIX):
+            self.lmp.command(f"fix {PLATE_FIX} all wall/gran/region granular "
+                             f"{granular_model(self._law, wall=True)} region vwplate contacts")
+
+    def set_plate(self, height: float | None, velocity: float = 0.0) -> None:
+        if self.lmp.has_id("compute", "vwpl"):
+            self.lmp.command("uncompute vwpl")  # it reads the plate's fix
+        if self._has_fix(PLATE_FIX):
+            self.lmp.command(f"unfix {PLATE_FIX}")
+        self.plate_height = None if height is None else float(height)
+        self.plate_velocity = float(velocity)
+        if height is not None:
+            self._define_plate(self.plate_height, self.plate_velocity)
+
+    def set_plate_velocity(self, velocity: float) -> None:
+        if self.plate_height is None:
+            raise ValueError("there is no plate")
+        self._sync_plate()
+        self.plate_velocity = float(velocity)
+        self._define_plate(self.plate_height, self.plate_velocity)
+
+    def _sync_plate(self) -> None:
+        if self.plate_height is not None:
+            self.plate_height = float(self.lmp.extract_variable("vwpz"))
+
+    # ------------------------------------------------------------------ particles
+    def add(self, positions, radii, core_radii, velocities=None) -> np.ndarray:
+        """Add particles at rest (or with ``velocities``); returns their ids."""
+        positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+        m = len(positions)
+        new_ids = np.arange(self._next_id, self._next_id + m, dtype=np.int64)
+        self._create(new_ids, positions, radii, core_radii, velocities)
+        self._next_id += m
+        return new_ids
+
+    def _create(self, ids: np.ndarray, positions: np.ndarray, radii, core_radii,
+                velocities=None, angular_velocities=None) -> None:
+        m = len(ids)
+        radii = np.asarray(radii, dtype=float).reshape(m)
+        core_radii = np.asarray(core_radii, dtype=float).reshape(m)
+        if not (np.all(np.isfinite(positions)) and np.all(radii > 0)
+                and np.all((core_radii > 0) & (core_radii <= radii))):
+            raise ValueError("particles need finite positions, positive radii and "
+                             "0 < core radius <= radius")
+        vel = np.zeros((m, 3)) if velocities is None else \
+            np.asarray(velocities, float).reshape(m, 3)
+        # through a data file: the library's create_atoms crashed under MPI once the
+        # run had started (LAMMPS 22 Jul 2025, PyPI); read_data ... add merge does not
+        cols = {"id": np.asarray(ids, np.int64) + 1, "type": np.ones(m, np.int64),
+                "x": positions[:, 0], "y": positions[:, 1], "z": positions[:, 2],
+                "radius": radii, "vx": vel[:, 0], "vy": vel[:, 1], "vz": vel[:, 2]}
+        if angular_velocities is not None:
+            w = np.asarray(angular_velocities, float).reshape(m, 3)
+            cols.update(omegax=w[:, 0], omegay=w[:, 1], omegaz=w[:, 2])
+        lo, hi = self.lmp.extract_box()[:2]
+        box = np.array([lo, hi], dtype=float).T
+        fd, tmp = tempfile.mkstemp(prefix="vw-atoms-", suffix=".data")
+        os.close(fd)
+        try:
+            write_data(tmp, ParticleFrame(0, box, cols), self.density)
+            self.lmp.command(f"read_data {tmp} add merge")
+        finally:
+            os.unlink(tmp)
+        for i, c in zip(ids, core_radii):
+            self._core[int(i)] = float(c)
+        self._invalidate()
+
+    def remove(self, mask: np.ndarray) -> int:
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (self.count,):
+            raise ValueError(f"mask of shape {mask.shape} for {self.count} particles")
+        gone = (self.ids[mask] + 1).tolist()
+        if not gone:
+            return 0
+        for k in range(0, len(gone), 500):
+            self.lmp.command("group vwgone id " + " ".join(map(str, gone[k:k + 500])))
+        self._commands("""
+            delete_atoms group vwgone compress no
+            group vwgone delete
+        """)
+        for i in gone:
+            self._core.pop(i - 1, None)
+        self._invalidate()
+        return len(gone)
+
+    def stop(self) -> None:
+        """Set every velocity and angular velocity to zero."""
+        self._commands("""
+            velocity all set 0.0 0.0 0.0
+            set group all omega 0.0 0.0 0.0
+        """)
+        self._invalidate()
+
+    # ------------------------------------------------------------------ running
+    def _walls(self) -> list[tuple[str, str]]:
+        """(wall fix, compute of its summed z force) of the walls in place."""
+        walls = [(FLOOR_FIX, "vwfl")]
+        if self.plate_height is not None:
+            walls.append((PLATE_FIX, "vwpl"))
+        if self.box.side_walls:
+            walls += [(XWALL_FIX, "vwxw"), (YWALL_FIX, "vwyw")]
+        for fix, c in walls:
+            if not self.lmp.has_id("compute", c):
+                self.lmp.command(f"compute {c} all reduce sum f_{fix}[{CONTACT_FZ}]")
+        return walls
+
+    def _advance(self, nsteps: int, walls: list[tuple[str, str]]) -> dict[str, float]:
+        """Run ``nsteps``; the mean over them of each wall's summed z force on the
+        particles."""
+        if self._has_fix("vwavg"):
+            self.lmp.command("unfix vwavg")
+        self.lmp.command("fix vwavg all ave/time 1 1 1 " + " ".join(f"c_{c}" for _, c in walls)
+                         + " ave running")
+        try:
+            self.lmp.command(f"run {int(nsteps)} post no")
+        except Exception as exc:  # LAMMPS raises a plain Exception with its message
+            msg = str(exc)
+            self._invalidate()
+            if "Lost atoms" in msg:
+                raise ParticleEscapedError(f"a particle left the mould on LAMMPS ({msg}): the "
+                                           "time step or the plate speed is too large") from None
+            if "nan" in msg.lower() or "inf" in msg.lower():
+                raise NonFiniteStateError(f"LAMMPS: {msg}") from None
+            raise
+        self._invalidate()
+        self.time += nsteps * self._dt
+        self._sync_plate()
+        return {c: float(self.lmp.extract_fix("vwavg", 0, 1, k, 0))
+                for k, (_, c) in enumerate(walls)}
+
+    def _power(self) -> float:
+        """F.v + T.w summed over the particles (gravity and walls included)."""
+        n = self.count
+        t = np.ctypeslib.as_array(self.lmp.gather_atoms_concat("torque", 1, 3)).reshape(n, 3)
+        i = np.ctypeslib.as_array(self.lmp.gather_atoms_concat("id", 0, 1)).reshape(n)
+        t = t[np.argsort(i, kind="stable")]
+        return float(np.sum(self.force * self.v) + np.sum(t * self.w))
+
+    def run(self, nsteps: int) -> RunStats:
+        """Advance ``nsteps`` time steps. With ``quench``: relax by quick-min, in
+        pieces of QUENCH_CHECK_STEPS steps, all motion stopped after a piece whose
+        end has the power F.v + T.w negative."""
+        if nsteps < 0:
+            raise ValueError(f"cannot run {nsteps} steps")
+        if self.count == 0 or nsteps == 0:
+            self.time += nsteps * self._dt
+            return RunStats(nsteps, 0.0, 0.0, 0.0, 0)
+        walls = self._walls()
+        piece = QUENCH_CHECK_STEPS if self.quench else nsteps
+        total = dict.fromkeys((c for _, c in walls), 0.0)
+        done = 0
+        while done < nsteps:
+            k = min(piece, nsteps - done)
+            for c, v in self._advance(k, walls).items():
+                total[c] += v * k
+            done += k
+            if self.quench and self._power() < 0.0:
+                self.stop()
+        if not np.all(np.isfinite(self.x)):
+            raise NonFiniteStateError("LAMMPS: a particle got a non-finite position")
+        mean = {c: v / nsteps for c, v in total.items()}
+        return RunStats(steps=int(nsteps), plate_force=-mean.get("vwpl", 0.0),
+                        floor_force=mean["vwfl"],
+                        side_wall_vertical_force=mean.get("vwxw", 0.0) + mean.get("vwyw", 0.0),
+                        rebuilds=0)
+
+    # ------------------------------------------------------------------ state
+    def checkpoint(self) -> EngineCheckpoint:
+        """The state in the embedded engine's form; LAMMPS' tangential histories are
+        not carried (a restored bed starts without them)."""
+        g = self._gathered()
+        n = len(g["ids"])
+        return EngineCheckpoint(
+            ids=g["ids"].copy(), positions=g["x"].copy(), velocities=g["v"].copy(),
+            angular_velocities=g["w"].copy(), radii=g["radius"].copy(),
+            core_radii=self.core_radius, wall_shear=np.zeros((n, 6, 3)),
+            forces=np.zeros((n, 3)), torques=np.zeros((n, 3)),
+            nbr_start=np.zeros(n + 1, np.int64), nbr=np.zeros(0, np.int64),
+            shear=np.zeros((0, 3)), time=self.time, next_id=self._next_id)
+
+    def restore(self, cp: EngineCheckpoint) -> None:
+        """Continue from ``cp`` (a checkpoint of either engine; tangential histories are
+        not carried over)."""
+        if self.count:
+            self.remove(np.ones(self.count, bool))
+        self._core = {}
+        self._create(cp.ids, cp.positions, cp.radii, cp.core_radii, cp.velocities,
+                     cp.angular_velocities)
+        self._next_id = cp.next_id
+        self.time = cp.time
+
+    def state(self) -> ParticleState:
+        g = self._gathered()
+        return ParticleState(ids=g["ids"].copy(), positions=g["x"].copy(),
+                             velocities=g["v"].copy(), angular_velocities=g["w"].copy(),
+                             radii=g["radius"].copy(), core_radii=self.core_radius,
+                             time=self.time, plate_height=self.plate_height)
+
+    def contact_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        from ..compression import touching_pairs  # noqa: PLC0415 (a cycle at import)
+
+        pairs, r = touching_pairs(self.x, self.radius)
+        return pairs[:, 0], pairs[:, 1], r
+
+    def wall_distances(self) -> np.ndarray:
+        x = self.x
+        d = np.full((len(x), 6), np.inf)
+        d[:, 0] = x[:, 2]
+        if self.plate_height is not None:
+            d[:, 1] = self.plate_height - x[:, 2]
+        if self.box.side_walls:
+            d[:, 2] = x[:, 0]
+            d[:, 3] = self.box.lx - x[:, 0]
+            d[:, 4] = x[:, 1]
+            d[:, 5] = self.box.ly - x[:, 1]
+        return d
+
+    def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        dist = self.wall_distances()
+        p, wl = np.nonzero(dist < self.radius[:, None])
+        return p, wl, dist[p, wl]
+
+    def frame(self) -> Frame:
+        i, j, _ = self.contact_pairs()
+        p, _, _ = self.wall_contacts()
+        counts = np.bincount(np.concatenate([i, j, p]), minlength=self.count)
+        return Frame(time=self.time, positions=self.x.astype(np.float32),
+                     radii=self.radius.astype(np.float32),
+                     core_radii=self.core_radius.astype(np.float32),
+                     contact_counts=counts.astype(np.int32), plate_height=self.plate_height)
+
+    def kinetic_energy(self) -> float:
+        m = self.mass
+        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", self.v, self.v)))
+        rot = 0.5 * float(np.sum(0.4 * m * self.radius ** 2 * np.einsum("ij,ij->i", self.w,
+                                                                          self.w)))
+        return trans + rot
+
+    def potential_energy(self) -> float:
+        return float(np.sum(self.mass * self.settings.gravity * self.x[:, 2]))
+
+    def close(self) -> None:
+        self.lmp.close()

@@ -1,0 +1,142 @@
+"""The LAMMPS backend: the same law (one pair against the analytic restitution, a bed
+at rest on the floor), the same press as the embedded engine within a stated
+tolerance, and the command under MPI. Skipped where the extra is not installed
+(``pip install "virtualwheel[lammps]"``; ``make test`` installs it)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from virtualwheel.compression import CompressionSettings, press
+from virtualwheel.dem.backends import engine_factory
+from virtualwheel.dem.engine import Box, EngineSettings, stable_time_step
+from virtualwheel.dem.lammps_engine import LammpsSimulation, lammps_available
+from virtualwheel.mix import mix_of
+from virtualwheel.packing import PackingSettings, pour
+from virtualwheel.spec import parse_marking
+
+from conftest import RHO, R, make_law
+
+needs_lammps = pytest.mark.skipif(not lammps_available(),
+                                  reason="the lammps extra is not installed")
+
+RESTITUTION_TOLERANCE = 0.01
+"""The rebound of one head-on pair: the engines share the damping law, LAMMPS is
+handed the e' that gives the exact alpha (lammps_restitution); what is left is the
+time step's error on the rebound speed, ~0.2 % at 0.2 T_R: allow 1 %."""
+PRESS_TOLERANCE = 0.10
+"""Mean over three seeds of the relative difference of the compression reached at
+0.25, 0.5, 1 and 2 N/mm². At this size (n_edge 7, ~320 particles) a paired run is
+chaotic: the same bed pressed by the embedded engine on 1 and on 2 threads differs
+by 3 % (SD over six seeds), LAMMPS from it by -3.0 % +- 2.3 % (mean +- SE, six
+seeds, single seeds -12.5 ... +2.6 %; benchmarks/RESULTS.md); halving the time
+step or the plate speed moves the embedded curve by up to 9 % at this size. 10 %
+is beyond what chaos gives a three-seed mean (~3 SE) and below what a wrong law,
+wall or plate would give (a modulus off by 2x moves c by ~25 %)."""
+PRESSURES = (0.25e6, 0.5e6, 1e6, 2e6)
+WEIGHT_TOL = 0.02
+"""As tests/test_packing.py: a drained bed rests, up to the last particles' creep."""
+
+
+def _lammps_sim(box_side=12 * R, **kw):
+    law = make_law(**kw)
+    dt = stable_time_step(R, RHO, law)
+    return LammpsSimulation(Box(box_side, box_side, 200 * R), law, RHO, dt,
+                            EngineSettings(skin=0.1 * R))
+
+
+@needs_lammps
+def test_one_pair_rebounds_with_the_set_restitution():
+    sim = _lammps_sim()
+    v0 = 0.1
+    z = 100 * R
+    sim.lmp.command("unfix vwgrav")  # a free pair
+    sim.add(np.array([[5 * R, 6 * R, z], [7.2 * R, 6 * R, z]]), np.full(2, R),
+            np.full(2, 0.9 * R), np.array([[v0, 0, 0], [-v0, 0, 0]]))
+    for _ in range(40):
+        sim.run(50)
+        if sim.v[0, 0] < 0 and np.linalg.norm(sim.x[0] - sim.x[1]) > 2 * R:
+            break
+    e = -sim.v[0, 0] / v0
+    assert e == pytest.approx(0.5, rel=RESTITUTION_TOLERANCE)
+
+
+@needs_lammps
+def test_the_tsuji_fit_as_handed_to_lammps_gives_the_exact_alpha():
+    from virtualwheel.dem.contact import tsuji_alpha
+    from virtualwheel.dem.lammps_engine import TSUJI_FIT, lammps_restitution
+
+    for e in (0.35, 0.5, 0.9):
+        ep = lammps_restitution(e)
+        assert sum(c * ep ** k for k, c in enumerate(TSUJI_FIT)) == pytest.approx(
+            tsuji_alpha(e), rel=1e-9)
+    assert lammps_restitution(0.5) == pytest.approx(0.297, abs=0.002)
+    with pytest.raises(ValueError, match="beyond what LAMMPS' tsuji fit reaches"):
+        lammps_restitution(0.2)  # alpha 1.64: the fit ends at 1.27
+
+
+@needs_lammps
+def test_a_drained_bed_rests_on_floor_and_walls():
+    """The embedded engine's drained bed on LAMMPS: floor and side walls carry its weight
+    (the same check as tests/test_packing.py, the same tolerance)."""
+    mix = mix_of(parse_marking("A46K5V"))
+    bed = pour(mix, np.random.default_rng(1), PackingSettings(n_edge=6, frames=0))
+    dt = stable_time_step(float(bed.checkpoint.radii.min()), mix.particle_density, mix.law)
+    sim = LammpsSimulation(Box(bed.side, bed.side, bed.side * 4), mix.law,
+                           mix.particle_density, dt,
+                           EngineSettings(skin=0.05 * mix.mean_particle_diameter))
+    sim.restore(bed.checkpoint)
+    sim.run(5000)
+    st = sim.run(40000)
+    weight = float(sim.mass.sum()) * sim.settings.gravity
+    assert st.floor_force + st.side_wall_vertical_force == pytest.approx(weight, rel=WEIGHT_TOL)
+    assert st.floor_force > 0.5 * weight
+
+
+@needs_lammps
+def test_both_engines_press_a_bed_alike():
+    mix = mix_of(parse_marking("A60K5V"))
+    rel = []
+    for seed in (1, 2, 3):
+        bed = pour(mix, np.random.default_rng(seed), PackingSettings(n_edge=7, frames=0))
+        curves = []
+        for name in ("embedded", "lammps"):
+            r = press(bed, CompressionSettings(levels_of_max_percent=()),
+                      engine=engine_factory(name))
+            assert r.stop_reason == "maximum feasible compression"
+            rec = r.record
+            curves.append(np.interp(PRESSURES, np.maximum.accumulate(rec.pressure),
+                                    rec.compression_percent))
+        rel.append(np.mean(curves[1] / curves[0] - 1.0))
+    assert abs(float(np.mean(rel))) < PRESS_TOLERANCE, rel
+
+
+@needs_lammps
+def test_press_on_two_mpi_ranks_writes_the_usual_files(tmp_path):
+    out = tmp_path / "p"
+    env = dict(os.environ)
+    env.pop("VIRTUALWHEEL_MPI_CHILD", None)
+    res = subprocess.run([sys.executable, "-m", "virtualwheel.cli", "press", "A60K5V",
+                          "--n-edge", "5", "--engine", "lammps", "--np", "2", "--quiet",
+                          "--out", str(out)], capture_output=True, text=True, env=env,
+                         timeout=600)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summary = json.loads((out / "press.json").read_text())
+    assert summary["results"]["max_feasible_compression_percent"] > 0
+    assert res.stdout.count("maximum feasible compression") == 1  # rank 0 alone speaks
+    assert (out / "compression.csv").stat().st_size > 0
+    assert len(list((out / "snapshots").glob("*.npz"))) == 6
+
+
+def test_without_lammps_the_engine_says_how_to_install(monkeypatch):
+    import virtualwheel.dem.lammps_engine as le
+
+    monkeypatch.setitem(sys.modules, "lammps", None)  # import lammps now fails
+    with pytest.raises(le.LammpsUnavailableError, match=r'pip install "virtualwheel\[lammps\]"'):
+        le._load_lammps()
