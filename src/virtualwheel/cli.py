@@ -514,12 +514,15 @@ def _int_list(text: str | None, name: str) -> tuple[int, ...] | None:
               help="Engine threads per press (default: 2, or 1 on one core).")
 @click.option("--workers", default=None, type=click.IntRange(1, 1024),
               help="LocalCluster worker processes (default: cores // threads).")
+@click.option("--engine", default=None, type=click.Choice(ENGINES),
+              help="Particle engine of the presses [default: embedded]; lammps runs each "
+                   "press on one MPI rank in its worker.")
 @click.option("--out", default="study", show_default=True, type=click.Path(file_okay=False),
               help="Output folder (also the cache: a rerun skips what is done).")
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
 def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge, scheduler,
-              threads, workers, out, quiet, debug):
+              threads, workers, engine, out, quiet, debug):
     """Run a study on Dask; writes results.parquet, figures and report.html into --out."""
     from .report.html import write_report
     from .study.runner import run_study
@@ -539,15 +542,19 @@ def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge
             changes["levels_of_max"] = _levels(levels_of_max, "--levels-of-max")
         if dressing is not None:
             changes["dressings"] = tuple(p.strip() for p in dressing.split(",") if p.strip())
+        base = spec.base
         if n_edge is not None:
-            changes["base"] = replace(spec.base, packing=replace(spec.base.packing,
-                                                                 n_edge=n_edge))
+            base = replace(base, packing=replace(base.packing, n_edge=n_edge))
+        if engine is not None:
+            base = replace(base, run=replace(base.run, engine=engine))
+            _check_engine(engine, 1)
+        changes["base"] = base
         if threads is not None:
             changes["threads"] = threads
         spec = replace(spec, **changes)
         for g in spec.grits:
             mix_of(parse_marking(spec.marking(g)), recipe=spec.base.recipe)
-    except USER_ERRORS as exc:
+    except USER_ERRORS + (click.UsageError,) as exc:
         _fail(exc, EXIT_USAGE, debug)
     t0 = time.perf_counter()
     say = (lambda line: None) if quiet else (lambda line: click.echo(line, err=True))

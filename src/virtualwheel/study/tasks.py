@@ -84,7 +84,7 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
     outcome = run_press(PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed,
                                  threads=cfg.run.threads, recipe=cfg.recipe,
                                  grains=cfg.grains.distribution(), packing=cfg.packing,
-                                 compression=cfg.compression))
+                                 compression=cfg.compression, engine=cfg.run.engine))
     comp = outcome.compression
     cache.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=cache))
