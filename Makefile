@@ -5,22 +5,28 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 THREADS ?= 2
-EXTRAS ?= test,lammps
 
-.PHONY: install run test validate bench bench-study clean
+.PHONY: install install-lammps run test validate bench bench-study bench-engines clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[$(EXTRAS)]'
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+# the LAMMPS backend's optional extra (GPL LAMMPS + MPICH, ~400 MB): for the tests
+$(VENV)/.lammps: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[test,lammps]'
 	touch $@
 
 install: $(VENV)/.installed
 
+install-lammps: $(VENV)/.lammps
+
 run: install
 	$(VENV)/bin/virtualwheel run A46K5V --threads $(THREADS) --out out
 
-test: install
+test: install-lammps
 	$(PY) -m pytest -q
 
 validate: install
@@ -28,6 +34,9 @@ validate: install
 
 bench: install
 	$(PY) benchmarks/throughput.py --threads 1 2
+
+bench-engines: install-lammps
+	$(PY) benchmarks/engines.py --out benchmarks/out/engines
 
 bench-study: install
 	$(PY) benchmarks/paper_study.py --preset paper --out benchmarks/out/paper

@@ -34,11 +34,12 @@ PRESS_TOLERANCE = 0.10
 """Mean over three seeds of the relative difference of the compression reached at
 0.25, 0.5, 1 and 2 N/mm². At this size (n_edge 7, ~320 particles) a paired run is
 chaotic: the same bed pressed by the embedded engine on 1 and on 2 threads differs
-by 3 % (SD over six seeds), LAMMPS from it by -3.0 % +- 2.3 % (mean +- SE, six
-seeds, single seeds -12.5 ... +2.6 %; benchmarks/RESULTS.md); halving the time
-step or the plate speed moves the embedded curve by up to 9 % at this size. 10 %
-is beyond what chaos gives a three-seed mean (~3 SE) and below what a wrong law,
-wall or plate would give (a modulus off by 2x moves c by ~25 %)."""
+by 3.0 % (SD over six seeds), LAMMPS from it by -3.0 % +- 1.5 % (mean +- SE, SD
+3.6 %, six seeds, single seeds -7.8 ... +0.5 %; benchmarks/RESULTS.md); halving the
+time step or the plate speed moves the embedded curve by up to 9 % at this size.
+10 % is more than three standard errors of a three-seed mean beyond the measured
+offset, and well below what a wrong law would give (LAMMPS' own Tsuji fit, a
+restitution of 0.65 for 0.5, is the kind of error this is for)."""
 PRESSURES = (0.25e6, 0.5e6, 1e6, 2e6)
 WEIGHT_TOL = 0.02
 """As tests/test_packing.py: a drained bed rests, up to the last particles' creep."""
