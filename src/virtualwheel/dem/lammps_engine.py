@@ -60,6 +60,8 @@ BOX_MARGIN = 0.05
 """The LAMMPS box reaches this share of the mould side beyond each side wall (its
 boundaries are fixed: an atom that leaves it is lost, which is an error here)."""
 PLATE_FIX, FLOOR_FIX, XWALL_FIX, YWALL_FIX = "vwplate", "vwfloor", "vwxwall", "vwywall"
+WALL_COMPUTES = {FLOOR_FIX: "vwfl", PLATE_FIX: "vwpl", XWALL_FIX: "vwxw", YWALL_FIX: "vwyw"}
+"""Each wall fix and the compute that sums its z force on the particles."""
 CONTACT_FZ = 4
 """Column (1-based) of the z force on the particle in a granular wall's contacts array."""
 
@@ -170,7 +172,7 @@ class LammpsSimulation:
         self._law = law
         self._dt = float(dt)
         self._next_id = 0
-        self._core: dict[int, float] = {}
+        self._core = np.zeros(0)  # grain core radius by particle id
         self._cache: dict[str, np.ndarray] | None = None
         self.lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
         m = BOX_MARGIN * max(box.lx, box.ly)
@@ -201,13 +203,16 @@ class LammpsSimulation:
 
     def _set_law(self) -> None:
         law = self._law
+        if self.lmp.extract_global("pair_style") != "granular":
+            self.lmp.command("pair_style granular")  # once: a new pair style drops histories
         self._commands(f"""
-            pair_style granular
             pair_coeff * * {granular_model(law)}
             timestep {self._dt!r}
         """)
         wall = f"granular {granular_model(law, wall=True)}"
-        for fix in (FLOOR_FIX, XWALL_FIX, YWALL_FIX):
+        for fix, c in WALL_COMPUTES.items():  # a fix's coefficients are set when it is made
+            if self.lmp.has_id("compute", c):
+                self.lmp.command(f"uncompute {c}")
             if self._has_fix(fix):
                 self.lmp.command(f"unfix {fix}")
         self.lmp.command(f"fix {FLOOR_FIX} all wall/gran {wall} zplane 0.0 NULL contacts")
@@ -217,7 +222,8 @@ class LammpsSimulation:
             self.lmp.command(f"fix {YWALL_FIX} all wall/gran {wall} yplane 0.0 "
                              f"{self.box.ly!r} contacts")
         if self.plate_height is not None:
-            self._define_plate(self.plate_height, self.plate_velocity)
+            self._sync_plate()
+            self.set_plate(self.plate_height, self.plate_velocity)
 
     def _has_fix(self, name: str) -> bool:
         return self.lmp.has_id("fix", name)
@@ -279,7 +285,7 @@ class LammpsSimulation:
 
     @property
     def core_radius(self) -> np.ndarray:
-        return np.array([self._core[int(i)] for i in self.ids])
+        return self._core[self.ids]
 
     @property
     def mass(self) -> np.ndarray:
@@ -314,8 +320,8 @@ class LammpsSimulation:
                              f"{granular_model(self._law, wall=True)} region vwplate contacts")
 
     def set_plate(self, height: float | None, velocity: float = 0.0) -> None:
-        if self.lmp.has_id("compute", "vwpl"):
-            self.lmp.command("uncompute vwpl")  # it reads the plate's fix
+        if self.lmp.has_id("compute", WALL_COMPUTES[PLATE_FIX]):
+            self.lmp.command(f"uncompute {WALL_COMPUTES[PLATE_FIX]}")  # it reads the fix
         if self._has_fix(PLATE_FIX):
             self.lmp.command(f"unfix {PLATE_FIX}")
         self.plate_height = None if height is None else float(height)
@@ -372,8 +378,10 @@ class LammpsSimulation:
             self.lmp.command(f"read_data {tmp} add merge")
         finally:
             os.unlink(tmp)
-        for i, c in zip(ids, core_radii):
-            self._core[int(i)] = float(c)
+        top = int(np.max(ids)) + 1 if m else 0
+        if top > len(self._core):
+            self._core = np.concatenate([self._core, np.zeros(top - len(self._core))])
+        self._core[np.asarray(ids, np.int64)] = core_radii
         self._invalidate()
 
     def remove(self, mask: np.ndarray) -> int:
@@ -389,8 +397,6 @@ class LammpsSimulation:
             delete_atoms group vwgone compress no
             group vwgone delete
         """)
-        for i in gone:
-            self._core.pop(i - 1, None)
         self._invalidate()
         return len(gone)
 
@@ -405,11 +411,9 @@ class LammpsSimulation:
     # ------------------------------------------------------------------ running
     def _walls(self) -> list[tuple[str, str]]:
         """(wall fix, compute of its summed z force) of the walls in place."""
-        walls = [(FLOOR_FIX, "vwfl")]
-        if self.plate_height is not None:
-            walls.append((PLATE_FIX, "vwpl"))
-        if self.box.side_walls:
-            walls += [(XWALL_FIX, "vwxw"), (YWALL_FIX, "vwyw")]
+        walls = [(f, c) for f, c in WALL_COMPUTES.items()
+                 if f == FLOOR_FIX or (f == PLATE_FIX and self.plate_height is not None)
+                 or (f in (XWALL_FIX, YWALL_FIX) and self.box.side_walls)]
         for fix, c in walls:
             if not self.lmp.has_id("compute", c):
                 self.lmp.command(f"compute {c} all reduce sum f_{fix}[{CONTACT_FZ}]")
@@ -470,10 +474,11 @@ class LammpsSimulation:
         if not np.all(np.isfinite(self.x)):
             raise NonFiniteStateError("LAMMPS: a particle got a non-finite position")
         mean = {c: v / nsteps for c, v in total.items()}
-        return RunStats(steps=int(nsteps), plate_force=-mean.get("vwpl", 0.0),
-                        floor_force=mean["vwfl"],
-                        side_wall_vertical_force=mean.get("vwxw", 0.0) + mean.get("vwyw", 0.0),
-                        rebuilds=0)
+        c = WALL_COMPUTES
+        return RunStats(steps=int(nsteps), plate_force=-mean.get(c[PLATE_FIX], 0.0),
+                        floor_force=mean[c[FLOOR_FIX]],
+                        side_wall_vertical_force=mean.get(c[XWALL_FIX], 0.0)
+                        + mean.get(c[YWALL_FIX], 0.0), rebuilds=0)
 
     # ------------------------------------------------------------------ state
     def checkpoint(self) -> EngineCheckpoint:
@@ -494,7 +499,7 @@ class LammpsSimulation:
         not carried over)."""
         if self.count:
             self.remove(np.ones(self.count, bool))
-        self._core = {}
+        self._core = np.zeros(0)
         self._create(cp.ids, cp.positions, cp.radii, cp.core_radii, cp.velocities,
                      cp.angular_velocities)
         self._next_id = cp.next_id
