@@ -13,7 +13,10 @@ embedded engine on 1 and 2 threads and LAMMPS on 1 and 2 MPI ranks:
 LAMMPS on 2 ranks runs as ``mpirun -np 2 python benchmarks/engines.py --case
 lammps:2``. Writes ``<out>/<case>.json`` and ``<out>/<case>-curve.csv`` per case,
 then ``<out>/engines.png`` (pressure against compression, all cases) and prints a
-table for benchmarks/RESULTS.md.
+table for benchmarks/RESULTS.md. ``--plot-only`` redraws the figure; a curve
+``<out>/command-lammps-2-curve.csv`` (compression_percent,pressure_n_mm2 from the
+compression.csv of ``virtualwheel press A46K5V --engine lammps --np 2``, a bed
+LAMMPS poured itself) is drawn with them where present.
 """
 
 from __future__ import annotations
@@ -36,7 +39,6 @@ PLATE_SPEED = 0.2  # m/s, as throughput.py
 
 
 def _bed():
-    from virtualwheel.compression import CompressionSettings  # noqa: F401 (import order)
     from virtualwheel.dem.engine import EngineCheckpoint
     from virtualwheel.mix import mix_of
     from virtualwheel.packing import PackingResult, PackingSettings
@@ -111,6 +113,11 @@ def _plot(out: Path) -> None:
             ax.plot(c, p, lw=1.2, ls="-" if eng == "embedded" else "--",
                     label=f"{eng}, {n} {'thread' if eng == 'embedded' else 'rank'}"
                           f"{'s' if n != '1' else ''}")
+    own = out / "command-lammps-2-curve.csv"
+    if own.exists():  # the whole command on LAMMPS: its own pour, another bed
+        c, p = np.loadtxt(own, delimiter=",", skiprows=1, unpack=True)
+        ax.plot(c, p, lw=1.0, ls=":", color="k",
+                label="lammps, 2 ranks, its own pour (virtualwheel press)")
     ax.set_xlabel("compression (%)")
     ax.set_ylabel("pressure (N/mm²)")
     ax.set_title("A46K5V, n_edge 25: the same drained bed pressed by both engines")
@@ -124,8 +131,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "engines"))
     ap.add_argument("--case", choices=CASES, default=None, help="one case only")
+    ap.add_argument("--plot-only", action="store_true", help="redraw the figure")
     a = ap.parse_args()
     out = Path(a.out)
+    if a.plot_only:
+        _plot(out)
+        return 0
     if a.case:
         run_case(a.case, out)
         return 0

@@ -27,7 +27,7 @@ from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepErr
 from .neighbours import build_half_list, cell_order, transfer_history
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
-           "ParticleState", "RunStats", "Simulation", "stable_time_step"]
+           "ParticleState", "RunStats", "Simulation", "SimulationMeasures", "stable_time_step"]
 
 DEFAULT_TIME_STEP_FRACTION = 0.2
 """Time step as a fraction of the smallest particle's Rayleigh time, MODEL.md §4."""
@@ -143,7 +143,64 @@ class RunStats:
     rebuilds: int
 
 
-class Simulation:
+class SimulationMeasures:
+    """What every engine's simulation measures the same way from its arrays (SI).
+
+    A subclass provides ``ids``, ``x``, ``v``, ``w``, ``radius``, ``core_radius``,
+    ``count``, ``density``, ``box``, ``settings``, ``time``, ``plate_height`` and
+    ``contact_pairs()``: :class:`Simulation` here, ``LammpsSimulation`` on LAMMPS.
+    """
+
+    @property
+    def mass(self) -> np.ndarray:
+        """Particle masses (kg)."""
+        return self.density * (4.0 / 3.0) * np.pi * self.radius ** 3
+
+    def frame(self) -> Frame:
+        """A light picture of the particles (float32, ordered by id)."""
+        order = np.argsort(self.ids, kind="stable")
+        i, j, _ = self.contact_pairs()
+        p, _, _ = self.wall_contacts()
+        counts = np.bincount(np.concatenate([i, j, p]), minlength=self.count)
+        return Frame(time=self.time, positions=self.x[order].astype(np.float32),
+                     radii=self.radius[order].astype(np.float32),
+                     core_radii=self.core_radius[order].astype(np.float32),
+                     contact_counts=counts[order].astype(np.int32),
+                     plate_height=self.plate_height)
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy (J)."""
+        m = self.mass
+        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", self.v, self.v)))
+        rot = 0.5 * float(np.sum(0.4 * m * self.radius ** 2 * np.einsum("ij,ij->i", self.w, self.w)))
+        return trans + rot
+
+    def potential_energy(self) -> float:
+        """Gravitational potential energy above the floor (J)."""
+        return float(np.sum(self.mass * self.settings.gravity * self.x[:, 2]))
+
+    def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Particle-wall contacts (particle, wall index, distance centre-wall)."""
+        dist = self.wall_distances()
+        p, wl = np.nonzero(dist < self.radius[:, None])
+        return p, wl, dist[p, wl]
+
+    def wall_distances(self) -> np.ndarray:
+        """(N, 6) distance of every centre from every active wall (inf if inactive)."""
+        n = self.count
+        d = np.full((n, K.N_WALLS), np.inf)
+        d[:, 0] = self.x[:, 2]
+        if self.plate_height is not None:
+            d[:, 1] = self.plate_height - self.x[:, 2]
+        if self.box.side_walls:
+            d[:, 2] = self.x[:, 0]
+            d[:, 3] = self.box.lx - self.x[:, 0]
+            d[:, 4] = self.x[:, 1]
+            d[:, 5] = self.box.ly - self.x[:, 1]
+        return d
+
+
+class Simulation(SimulationMeasures):
     """One DEM run: particles of one density in a box mould."""
 
     def __init__(self, box: Box, law: ContactLaw, density: float, dt: float,
@@ -250,10 +307,6 @@ class Simulation:
     @property
     def count(self) -> int:
         return len(self.ids)
-
-    @property
-    def mass(self) -> np.ndarray:
-        return self.density * (4.0 / 3.0) * np.pi * self.radius ** 3
 
     def add(self, positions: np.ndarray, radii: np.ndarray, core_radii: np.ndarray,
             velocities: np.ndarray | None = None) -> np.ndarray:
@@ -490,24 +543,6 @@ class Simulation:
             radii=self.radius[order].copy(), core_radii=self.core_radius[order].copy(),
             time=self.time, plate_height=self.plate_height)
 
-    def frame(self) -> Frame:
-        order = np.argsort(self.ids, kind="stable")
-        i, j, _ = self.contact_pairs()
-        p, _, _ = self.wall_contacts()
-        counts = np.bincount(np.concatenate([i, j, p]), minlength=self.count)
-        return Frame(time=self.time, positions=self.x[order].astype(np.float32),
-                     radii=self.radius[order].astype(np.float32),
-                     core_radii=self.core_radius[order].astype(np.float32),
-                     contact_counts=counts[order].astype(np.int32),
-                     plate_height=self.plate_height)
-
-    def kinetic_energy(self) -> float:
-        """Translational plus rotational kinetic energy (J)."""
-        m = self.mass
-        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", self.v, self.v)))
-        rot = 0.5 * float(np.sum(0.4 * m * self.radius ** 2 * np.einsum("ij,ij->i", self.w, self.w)))
-        return trans + rot
-
     def force_residual(self) -> float:
         """RMS net force (contacts plus gravity) on a particle / mean weight, after
         the last step: 0 in static equilibrium."""
@@ -515,10 +550,6 @@ class Simulation:
         net = self.force.copy()
         net[:, 2] -= weight
         return float(np.sqrt(np.mean(np.einsum("ij,ij->i", net, net))) / np.mean(weight))
-
-    def potential_energy(self) -> float:
-        """Gravitational potential energy above the floor (J)."""
-        return float(np.sum(self.mass * self.settings.gravity * self.x[:, 2]))
 
     def contact_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Touching pairs (i, j, centre distance) in the engine's current order."""
@@ -528,26 +559,6 @@ class Simulation:
         d = np.linalg.norm(self.x[i] - self.x[j], axis=1)
         touch = d < self.radius[i] + self.radius[j]
         return i[touch], j[touch], d[touch]
-
-    def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Particle-wall contacts (particle, wall index, distance centre-wall)."""
-        dist = self.wall_distances()
-        p, wl = np.nonzero(dist < self.radius[:, None])
-        return p, wl, dist[p, wl]
-
-    def wall_distances(self) -> np.ndarray:
-        """(N, 6) distance of every centre from every active wall (inf if inactive)."""
-        n = self.count
-        d = np.full((n, K.N_WALLS), np.inf)
-        d[:, 0] = self.x[:, 2]
-        if self.plate_height is not None:
-            d[:, 1] = self.plate_height - self.x[:, 2]
-        if self.box.side_walls:
-            d[:, 2] = self.x[:, 0]
-            d[:, 3] = self.box.lx - self.x[:, 0]
-            d[:, 4] = self.x[:, 1]
-            d[:, 5] = self.box.ly - self.x[:, 1]
-        return d
 
     def elastic_energy(self) -> float:
         """Hertz normal elastic energy of all contacts, 8/15 E* sqrt(R*) delta^2.5 (J)."""

@@ -45,7 +45,8 @@ from scipy.optimize import brentq
 
 from ..io.lammps_files import ParticleFrame, write_data
 from .contact import ContactLaw, effective_moduli, tsuji_alpha
-from .engine import Box, EngineCheckpoint, EngineSettings, Frame, ParticleState, RunStats
+from .engine import (Box, EngineCheckpoint, EngineSettings, ParticleState, RunStats,
+                     SimulationMeasures)
 from .errors import NonFiniteStateError, ParticleEscapedError
 
 __all__ = ["LammpsSimulation", "LammpsUnavailableError", "lammps_available", "is_root",
@@ -153,7 +154,7 @@ def granular_model(law: ContactLaw, wall: bool = False) -> str:
             f"tangential mindlin NULL {x_gt!r} {mu!r} damping tsuji limit_damping")
 
 
-class LammpsSimulation:
+class LammpsSimulation(SimulationMeasures):
     """One DEM run on LAMMPS, with the methods the packing and compression stages
     use of :class:`~virtualwheel.dem.engine.Simulation`. Arrays read from it
     (``x``, ``v``, ``radius`` ...) are gathered copies, ordered as ``ids``; they are
@@ -286,10 +287,6 @@ class LammpsSimulation:
     @property
     def core_radius(self) -> np.ndarray:
         return self._core[self.ids]
-
-    @property
-    def mass(self) -> np.ndarray:
-        return self.density * (4.0 / 3.0) * np.pi * self.radius ** 3
 
     @property
     def law(self) -> ContactLaw:
@@ -454,7 +451,8 @@ class LammpsSimulation:
     def run(self, nsteps: int) -> RunStats:
         """Advance ``nsteps`` time steps. With ``quench``: relax by quick-min, in
         pieces of QUENCH_CHECK_STEPS steps, all motion stopped after a piece whose
-        end has the power F.v + T.w negative."""
+        end has the power F.v + T.w negative (never after the last piece, so that a
+        kinetic energy read after the call is that of the motion)."""
         if nsteps < 0:
             raise ValueError(f"cannot run {nsteps} steps")
         if self.count == 0 or nsteps == 0:
@@ -469,7 +467,8 @@ class LammpsSimulation:
             for c, v in self._advance(k, walls).items():
                 total[c] += v * k
             done += k
-            if self.quench and self._power() < 0.0:
+            # not after the last piece: the caller's rest test must see motion, not a stop
+            if self.quench and done < nsteps and self._power() < 0.0:
                 self.stop()
         if not np.all(np.isfinite(self.x)):
             raise NonFiniteStateError("LAMMPS: a particle got a non-finite position")
@@ -517,43 +516,6 @@ class LammpsSimulation:
 
         pairs, r = touching_pairs(self.x, self.radius)
         return pairs[:, 0], pairs[:, 1], r
-
-    def wall_distances(self) -> np.ndarray:
-        x = self.x
-        d = np.full((len(x), 6), np.inf)
-        d[:, 0] = x[:, 2]
-        if self.plate_height is not None:
-            d[:, 1] = self.plate_height - x[:, 2]
-        if self.box.side_walls:
-            d[:, 2] = x[:, 0]
-            d[:, 3] = self.box.lx - x[:, 0]
-            d[:, 4] = x[:, 1]
-            d[:, 5] = self.box.ly - x[:, 1]
-        return d
-
-    def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        dist = self.wall_distances()
-        p, wl = np.nonzero(dist < self.radius[:, None])
-        return p, wl, dist[p, wl]
-
-    def frame(self) -> Frame:
-        i, j, _ = self.contact_pairs()
-        p, _, _ = self.wall_contacts()
-        counts = np.bincount(np.concatenate([i, j, p]), minlength=self.count)
-        return Frame(time=self.time, positions=self.x.astype(np.float32),
-                     radii=self.radius.astype(np.float32),
-                     core_radii=self.core_radius.astype(np.float32),
-                     contact_counts=counts.astype(np.int32), plate_height=self.plate_height)
-
-    def kinetic_energy(self) -> float:
-        m = self.mass
-        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", self.v, self.v)))
-        rot = 0.5 * float(np.sum(0.4 * m * self.radius ** 2 * np.einsum("ij,ij->i", self.w,
-                                                                          self.w)))
-        return trans + rot
-
-    def potential_energy(self) -> float:
-        return float(np.sum(self.mass * self.settings.gravity * self.x[:, 2]))
 
     def close(self) -> None:
         self.lmp.close()
