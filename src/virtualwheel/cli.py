@@ -77,7 +77,7 @@ def _engine_options(f):
 def _check_engine(engine: str, ranks: int) -> None:
     """A clear error before any work: --np without lammps, or lammps not installed."""
     if ranks > 1 and engine != "lammps":
-        raise click.UsageError("--np needs --engine lammps (the embedded engine uses --threads)")
+        raise ValueError("--np needs --engine lammps (the embedded engine uses --threads)")
     engine_factory(engine)
 
 
@@ -152,7 +152,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         EngineSettings(skin=1.0, threads=threads)  # a thread count this machine has
         _check_engine(engine, ranks)
         _relaunch_under_mpi(ranks)
-    except USER_ERRORS + (click.UsageError,) as exc:
+    except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet or not is_root() else PrintProgress()
     t0 = time.perf_counter()
@@ -290,7 +290,7 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
         if snap is None:
             _check_engine(cfg.run.engine, ranks)
             _relaunch_under_mpi(ranks)
-    except USER_ERRORS + (click.UsageError,) as exc:
+    except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet or not is_root() else PrintProgress()
     if snap is not None:
@@ -554,7 +554,7 @@ def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge
         spec = replace(spec, **changes)
         for g in spec.grits:
             mix_of(parse_marking(spec.marking(g)), recipe=spec.base.recipe)
-    except USER_ERRORS + (click.UsageError,) as exc:
+    except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     t0 = time.perf_counter()
     say = (lambda line: None) if quiet else (lambda line: click.echo(line, err=True))
