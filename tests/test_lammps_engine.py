@@ -38,8 +38,11 @@ by 3.0 % (SD over six seeds), LAMMPS from it by -3.0 % +- 1.5 % (mean +- SE, SD
 3.6 %, six seeds, single seeds -7.8 ... +0.5 %; benchmarks/RESULTS.md); halving the
 time step or the plate speed moves the embedded curve by up to 9 % at this size.
 10 % is more than three standard errors of a three-seed mean beyond the measured
-offset, and well below what a wrong law would give (LAMMPS' own Tsuji fit, a
-restitution of 0.65 for 0.5, is the kind of error this is for)."""
+offset. What it catches is a wrong stiffness, wall or plate: Hertz contacts
+compress as (p / E)^(2/3), so a modulus off by 2x would move the compression above
+the loose top by ~37 %. It does not see the damping: LAMMPS' own Tsuji fit (a
+restitution of 0.65 for 0.5) moved the mean by -3.0 %, within chaos; the pair test
+above is the one that catches that."""
 PRESSURES = (0.25e6, 0.5e6, 1e6, 2e6)
 WEIGHT_TOL = 0.02
 """As tests/test_packing.py: a drained bed rests, up to the last particles' creep."""
@@ -130,6 +133,7 @@ def test_press_on_two_mpi_ranks_writes_the_usual_files(tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads((out / "press.json").read_text())
     assert summary["results"]["max_feasible_compression_percent"] > 0
+    assert summary["engine"] == "lammps" and summary["mpi_ranks"] == 2
     assert res.stdout.count("maximum feasible compression") == 1  # rank 0 alone speaks
     assert (out / "compression.csv").stat().st_size > 0
     assert len(list((out / "snapshots").glob("*.npz"))) == 6

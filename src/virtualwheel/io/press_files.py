@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..dem.engine import Frame
+from ..dem.lammps_engine import world_size
 from ..geometry import sphere_volume
 from ..pipeline import PressOutcome
 from ..report.figures import plot_compression
@@ -112,6 +113,8 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
                  else 100.0 * spec.target_grain_fraction},
         "seed": outcome.job.seed,
         "threads": outcome.job.threads,
+        "engine": outcome.job.engine,
+        "mpi_ranks": world_size(),
         "settings": {
             "recipe": _settings_dict(outcome.job.recipe),
             "packing": _settings_dict(outcome.job.packing),
