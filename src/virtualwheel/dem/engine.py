@@ -147,9 +147,19 @@ class SimulationMeasures:
     """What every engine's simulation measures the same way from its arrays (SI).
 
     A subclass provides ``ids``, ``x``, ``v``, ``w``, ``radius``, ``core_radius``,
-    ``count``, ``density``, ``box``, ``settings``, ``time``, ``plate_height`` and
-    ``contact_pairs()``: :class:`Simulation` here, ``LammpsSimulation`` on LAMMPS.
+    ``count``, ``density``, ``box``, ``settings``, ``time``, ``plate_height``,
+    ``contact_pairs()`` and keeps its law and time step in ``_law``, ``_dt``:
+    :class:`Simulation` here, ``LammpsSimulation`` on LAMMPS.
     """
+
+    @property
+    def law(self) -> ContactLaw:
+        return self._law
+
+    @property
+    def dt(self) -> float:
+        """The time step (s)."""
+        return self._dt
 
     @property
     def mass(self) -> np.ndarray:
@@ -241,14 +251,6 @@ class Simulation(SimulationMeasures):
         self._set_params()
 
     # ------------------------------------------------------------------ settings
-    @property
-    def law(self) -> ContactLaw:
-        return self._law
-
-    @property
-    def dt(self) -> float:
-        return self._dt
-
     def set_law(self, law: ContactLaw, dt: float) -> None:
         """Change the contact law (e.g. restore the real modulus) and the time step."""
         self._law = law

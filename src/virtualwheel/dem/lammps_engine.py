@@ -288,14 +288,6 @@ class LammpsSimulation(SimulationMeasures):
     def core_radius(self) -> np.ndarray:
         return self._core[self.ids]
 
-    @property
-    def law(self) -> ContactLaw:
-        return self._law
-
-    @property
-    def dt(self) -> float:
-        return self._dt
-
     # ------------------------------------------------------------------ settings
     def set_law(self, law: ContactLaw, dt: float) -> None:
         self._law = law
