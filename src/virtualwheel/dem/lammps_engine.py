@@ -36,6 +36,7 @@ from __future__ import annotations
 import ctypes
 import math
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -423,7 +424,7 @@ class LammpsSimulation(SimulationMeasures):
             if "Lost atoms" in msg:
                 raise ParticleEscapedError(f"a particle left the mould on LAMMPS ({msg}): the "
                                            "time step or the plate speed is too large") from None
-            if "nan" in msg.lower() or "inf" in msg.lower():
+            if re.search(r"\b(nan|inf)\b", msg, re.IGNORECASE):
                 raise NonFiniteStateError(f"LAMMPS: {msg}") from None
             raise
         self._invalidate()
