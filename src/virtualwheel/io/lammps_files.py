@@ -441,9 +441,9 @@ def frame_to_snapshot(frame: ParticleFrame, shell_factor: float, length_unit: st
     The box is taken as the mould: its x and y extents (equal: the mould is square)
     are the side, its lower bounds the walls and the floor (moved to 0). Grain radii
     come from a ``grain_radius`` column where the file has one (ours), else from the
-    particle radii and the recipe's shell factor R_p / R_g (Equation 1). Compression
-    and pressure are unknown (NaN) unless the file is ours; the contacts are found
-    from the geometry.
+    particle radii and the recipe's shell factor R_p / R_g (Equation 1). Compression,
+    pressure and plate height are unknown (NaN: the measures take the top of the
+    dressed bed instead of the plate); the contacts are found from the geometry.
     """
     if length_unit not in LENGTH_UNITS:
         raise ValueError(f"length unit {length_unit!r}: expected one of "
@@ -477,9 +477,7 @@ def frame_to_snapshot(frame: ParticleFrame, shell_factor: float, length_unit: st
         grain = r / shell_factor
     order = np.argsort(frame.ids, kind="stable")
     ids = frame.ids[order]
-    comp = float(frame.columns["compression_percent"][0]) \
-        if "compression_percent" in frame.columns else math.nan
-    return make_snapshot(label, None, None, comp, math.nan, math.nan, float(lx),
+    return make_snapshot(label, None, None, math.nan, math.nan, math.nan, float(lx),
                          ids.astype(np.int64), x[order], r[order], grain[order])
 
 
