@@ -72,10 +72,13 @@ class CompressionError(RuntimeError):
 class CompressionSettings:
     """Settings of the press."""
 
-    inertial_number: float = 2e-4
+    inertial_number: float = 5e-4
     """Target inertial number I = (v/h) d sqrt(rho/p) of the plate: the plate speed
-    follows the pressure, v = I h sqrt(p/rho) / d, within the bounds below. Five
-    times below the quasi-static limit 1e-3 (MODEL.md §5)."""
+    follows the pressure, v = I h sqrt(p/rho) / d, within the bounds below. Half
+    the quasi-static limit 1e-3 (MODEL.md §5). Measured (benchmarks/RESULTS.md,
+    "How fast may the plate go"): one A46K5V bed pressed at I = 1e-4 ... 8e-4 gives
+    curves within 0.7 % at fixed pressures and a maximum feasible compression within
+    1.2 %; 5e-4 takes ~30 % fewer steps than the earlier 2e-4."""
     min_strain_rate: float = 5.0
     """Plate speed / bed height (1/s) while the pressure is still too low to set the
     speed; the loose top of the bed is flattened at this rate (0.043 m/s for the
