@@ -11,7 +11,6 @@ minute count) and the largest position difference at the end.
 """
 
 import argparse
-import dataclasses
 import importlib
 import io
 import subprocess
@@ -24,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import virtualwheel.dem.engine as new_engine
+from virtualwheel.checkpoints import unpack
 from virtualwheel.mix import mix_of
 from virtualwheel.spec import parse_marking
 
@@ -54,8 +54,7 @@ side = float(z["side"])
 
 
 def make(engine, threads):
-    cp = engine.EngineCheckpoint(**{f.name: (z[f.name] if z[f.name].ndim else z[f.name].item())
-                                    for f in dataclasses.fields(engine.EngineCheckpoint)})
+    cp = unpack(engine.EngineCheckpoint, z, "")
     dt = engine.stable_time_step(float(cp.radii.min()), mix.particle_density, mix.law)
     sim = engine.Simulation(engine.Box(side, side, 4 * side), mix.law, mix.particle_density, dt,
                             engine.EngineSettings(skin=0.05 * mix.mean_particle_diameter,

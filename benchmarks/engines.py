@@ -22,7 +22,6 @@ LAMMPS poured itself) is drawn with them where present.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import subprocess
@@ -39,14 +38,14 @@ PLATE_SPEED = 0.2  # m/s, as throughput.py
 
 
 def _bed():
+    from virtualwheel.checkpoints import unpack
     from virtualwheel.dem.engine import EngineCheckpoint
     from virtualwheel.mix import mix_of
     from virtualwheel.packing import PackingResult, PackingSettings
     from virtualwheel.spec import parse_marking
 
     z = np.load(ROOT / "benchmarks" / "out" / "bed-25.npz")
-    cp = EngineCheckpoint(**{f.name: (z[f.name] if z[f.name].ndim else z[f.name].item())
-                             for f in dataclasses.fields(EngineCheckpoint)})
+    cp = unpack(EngineCheckpoint, z, "")
     side = float(z["side"])
     mix = mix_of(parse_marking("A46K5V"))
     top = float(np.max(cp.positions[:, 2] + cp.radii))

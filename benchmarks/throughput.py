@@ -10,7 +10,6 @@ machine is shared and noisy.
 """
 
 import argparse
-import dataclasses
 import os
 import platform
 import time
@@ -19,6 +18,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from virtualwheel.checkpoints import pack, unpack
 from virtualwheel.dem.engine import Box, EngineCheckpoint, EngineSettings, Simulation, stable_time_step
 from virtualwheel.mix import mix_of
 from virtualwheel.packing import PackingSettings, pour
@@ -36,8 +36,7 @@ mix = mix_of(parse_marking("A46K5V"))
 cache = Path(__file__).parent / "out" / f"bed-{a.n_edge}.npz"
 if cache.exists():
     z = np.load(cache)
-    cp = EngineCheckpoint(**{f.name: (z[f.name] if z[f.name].ndim else z[f.name].item())
-                             for f in dataclasses.fields(EngineCheckpoint)})
+    cp = unpack(EngineCheckpoint, z, "")
     side = float(z["side"])
 else:
     t = time.perf_counter()
@@ -46,7 +45,7 @@ else:
     print(f"poured {bed.count} particles in {time.perf_counter() - t:.0f} s")
     cp, side = bed.checkpoint, bed.side
     cache.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(cache, side=side, **dataclasses.asdict(cp))
+    np.savez(cache, side=side, **pack(cp, ""))
 
 law = mix.law
 dt = stable_time_step(float(cp.radii.min()), mix.particle_density, law)

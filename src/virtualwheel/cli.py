@@ -8,6 +8,7 @@ exit code 2; a simulation that cannot go on ends with one line and exit code 3.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -18,6 +19,7 @@ from pathlib import Path
 import click
 
 from . import __version__
+from .checkpoints import DEFAULT_INTERVAL_S
 from .compression import CompressionError, CompressionSettings
 from .config import RunConfig, dressing_depth, load_config, show_config
 from .dem.backends import ENGINES, engine_factory
@@ -25,6 +27,7 @@ from .dem.engine import EngineSettings
 from .dem.errors import DemError
 from .dem.lammps_engine import LammpsUnavailableError, finish_ranks, is_root
 from .grains import GrainSizeDistribution, GrainSizeError
+from .io.atomic import write_text
 from .mix import UnmodelledBondError, mix_of
 from .packing import PackingError, PackingSettings
 from .progress import PrintProgress, silent
@@ -106,8 +109,68 @@ def main() -> None:
     """virtualwheel: simulate how a vitrified grinding wheel is made and measure it."""
 
 
+CHECKPOINT_DIR = "checkpoint"
+"""Folder of a run's checkpoint inside its output folder (removed when the run ends)."""
+JOB_FILE = "job.json"
+"""The command's settings, beside the checkpoint, for --resume."""
+RUN_CONFIG_FILE = "run.toml"
+"""A run's whole configuration, beside its checkpoint (``config --show`` format)."""
+
+
+def _checkpoint_options(f):
+    f = click.option("--checkpoint-every", "checkpoint_every", default=None,
+                     type=click.FloatRange(min=0.0), metavar="SECONDS",
+                     help="Wall seconds between checkpoints of the pour and press "
+                          f"(embedded engine; 0: at every check) [default: "
+                          f"{DEFAULT_INTERVAL_S:g}, or the config's run.checkpoint_every].")(f)
+    f = click.option("--resume", "resume_dir", default=None, metavar="DIR",
+                     type=click.Path(file_okay=False),
+                     help="Continue the killed run whose output folder is DIR, with the "
+                          "settings it was started with.")(f)
+    return f
+
+
+def _resumed_args(resume_dir: str, command: str) -> dict:
+    """The options a killed ``command`` run was started with, from its folder."""
+    path = Path(resume_dir) / CHECKPOINT_DIR / JOB_FILE
+    if not path.exists():
+        raise ValueError(f"{path}: no checkpoint to resume in {resume_dir} (the run "
+                         "finished, was never started there, or saved none)")
+    try:
+        args = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: unreadable ({exc})") from None
+    if not isinstance(args, dict) or args.get("command") != command:
+        raise ValueError(f"{path}: a checkpoint of 'virtualwheel "
+                         f"{args.get('command') if isinstance(args, dict) else '?'}', "
+                         f"not of '{command}'")
+    return args
+
+
+def _checkpoints_for(out: str, digest: str, every: float, args: dict | None,
+                     engine: str):
+    """The run's checkpoints in ``out`` (None for an engine that cannot resume). A new
+    run (``args`` given) refuses a folder that holds a killed run's checkpoint."""
+    from .checkpoints import Checkpoints
+
+    if engine != "embedded" or not is_root():
+        return None
+    ckpt = Checkpoints(Path(out) / CHECKPOINT_DIR, digest, every)
+    if args is not None:
+        if ckpt.path.exists():
+            raise ValueError(f"{ckpt.path} holds the state of a killed run: continue it with "
+                             f"--resume {out}, or delete {ckpt.folder}")
+        write_text(ckpt.folder / JOB_FILE, json.dumps(args, indent=1))
+    return ckpt
+
+
+def _finish_checkpoints(ckpt) -> None:
+    if ckpt is not None:
+        ckpt.clear(JOB_FILE)
+
+
 @main.command("press", short_help="Pour and press a sample of a wheel marking.")
-@click.argument("marking")
+@click.argument("marking", required=False)
 @click.option("--levels", default=None, metavar="P1,P2,...",
               help="Snapshot levels in % compression, e.g. 1,2,5.")
 @click.option("--levels-of-max", default=None, metavar="P1,P2,...",
@@ -123,15 +186,32 @@ def main() -> None:
 @click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder.")
 @_engine_options
+@_checkpoint_options
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
 def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out, engine, ranks,
-              quiet, debug):
-    """Pour and press a sample of MARKING (e.g. A46K5V) to its maximum feasible compression."""
+              resume_dir, checkpoint_every, quiet, debug):
+    """Pour and press a sample of MARKING (e.g. A46K5V) to its maximum feasible compression.
+    The run saves checkpoints; a killed one continues with --resume DIR."""
     from .io.press_files import write_press_files
-    from .pipeline import PressJob, run_press
+    from .pipeline import PressJob, job_digest, run_press
 
+    args = None
     try:
+        if resume_dir is not None:
+            if marking is not None:
+                raise click.UsageError("give MARKING or --resume DIR, not both")
+            a = _resumed_args(resume_dir, "press")
+            marking, levels, levels_of_max, seed, threads, n_edge, grains, engine = (
+                a["marking"], a["levels"], a["levels_of_max"], a["seed"], a["threads"],
+                a["n_edge"], a["grains"], a["engine"])
+            out = resume_dir
+        elif marking is None:
+            raise click.UsageError("missing MARKING (or --resume DIR)")
+        else:
+            args = {"command": "press", "marking": marking, "levels": levels,
+                    "levels_of_max": levels_of_max, "seed": seed, "threads": threads,
+                    "n_edge": n_edge, "grains": grains, "engine": engine}
         lv = _levels(levels, "--levels")
         lvm = _levels(levels_of_max, "--levels-of-max")
         if not lv and not lvm:
@@ -152,12 +232,14 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         EngineSettings(skin=1.0, threads=threads)  # a thread count this machine has
         _check_engine(engine, ranks)
         _relaunch_under_mpi(ranks)
+        ckpt = _checkpoints_for(out, job_digest(job), DEFAULT_INTERVAL_S
+                                if checkpoint_every is None else checkpoint_every, args, engine)
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet or not is_root() else PrintProgress()
     t0 = time.perf_counter()
     try:
-        outcome = run_press(job, progress)
+        outcome = run_press(job, progress, ckpt)
     except SIM_ERRORS as exc:
         _fail(exc, EXIT_SIMULATION, debug)
     except USER_ERRORS as exc:
@@ -166,6 +248,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
         finish_ranks()
         return
     summary = write_press_files(outcome, out)
+    _finish_checkpoints(ckpt)
     r = summary["results"]
     click.echo(f"{outcome.spec.marking}: {r['particle_count']} particles in a "
                f"{r['mould_side_mm']:.3f} mm mould, poured packing fraction "
@@ -270,26 +353,50 @@ def _echo_summary(summary: dict, out: str, seconds: float) -> None:
               help="Particles along a mould edge (default 25).")
 @_engine_options
 @_dump_options
+@_checkpoint_options
 @_stage_options
 def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n_edge,
-            engine, ranks, from_dump, frame, length_unit, config_file, out, quiet, debug):
+            engine, ranks, from_dump, frame, length_unit, resume_dir, checkpoint_every,
+            config_file, out, quiet, debug):
     """Pour, press, fire, dress and measure a sample of MARKING (default: the config's).
     With --from-dump, fire, dress and measure a bed pressed elsewhere (LAMMPS,
-    LIGGGHTS) instead; MARKING then gives the grit, bond and recipe."""
+    LIGGGHTS) instead; MARKING then gives the grit, bond and recipe. The pour and
+    press save checkpoints; a killed run continues with --resume DIR."""
     from .io.press_files import write_press_files
     from .io.wheel_files import write_wheel_files
-    from .pipeline import finish_wheel, run_wheel
+    from .pipeline import finish_wheel, job_digest, press_job_of, run_wheel
 
     t0 = time.perf_counter()
+    ckpt = None
     try:
-        cfg = _with_options(_config(config_file), marking=marking, seed=seed, threads=threads,
-                            n_edge=n_edge, compression=compression,
-                            compression_of_max=compression_of_max, dressing=dressing,
-                            engine=engine)
+        if resume_dir is not None:
+            given = [n for n, v in (("MARKING", marking), ("--config", config_file),
+                                    ("--from-dump", from_dump), ("--seed", seed),
+                                    ("--threads", threads), ("--n-edge", n_edge),
+                                    ("--compression", compression), ("--engine", engine),
+                                    ("--compression-of-max", compression_of_max),
+                                    ("--dressing", dressing)) if v is not None]
+            if given:
+                raise click.UsageError(f"--resume takes the run's settings from DIR: "
+                                       f"give {', '.join(given)} only to a new run")
+            _resumed_args(resume_dir, "run")
+            cfg = load_config(Path(resume_dir) / CHECKPOINT_DIR / RUN_CONFIG_FILE)
+            out = resume_dir
+        else:
+            cfg = _with_options(_config(config_file), marking=marking, seed=seed,
+                                threads=threads, n_edge=n_edge, compression=compression,
+                                compression_of_max=compression_of_max, dressing=dressing,
+                                engine=engine)
         snap = _imported(from_dump, frame, length_unit, cfg) if from_dump else None
         if snap is None:
             _check_engine(cfg.run.engine, ranks)
             _relaunch_under_mpi(ranks)
+            every = cfg.run.checkpoint_every if checkpoint_every is None else checkpoint_every
+            ckpt = _checkpoints_for(out, job_digest(press_job_of(cfg)), every,
+                                    None if resume_dir else {"command": "run"},
+                                    cfg.run.engine)
+            if ckpt is not None and resume_dir is None:
+                write_text(ckpt.folder / RUN_CONFIG_FILE, show_config(cfg))
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet or not is_root() else PrintProgress()
@@ -302,7 +409,7 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
         _echo_summary(summary, out, time.perf_counter() - t0)
         return
     try:
-        outcome = run_wheel(cfg, progress)
+        outcome = run_wheel(cfg, progress, ckpt)
         if not is_root():
             finish_ranks()
             return
@@ -314,6 +421,9 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
             "pressure_at_max_psi": r["pressure_at_max_psi"],
             "poured_packing_fraction": r["poured_packing_fraction"],
             "stop_reason": r["stop_reason"], "files": "press/"}})
+        _finish_checkpoints(ckpt)
+        if ckpt is not None:
+            (Path(out) / CHECKPOINT_DIR / RUN_CONFIG_FILE).unlink(missing_ok=True)
     except SIM_ERRORS as exc:
         _fail(exc, EXIT_SIMULATION, debug)
     except USER_ERRORS as exc:

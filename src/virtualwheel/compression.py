@@ -34,9 +34,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineFactory, EngineSettings,
-                         Simulation, stable_time_step)
-from .packing import DRAIN_CHECK_TIME, PackingResult
+from .checkpoints import Checkpoints, Saved, pack, pack_list, unpack, unpack_list
+from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineCheckpoint, EngineFactory,
+                         EngineSettings, Frame, Simulation, stable_time_step)
+from .packing import DRAIN_CHECK_TIME, PackingResult, packing_arrays
 from .progress import Progress, silent
 from .units import N_PER_MM2
 
@@ -62,6 +63,8 @@ MIN_RECORD_STEPS = 20
 """Fewest steps between records (the record's contact analysis costs about one step)."""
 INERTIAL_NUMBER_LIMIT = 1e-3
 """Quasi-static when the inertial number stays below this (MODEL.md §5)."""
+RECORD_FIELDS = 10
+"""Values per record: the fields of :class:`CompressionRecord`."""
 
 
 class CompressionError(RuntimeError):
@@ -300,11 +303,51 @@ def relax_at_plate(sim: Simulation, plate_height: float, energy_ratio: float,
     return steps
 
 
+class _PressState:
+    """What changes while the plate moves: all a resumed press needs besides the
+    engine (see :meth:`arrays` and :meth:`restore`)."""
+
+    SCALARS = ("next_keep", "next_frame", "steps", "t_press", "speed", "levels", "wall")
+
+    def __init__(self, speed: float, levels: list[float]):
+        self.rows: list[tuple] = []
+        self.snaps: list[Snapshot] = []
+        self.kept: list[_Kept] = []
+        self.frames: list[Frame] = []
+        self.next_keep = 0.0
+        self.next_frame = 0.0
+        self.steps = 0
+        self.t_press = 0.0
+        self.speed = speed
+        self.levels = levels  # absolute levels not reached yet (%)
+        self.wall = 0.0  # wall seconds of the runs before a resume
+
+    def arrays(self, sim: Simulation) -> tuple[dict, dict[str, np.ndarray]]:
+        meta = {name: getattr(self, name) for name in self.SCALARS}
+        return meta, {"rows": np.array(self.rows, dtype=float).reshape(-1, RECORD_FIELDS),
+                      **pack_list(self.snaps, "snap."), **pack_list(self.kept, "kept."),
+                      **pack_list(self.frames, "frame."), **pack(sim.checkpoint(), "engine.")}
+
+    def restore(self, saved: Saved, sim: Simulation) -> None:
+        for name in self.SCALARS:
+            setattr(self, name, saved.meta[name])
+        a = saved.arrays
+        self.rows = [tuple(r) for r in a["rows"].tolist()]
+        self.snaps = unpack_list(Snapshot, a, "snap.")
+        self.kept = unpack_list(_Kept, a, "kept.")
+        self.frames = unpack_list(Frame, a, "frame.")
+        sim.restore(unpack(EngineCheckpoint, a, "engine."), exact=True)
+
+
 def press(packing: PackingResult, settings: CompressionSettings = CompressionSettings(),
           threads: int = 1, progress: Progress = silent,
-          engine: EngineFactory = Simulation) -> CompressionResult:
+          engine: EngineFactory = Simulation, checkpoints: Checkpoints | None = None,
+          resume: Saved | None = None) -> CompressionResult:
     """Press the drained bed of ``packing``; see the module docstring. ``engine`` makes
-    the simulations (the embedded engine, or LAMMPS: dem.backends)."""
+    the simulations (the embedded engine, or LAMMPS: dem.backends).
+
+    With ``checkpoints`` the press saves its state now and then (stage "press", the
+    bed beside it); ``resume``, such a saved state, continues it exactly."""
     t_wall = time.perf_counter()
     mix = packing.mix
     side = packing.side
@@ -318,17 +361,28 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                  EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
     sim.restore(packing.checkpoint)
     h0 = float(np.max(sim.x[:, 2] + sim.radius))
-    speed = settings.min_strain_rate * h0
-    sim.set_plate(h0 + settings.start_gap_fraction * d_p, -speed)
+    ref = sim.state()  # ids, radii and grain radii by id: they do not change in the press
     area = side * side
+    target = settings.target_percent
+    levels_max = sorted(set(settings.levels_of_max_percent))
+    state = _PressState(settings.min_strain_rate * h0, sorted(set(settings.levels_percent)))
+    if resume is None:
+        sim.set_plate(h0 + settings.start_gap_fraction * d_p, -state.speed)
+        progress("press", 0.0, f"{sim.count} particles, h0 {h0 * 1e3:.3f} mm, dt {dt:.3g} s, "
+                 f"record every {settings.record_every_percent:g} %")
+    else:
+        state.restore(resume, sim)
+        progress("press", 0.0, f"resumed at c = {state.rows[-1][2] if state.rows else 0:.3f} %")
+    bed_meta, bed_arrays = packing_arrays(packing) if checkpoints is not None else ({}, {})
+
+    def press_state() -> tuple[dict, dict[str, np.ndarray]]:
+        meta, arrays = state.arrays(sim)
+        meta["wall"] = state.wall + time.perf_counter() - t_wall
+        return {**meta, "bed": bed_meta}, {**arrays, **bed_arrays}
 
     def steps_per_record(v: float) -> int:
         return max(int(round(settings.record_every_percent / 100 * h0 / (v * dt))),
                    MIN_RECORD_STEPS)
-    target = settings.target_percent
-    levels = sorted(set(settings.levels_percent))
-    levels_max = sorted(set(settings.levels_of_max_percent))
-    ref = sim.state()
 
     def snap(label, req, req_max, c, p, h, inertial, positions):
         steps_ = 0
@@ -344,45 +398,40 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         return make_snapshot(label, req, req_max, c, p, h, side, ref.ids, positions,
                              ref.radii, ref.core_radii, inertial, steps_)
 
-    rows: list[tuple] = []
-    snaps: list[Snapshot] = []
-    kept: list[_Kept] = []
-    frames = []
-    next_keep = 0.0
-    next_frame = 0.0
-    steps = 0
+    rows, snaps, kept, frames, levels = (state.rows, state.snaps, state.kept, state.frames,
+                                         state.levels)
     stop = ""
     max_c = max_p = None
-    t_press = 0.0
-    progress("press", 0.0, f"{sim.count} particles, h0 {h0 * 1e3:.3f} mm, dt {dt:.3g} s, "
-             f"record every {settings.record_every_percent:g} %")
     while True:
+        if checkpoints is not None:
+            checkpoints.maybe("press", press_state)
+        speed = state.speed
         st = sim.run(steps_per_record(speed))
-        steps += st.steps
-        t_press += st.steps * dt
+        state.steps += st.steps
+        state.t_press += st.steps * dt
         h = float(sim.plate_height)
         c = max((h0 - h) / h0 * 100.0, 0.0)
         p = st.plate_force / area
         share, worst = core_contact_share(sim)
         inertial = speed / h * d_p * math.sqrt(rho / p) if p > 0 else math.inf
-        rows.append((t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial, share,
-                     worst))
-        if c >= next_keep and levels_max:
+        rows.append((state.t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial,
+                     share, worst))
+        if c >= state.next_keep and levels_max:
             kept.append(_Kept(c, p, h, inertial, sim.state().positions))
-            next_keep = c + settings.keep_every_percent
+            state.next_keep = c + settings.keep_every_percent
         while levels and c >= levels[0]:
             lv = levels.pop(0)
             snaps.append(snap(f"c{lv:g}", lv, None, c, p, h, inertial, sim.state().positions))
-        if c >= next_frame:
+        if c >= state.next_frame:
             frames.append(sim.frame())
-            next_frame = c + settings.frame_every_percent
+            state.next_frame = c + settings.frame_every_percent
         progress("press", min(c / (target or 20.0), 0.999),
                  f"c = {c:6.3f} %, p = {p / N_PER_MM2:7.3f} N/mm², core share "
                  f"{share * 100:.2f} %, I = {inertial:.1e}")
         if p > 0:
-            speed = h * min(max(settings.inertial_number * math.sqrt(p / rho) / d_p,
-                                settings.min_strain_rate), settings.max_strain_rate)
-            sim.set_plate_velocity(-speed)
+            state.speed = h * min(max(settings.inertial_number * math.sqrt(p / rho) / d_p,
+                                      settings.min_strain_rate), settings.max_strain_rate)
+            sim.set_plate_velocity(-state.speed)
         if share > settings.core_share_limit:
             stop = "maximum feasible compression"
             max_c, max_p = c, p
@@ -418,11 +467,11 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                                       k.pressure, k.plate_height, k.inertial_number,
                                       k.positions))
     frames.append(sim.frame())
-    arr = np.array(rows, dtype=float).reshape(-1, 10)
-    record = CompressionRecord(*[arr[:, k].copy() for k in range(10)])
-    progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {steps} steps")
+    arr = np.array(rows, dtype=float).reshape(-1, RECORD_FIELDS)
+    record = CompressionRecord(*[arr[:, k].copy() for k in range(RECORD_FIELDS)])
+    progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {state.steps} steps")
     return CompressionResult(
         settings=settings, record=record, snapshots=tuple(snaps) + (final,), h0=h0, side=side,
         stop_reason=stop, max_feasible_percent=max_c, max_feasible_pressure=max_p,
-        particle_count=sim.count, time_step=dt, steps=steps,
-        wall_seconds=time.perf_counter() - t_wall, frames=tuple(frames))
+        particle_count=sim.count, time_step=dt, steps=state.steps,
+        wall_seconds=state.wall + time.perf_counter() - t_wall, frames=tuple(frames))

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from .checkpoints import DEFAULT_INTERVAL_S
 from .compression import CompressionSettings
 from .dem.backends import ENGINES
 from .dressing import DressingSettings
@@ -65,12 +66,17 @@ class RunSettings:
     """Compression to fire, in % of the maximum feasible compression."""
     engine: str = "embedded"
     """Particle engine of the pour and press: embedded, or lammps (an optional extra)."""
+    checkpoint_every: float = DEFAULT_INTERVAL_S
+    """Wall time between checkpoints of the pour and press (embedded engine), from which
+    a killed run resumes (--resume); 0 saves at every check."""
 
     def __post_init__(self) -> None:
         if (self.compression_percent is None) == (self.compression_of_max_percent is None):
             raise ValueError("give one of compression and compression_of_max")
         if self.engine not in ENGINES:
             raise ValueError(f"engine {self.engine!r}: expected one of {', '.join(ENGINES)}")
+        if not self.checkpoint_every >= 0:
+            raise ValueError(f"checkpoint_every {self.checkpoint_every!r} s must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -113,7 +119,8 @@ class RunConfig:
 
 
 KINDS: dict[str, dict[str, str | tuple[str, str]]] = {
-    "run": {"compression_percent": "percent", "compression_of_max_percent": "percent"},
+    "run": {"compression_percent": "percent", "compression_of_max_percent": "percent",
+            "checkpoint_every": ("time", "s")},
     "recipe": {"grain_fraction": "fraction", "bond_fraction": "fraction"},
     "grains": {"mean": "length", "sigma": "length", "min": "length", "max": "length"},
     "packing": {"check_interval_time": ("time", "s"), "max_pour_time": ("time", "s")},

@@ -19,13 +19,15 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from .checkpoints import Checkpoints, Saved, pack, pack_list, unpack, unpack_list
 from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineCheckpoint, EngineFactory,
                          EngineSettings, Frame, Simulation, stable_time_step)
 from .geometry import sphere_volume, sphere_volume_below
 from .mix import Mix
 from .progress import Progress, silent
 
-__all__ = ["PackingSettings", "PackingResult", "PackingError", "pour", "mould_side"]
+__all__ = ["PackingSettings", "PackingResult", "PackingError", "pour", "mould_side",
+           "packing_arrays", "packing_from_arrays"]
 
 
 DRAIN_CHECK_TIME = 2.5e-5
@@ -235,8 +237,52 @@ class _Pour:
         self.queue = 0  # next particle of radii to insert
         self.last_batch_first_id = 0
         self.steps = 0
+        # where the pour stands, so that a checkpoint can say it (see _COUNTERS)
+        self.phase = "fill"  # fill (pour, settle, top up), then drain
+        self.settling = True  # fill: a settle is under way
+        self.top_ups = 0
+        self.t_end: float | None = None  # simulated time by which the settle must end
+        self.drain_stage = 1
+        self.stage_begun = False  # drain: the stage's modulus is set
+        self.calm = 0  # drain: consecutive calm checks
+        self.drained = 0  # drain steps
+        self.inserted = self.removed = 0
+        self.pour_time = 0.0
+        self.wall = {"pour": 0.0, "drain": 0.0}  # wall seconds of the runs before a resume
+        self.checkpoints: Checkpoints | None = None
         progress("pour", 0.0, f"{n_total} particles, mould {self.side * 1e3:.3f} mm, "
                  f"dt {self.dt_pour:.3g} s")
+
+    _COUNTERS = ("queue", "last_batch_first_id", "initial_pe", "steps", "phase", "settling",
+                 "top_ups", "t_end", "drain_stage", "stage_begun", "calm", "drained",
+                 "inserted", "removed", "pour_time", "wall")
+
+    def state(self) -> tuple[dict, dict[str, np.ndarray]]:
+        """Everything a resumed pour needs: (meta, arrays) for a checkpoint."""
+        meta = {name: getattr(self, name) for name in self._COUNTERS}
+        meta["rng"] = self.rng.bit_generator.state
+        arrays = {"radii": self.radii, "grain_radii": self.grain_radii,
+                  **pack(self.sim.checkpoint(), "engine."), **pack_list(self.frames, "frame.")}
+        return meta, arrays
+
+    def resume(self, saved: Saved) -> None:
+        """Continue from a checkpoint of this pour (the same mix, settings and threads)."""
+        meta, arrays = saved.meta, saved.arrays
+        for name in self._COUNTERS:
+            setattr(self, name, meta[name])
+        self.rng.bit_generator.state = meta["rng"]
+        self.radii, self.grain_radii = arrays["radii"].copy(), arrays["grain_radii"].copy()
+        self.frames = unpack_list(Frame, arrays, "frame.")
+        if self.phase == "drain" and self.stage_begun:
+            self.sim.set_law(*self.drain_law(self.drain_stage))
+        self.sim.restore(unpack(EngineCheckpoint, arrays, "engine."), exact=True)
+        self.progress(self.phase, 0.0, f"resumed at t = {self.sim.time * 1e3:.2f} ms "
+                      f"({self.sim.count} particles)")
+
+    def save_point(self) -> None:
+        """Top of a loop: the state is complete here; a checkpoint may be saved."""
+        if self.checkpoints is not None and self.sim.count:
+            self.checkpoints.maybe("pour", self.state)
 
     def bed_top(self) -> float:
         sim = self.sim
@@ -284,8 +330,10 @@ class _Pour:
     def settle(self, stage: str) -> None:
         """Insert what is left and run until kinetic energy < ratio x energy released."""
         sim, st = self.sim, self.settings
-        t_end = sim.time + st.max_pour_time
+        if self.t_end is None:
+            self.t_end = sim.time + st.max_pour_time
         while True:
+            self.save_point()
             if self.queue < len(self.radii) and self.room_for_a_batch():
                 self.insert_next()
             sim.run(self.check_steps)
@@ -298,8 +346,9 @@ class _Pour:
             self.progress(stage, min(self.queue / len(self.radii), 0.999),
                           f"t = {sim.time * 1e3:.1f} ms, {sim.count} particles, KE/PE = {ratio:.2e}")
             if self.queue >= len(self.radii) and released > 0 and ratio < st.settle_energy_ratio:
+                self.t_end = None
                 return
-            if sim.time > t_end:
+            if sim.time > self.t_end:
                 raise PackingError(
                     f"the pour did not settle within {st.max_pour_time:g} s of simulated time "
                     f"(KE/PE = {ratio:.2e}, limit {st.settle_energy_ratio:.1e}); "
@@ -307,12 +356,16 @@ class _Pour:
 
     def fill(self) -> None:
         """Pour and settle; top up until the mould is full (MODEL.md §4, T = 0 ... 5)."""
-        self.settle("pour")
-        for _ in range(MAX_TOP_UPS):
+        while True:
+            if self.settling:
+                self.settle("pour" if self.top_ups == 0 else "top-up")
+                self.settling = False
             cols = _column_heights(self.sim.x, self.sim.radius, self.side, self.d_p)
             level = float(np.quantile(cols, self.settings.full_quantile))
             if level >= self.fill_height:
                 return
+            if self.top_ups >= MAX_TOP_UPS:
+                raise PackingError(f"the mould could not be filled in {MAX_TOP_UPS} top-ups")
             missing = int(math.ceil(self.settings.expected_packing_fraction * self.side ** 2
                                     * (self.fill_height - level + self.d_p) / self.v_mean))
             extra_r, extra_g = self.mix.sample_radii(missing, self.rng)
@@ -320,8 +373,8 @@ class _Pour:
             self.grain_radii = np.concatenate([self.grain_radii, extra_g])
             self.progress("pour", 0.99, f"mould not full (level {level * 1e3:.3f} mm): "
                           f"adding {missing}")
-            self.settle("top-up")
-        raise PackingError(f"the mould could not be filled in {MAX_TOP_UPS} top-ups")
+            self.top_ups += 1
+            self.settling = True
 
     def trim(self) -> int:
         """Remove the particles sticking out above the fill height (T = 6)."""
@@ -337,30 +390,38 @@ class _Pour:
         sim, st = self.sim, self.settings
         sim.quench = True
         energy_scale = float(np.sum(sim.mass * sim.settings.gravity * self.d_p))
-        drained = 0
-        for k in range(1, st.drain_stages + 1):
-            factor = st.pour_modulus_factor ** (1.0 - k / st.drain_stages)
-            law_k = self.mix.law.with_modulus_factor(factor) if k < st.drain_stages \
-                else self.mix.law
-            dt_k = stable_time_step(self.r_min, self.rho, law_k, st.time_step_fraction)
-            sim.set_law(law_k, dt_k)
-            check = max(int(DRAIN_CHECK_TIME / dt_k), 1)
-            calm = 0
-            while calm < 2:
+        while self.drain_stage <= st.drain_stages:
+            k = self.drain_stage
+            if not self.stage_begun:
+                sim.set_law(*self.drain_law(k))
+                self.calm = 0
+                self.stage_begun = True
+            check = max(int(DRAIN_CHECK_TIME / sim.dt), 1)
+            while self.calm < 2:
+                self.save_point()
                 sim.run(check)
-                drained += check
+                self.drained += check
                 ke = sim.kinetic_energy() / energy_scale
-                calm = calm + 1 if ke < st.drain_energy_ratio else 0
-                self.progress("drain", min(drained / st.max_drain_steps, 0.999),
+                self.calm = self.calm + 1 if ke < st.drain_energy_ratio else 0
+                self.progress("drain", min(self.drained / st.max_drain_steps, 0.999),
                               f"stage {k}/{st.drain_stages}: KE = {ke:.2e} of m g d")
-                if drained >= st.max_drain_steps:
+                if self.drained >= st.max_drain_steps:
                     raise PackingError(
-                        f"the bed still moves after {drained} steps of draining "
+                        f"the bed still moves after {self.drained} steps of draining "
                         f"(KE = {ke:.2e} m g d); raise max_drain_steps")
+            self.drain_stage += 1
+            self.stage_begun = False
         sim.quench = False
         sim.stop()
-        self.progress("drain", 1.0, f"drained in {drained} steps")
-        return drained
+        self.progress("drain", 1.0, f"drained in {self.drained} steps")
+        return self.drained
+
+    def drain_law(self, k: int):
+        """The law and time step of drain stage k (1 ... drain_stages)."""
+        st = self.settings
+        factor = st.pour_modulus_factor ** (1.0 - k / st.drain_stages)
+        law_k = self.mix.law.with_modulus_factor(factor) if k < st.drain_stages else self.mix.law
+        return law_k, stable_time_step(self.r_min, self.rho, law_k, st.time_step_fraction)
 
     def packing_fraction(self) -> float:
         """Solid fraction below the rough top: up to the mean column top less one
@@ -373,22 +434,53 @@ class _Pour:
 
 def pour(mix: Mix, rng: np.random.Generator, settings: PackingSettings = PackingSettings(),
          threads: int = 1, progress: Progress = silent,
-         engine: EngineFactory = Simulation) -> PackingResult:
+         engine: EngineFactory = Simulation, checkpoints: Checkpoints | None = None,
+         resume: Saved | None = None) -> PackingResult:
     """Pour, settle, fill, trim and drain a bed of ``mix`` in its mould; ``engine``
-    makes the simulation (the embedded engine, or LAMMPS: dem.backends)."""
+    makes the simulation (the embedded engine, or LAMMPS: dem.backends).
+
+    With ``checkpoints`` the pour saves its state now and then (stage "pour");
+    ``resume``, such a saved state, continues it as if it had never stopped."""
     t0 = time.perf_counter()
     job = _Pour(mix, rng, settings, threads, progress, engine)
-    job.fill()
-    inserted = job.sim.count
-    removed = job.trim()
-    pour_time = job.sim.time
+    if resume is not None:
+        job.resume(resume)
+    job.checkpoints = checkpoints
+    if job.phase == "fill":
+        job.fill()
+        job.inserted = job.sim.count
+        job.removed = job.trim()
+        job.pour_time = job.sim.time
+        job.phase = "drain"
+        job.wall["pour"] += time.perf_counter() - t0
     t1 = time.perf_counter()
     job.drain()
-    t2 = time.perf_counter()
+    job.wall["drain"] += time.perf_counter() - t1
     sim = job.sim
     return PackingResult(
         mix=mix, settings=settings, side=job.side, fill_height=job.fill_height,
-        checkpoint=sim.checkpoint(), inserted=inserted, removed=removed,
+        checkpoint=sim.checkpoint(), inserted=job.inserted, removed=job.removed,
         packing_fraction=job.packing_fraction(),
-        bed_height=float(np.max(sim.x[:, 2] + sim.radius)), pour_time=pour_time,
-        wall_seconds={"pour": t1 - t0, "drain": t2 - t1}, frames=tuple(job.frames))
+        bed_height=float(np.max(sim.x[:, 2] + sim.radius)), pour_time=job.pour_time,
+        wall_seconds=dict(job.wall), frames=tuple(job.frames))
+
+
+def packing_arrays(bed: PackingResult) -> tuple[dict, dict[str, np.ndarray]]:
+    """A finished bed as (meta, arrays) for a checkpoint of the stage after it."""
+    meta = {"side": bed.side, "fill_height": bed.fill_height, "inserted": bed.inserted,
+            "removed": bed.removed, "packing_fraction": bed.packing_fraction,
+            "bed_height": bed.bed_height, "pour_time": bed.pour_time,
+            "wall_seconds": bed.wall_seconds}
+    return meta, {**pack(bed.checkpoint, "bed."), **pack_list(bed.frames, "bed_frame.")}
+
+
+def packing_from_arrays(mix: Mix, settings: PackingSettings, meta: dict,
+                        arrays: dict[str, np.ndarray]) -> PackingResult:
+    """The bed :func:`packing_arrays` saved."""
+    return PackingResult(
+        mix=mix, settings=settings, side=meta["side"], fill_height=meta["fill_height"],
+        checkpoint=unpack(EngineCheckpoint, arrays, "bed."), inserted=meta["inserted"],
+        removed=meta["removed"], packing_fraction=meta["packing_fraction"],
+        bed_height=meta["bed_height"], pour_time=meta["pour_time"],
+        wall_seconds=dict(meta["wall_seconds"]),
+        frames=tuple(unpack_list(Frame, arrays, "bed_frame.")))

@@ -4,11 +4,16 @@ dress -> measure. Each stage lives in its own module; this one only chains them.
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import __version__
+from .checkpoints import Checkpoints
 from .compression import (CompressionError, CompressionResult, CompressionSettings, Snapshot,
                           press)
 from .dressing import DressedBody, dress
@@ -16,14 +21,15 @@ from .evaluation import WheelMeasures, measure
 from .firing import FiredBody, fire
 from .grains import GrainSizeDistribution, Recipe
 from .mix import Mix, mix_of
-from .packing import PackingResult, PackingSettings, pour
+from .io.tables import to_jsonable
+from .packing import PackingResult, PackingSettings, packing_from_arrays, pour
 from .progress import Progress, silent
 from .config import RunConfig
 from .dem.backends import engine_factory
 from .spec import WheelSpec, parse_marking
 from .units import MM
 
-__all__ = ["PressJob", "PressOutcome", "run_press", "WheelOutcome", "press_job_of",
+__all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job_of",
            "finish_wheel", "run_wheel"]
 
 
@@ -53,21 +59,40 @@ class PressOutcome:
     wall_seconds: dict[str, float]
 
 
-def run_press(job: PressJob, progress: Progress = silent) -> PressOutcome:
-    """Pour and press the sample ``job`` describes. The seed fixes the sample."""
-    t0 = time.perf_counter()
+def job_digest(job: PressJob) -> str:
+    """Digest of everything a pour-and-press depends on (and the package version):
+    a checkpoint is resumed only by the job that wrote it."""
+    text = json.dumps({"version": __version__, "job": to_jsonable(dataclasses.asdict(job))},
+                      sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
+
+
+def run_press(job: PressJob, progress: Progress = silent,
+              checkpoints: Checkpoints | None = None) -> PressOutcome:
+    """Pour and press the sample ``job`` describes. The seed fixes the sample.
+
+    With ``checkpoints`` (embedded engine only) the run saves its state now and
+    then and, if a checkpoint of this job is there, continues from it; the result is
+    the one an uninterrupted run gives, bit for bit."""
     spec = parse_marking(job.marking)
     mix = mix_of(spec, recipe=job.recipe, grains=job.grains)
     rng = np.random.default_rng(job.seed)
     engine = engine_factory(job.engine)
-    packing = pour(mix, rng, job.packing, threads=job.threads, progress=progress, engine=engine)
-    t1 = time.perf_counter()
+    if checkpoints is not None and job.engine != "embedded":
+        raise ValueError(f"checkpoints and --resume need the embedded engine, not {job.engine}")
+    saved = checkpoints.load() if checkpoints is not None else None
+    if saved is not None and saved.stage == "press":
+        packing = packing_from_arrays(mix, job.packing, saved.meta["bed"], saved.arrays)
+    else:
+        packing = pour(mix, rng, job.packing, threads=job.threads, progress=progress,
+                       engine=engine, checkpoints=checkpoints, resume=saved)
     result = press(packing, job.compression, threads=job.threads, progress=progress,
-                   engine=engine)
-    t2 = time.perf_counter()
+                   engine=engine, checkpoints=checkpoints,
+                   resume=saved if saved is not None and saved.stage == "press" else None)
+    t_pour = sum(packing.wall_seconds.values())
     return PressOutcome(job=job, spec=spec, mix=mix, packing=packing, compression=result,
-                        wall_seconds={"pour_and_drain": t1 - t0, "press": t2 - t1,
-                                      "total": t2 - t0})
+                        wall_seconds={"pour_and_drain": t_pour, "press": result.wall_seconds,
+                                      "total": t_pour + result.wall_seconds})
 
 
 @dataclass(frozen=True)
@@ -121,9 +146,11 @@ def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent
                         wall_seconds=times, press=press_outcome)
 
 
-def run_wheel(cfg: RunConfig, progress: Progress = silent) -> WheelOutcome:
-    """The whole chain for one sample: pour, press, fire, dress, measure."""
-    outcome = run_press(press_job_of(cfg), progress)
+def run_wheel(cfg: RunConfig, progress: Progress = silent,
+              checkpoints: Checkpoints | None = None) -> WheelOutcome:
+    """The whole chain for one sample: pour, press, fire, dress, measure (the pour
+    and press saved and resumed by ``checkpoints``, see :func:`run_press`)."""
+    outcome = run_press(press_job_of(cfg), progress, checkpoints)
     snaps = [s for s in outcome.compression.snapshots if s.label != "max"]
     if not snaps:
         raise CompressionError("the press took no snapshot at the level asked for")

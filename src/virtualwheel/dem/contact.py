@@ -30,7 +30,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numba
-import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 

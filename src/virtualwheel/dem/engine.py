@@ -130,6 +130,21 @@ class EngineCheckpoint:
     shear: np.ndarray
     time: float
     next_id: int
+    # what an exact restore (a resumed run) needs besides: the list's reference
+    # positions and touch flags, the kernel's parameters (FIRE's state among them)
+    # and the plate; a hand-over to another stage rebuilds the list and ignores them
+    list_reference: np.ndarray | None = None
+    touched: np.ndarray | None = None
+    params: np.ndarray | None = None
+    plate_height: float | None = None
+    plate_velocity: float = 0.0
+    quench: bool = False
+
+    @property
+    def exact(self) -> bool:
+        """Whether this checkpoint can be restored exactly (see Simulation.restore)."""
+        return self.list_reference is not None and self.touched is not None \
+            and self.params is not None
 
 
 @dataclass(frozen=True)
@@ -368,16 +383,23 @@ class Simulation(SimulationMeasures):
                                      self.settings.max_neighbours)
         if old_of_new is None:
             old_of_new = np.arange(n)
-        self._shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
-                                       old_of_new)
-        self._nbr_start, self._nbr = start, nbr
-        self._nbr_i = np.repeat(np.arange(n, dtype=nbr.dtype), np.diff(start))
+        shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
+                                 old_of_new)
         # a pair may have touched where it has a history (a touching pair with none
         # needs no clearing when it parts; the force loop sets the flags again)
-        self._touched = np.empty(len(nbr), np.uint8)
-        K.has_history(self._shear, self._touched)
-        self._x_ref = self.x.copy()
+        touched = np.empty(len(nbr), np.uint8)
+        K.has_history(shear, touched)
+        self._install_list(start, nbr, shear, touched, self.x.copy())
         self.rebuild_count += 1
+
+    def _install_list(self, start: np.ndarray, nbr: np.ndarray, shear: np.ndarray,
+                      touched: np.ndarray, x_ref: np.ndarray) -> None:
+        """Make ``start, nbr`` (histories ``shear``, flags ``touched``, built at the
+        positions ``x_ref``) the neighbour list, with the chunks and buffers it needs."""
+        n = self.count
+        self._nbr_start, self._nbr, self._shear, self._touched = start, nbr, shear, touched
+        self._nbr_i = np.repeat(np.arange(n, dtype=nbr.dtype), np.diff(start))
+        self._x_ref = x_ref
         self._refresh_mass()
         c = self.settings.threads
         # balance chunks by work: listed pairs plus a share for integration and walls
@@ -508,15 +530,30 @@ class Simulation(SimulationMeasures):
 
     def checkpoint(self) -> EngineCheckpoint:
         """A copy of the full state, tangential histories included."""
+        if not self._forces_valid and self.count:
+            self._compute_forces()
         return EngineCheckpoint(
             ids=self.ids.copy(), positions=self.x.copy(), velocities=self.v.copy(),
             angular_velocities=self.w.copy(), radii=self.radius.copy(),
             core_radii=self.core_radius.copy(), wall_shear=self.wall_shear.copy(),
-            forces=self.force.copy(), torques=self.torque.copy(), nbr_start=self._nbr_start.copy(), nbr=self._nbr.copy(), shear=self._shear.copy(),
-            time=self.time, next_id=self._next_id)
+            forces=self.force.copy(), torques=self.torque.copy(),
+            nbr_start=self._nbr_start.copy(), nbr=self._nbr.copy(), shear=self._shear.copy(),
+            time=self.time, next_id=self._next_id, list_reference=self._x_ref.copy(),
+            touched=self._touched.copy(), params=self._prm.copy(),
+            plate_height=self.plate_height, plate_velocity=self.plate_velocity,
+            quench=self.quench)
 
-    def restore(self, cp: EngineCheckpoint) -> None:
-        """Continue from ``cp`` (the box, law and settings stay this simulation's)."""
+    def restore(self, cp: EngineCheckpoint, exact: bool = False) -> None:
+        """Continue from ``cp`` (the box, law and settings stay this simulation's).
+
+        By default the neighbour list is rebuilt (a bed handed to the next stage).
+        ``exact``: the list, its reference positions, the kernel's parameters and the
+        plate come back as they were, so that the run continues bit for bit as if it
+        had never stopped (a resumed run; the law, time step and thread count must be
+        the ones the checkpoint was taken with).
+        """
+        if exact and not cp.exact:
+            raise ValueError("this checkpoint holds no neighbour list to restore exactly")
         self.ids = cp.ids.copy()
         self.x = cp.positions.copy()
         self.v = cp.velocities.copy()
@@ -531,6 +568,15 @@ class Simulation(SimulationMeasures):
         self._shear = cp.shear.copy()
         self.time = cp.time
         self._next_id = cp.next_id
+        if exact:
+            self._install_list(cp.nbr_start.copy(), cp.nbr.copy(), cp.shear.copy(),
+                               cp.touched.copy(), cp.list_reference.copy())
+            self.plate_height = cp.plate_height
+            self.plate_velocity = cp.plate_velocity
+            self.quench = cp.quench
+            self._prm[:] = cp.params
+            self._forces_valid = True
+            return
         self._rebuild()
         # the saved forces belong to the saved state: valid if the law is the one they
         # were computed with (a checkpoint is restored into a like simulation)

@@ -15,7 +15,6 @@ VTK files are in SI units (m, N); tables and the summary in the paper's units.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import platform

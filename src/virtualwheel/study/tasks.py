@@ -7,7 +7,10 @@ and every setting, as the texts with units that ``summary.json`` shows):
   (pressure against compression) and ``snapshots/m<level>.npz``;
 - ``cache/point-<hash>.json``: the table rows of one (grit, seed, level), one row
   per dressing depth and surface depth definition;
-- ``cache/maps-<hash>-<dressing>.npz``: surface maps, for the grits that keep them.
+- ``cache/maps-<hash>-<dressing>.npz``: surface maps, for the grits that keep them;
+- ``cache/press-<hash>.checkpoint/``: while a press runs, its checkpoint
+  (:mod:`virtualwheel.checkpoints`), so that a press killed with its study resumes
+  where it stopped when the study is run again.
 
 A press directory is built under a temporary name and renamed into place when
 complete; a point file is written atomically. So a killed study leaves either a
@@ -37,13 +40,16 @@ from ..io.atomic import atomic_path
 from ..io.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
 from ..io.wheel_files import body_summary, layer_summary
-from ..pipeline import PressJob, run_press
+from ..checkpoints import Checkpoints
+from ..pipeline import PressJob, job_digest, run_press
 from ..units import MM, N_PER_MM2, PSI
 
 __all__ = ["press_hash", "point_hash", "run_press_task", "run_point_task", "CACHE"]
 
 CACHE = "cache"
 """The cache folder inside a study's output folder."""
+CHECKPOINT_SUFFIX = ".checkpoint"
+"""``cache/press-<hash>.checkpoint/``: the checkpoint of a press under way."""
 
 
 def _digest(obj) -> str:
@@ -81,10 +87,13 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
         info["cached"] = True
         return info
     t0 = time.perf_counter()
-    outcome = run_press(PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed,
-                                 threads=cfg.run.threads, recipe=cfg.recipe,
-                                 grains=cfg.grains.distribution(), packing=cfg.packing,
-                                 compression=cfg.compression, engine=cfg.run.engine))
+    job = PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=cfg.run.threads,
+                   recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
+                   compression=cfg.compression, engine=cfg.run.engine)
+    # a press killed with its study resumes from its checkpoint when the study reruns
+    ckpt = Checkpoints(cache / f"{final.name}{CHECKPOINT_SUFFIX}", job_digest(job),
+                       cfg.run.checkpoint_every) if cfg.run.engine == "embedded" else None
+    outcome = run_press(job, checkpoints=ckpt)
     comp = outcome.compression
     cache.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=cache))
@@ -115,6 +124,8 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+    if ckpt is not None:
+        ckpt.clear()
     return info
 
 

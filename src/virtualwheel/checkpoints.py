@@ -1,0 +1,169 @@
+"""Checkpoints of long runs: a pour or a press saves its whole state now and then,
+so that a killed run resumes where it stopped.
+
+Stages take a :class:`Checkpoints` the way they take a progress callback, and call
+:meth:`Checkpoints.maybe` at the top of their loops, where the state is complete:
+the engine's exact checkpoint (neighbour list, tangential histories, FIRE's state),
+the stage's own counters and lists, the random generator's state. Saving only reads
+the state, so a run that saves goes on exactly as one that does not, and a resumed
+run ends with the same results, bit for bit, for the same seed and thread count.
+
+The file is ``<folder>/checkpoint.npz``, replaced atomically (written under a
+temporary name, renamed into place): the arrays, and one JSON string ``meta`` with
+the format version, the digest of the job's inputs, the stage and its scalars.
+Strings and floats go through JSON exactly (Python writes the shortest repr that
+reads back to the same float). Nothing is pickled.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from .io.atomic import atomic_path
+
+__all__ = ["Checkpoints", "CheckpointError", "Saved", "DEFAULT_INTERVAL_S", "CHECKPOINT_FILE",
+           "pack", "unpack", "pack_list", "unpack_list"]
+
+CHECKPOINT_FORMAT = 1
+"""Version of the checkpoint file; a file of another version is refused."""
+CHECKPOINT_FILE = "checkpoint.npz"
+DEFAULT_INTERVAL_S = 60.0
+"""Wall seconds between checkpoints: at most a minute of work is lost, and saving
+(~0.1 s for a 17 000-particle bed) costs well under 1 % of the run."""
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used; the message names the file."""
+
+
+@dataclass(frozen=True)
+class Saved:
+    """What a checkpoint file holds."""
+
+    stage: str
+    meta: dict[str, Any]
+    arrays: dict[str, np.ndarray]
+
+
+class Checkpoints:
+    """Where a job saves its state, and how often.
+
+    ``digest`` identifies the job's inputs: a checkpoint written by another job is
+    refused on loading. ``interval_s`` = 0 saves at every call of :meth:`maybe`
+    (for tests); None never saves.
+    """
+
+    def __init__(self, folder: str | os.PathLike, digest: str,
+                 interval_s: float | None = DEFAULT_INTERVAL_S,
+                 clock: Callable[[], float] = time.monotonic):
+        if interval_s is not None and not interval_s >= 0:
+            raise ValueError(f"checkpoint interval {interval_s!r} s must be >= 0")
+        self.folder = Path(folder)
+        self.digest = digest
+        self.interval_s = interval_s
+        self._clock = clock
+        self._last = clock()
+        self.saves = 0
+
+    @property
+    def path(self) -> Path:
+        return self.folder / CHECKPOINT_FILE
+
+    def maybe(self, stage: str, state: Callable[[], tuple[dict, dict[str, np.ndarray]]]) -> None:
+        """Save ``state()`` (meta, arrays) if the interval has passed."""
+        if self.interval_s is None or self._clock() - self._last < self.interval_s:
+            return
+        meta, arrays = state()
+        self.save(stage, meta, arrays)
+
+    def save(self, stage: str, meta: dict, arrays: dict[str, np.ndarray]) -> None:
+        head = {"format": CHECKPOINT_FORMAT, "digest": self.digest, "stage": stage,
+                "meta": meta}
+        with atomic_path(self.path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, meta=np.array(json.dumps(head)), **arrays)
+        self._last = self._clock()
+        self.saves += 1
+
+    def load(self) -> Saved | None:
+        """The saved state, or None if there is none."""
+        if not self.path.exists():
+            return None
+        where = str(self.path)
+        try:
+            with np.load(self.path, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+            raise CheckpointError(f"{where}: not a readable checkpoint ({exc})") from None
+        try:
+            head = json.loads(str(arrays.pop("meta")))
+            fmt, digest, stage, meta = head["format"], head["digest"], head["stage"], head["meta"]
+        except (KeyError, TypeError, ValueError):
+            raise CheckpointError(f"{where}: no valid 'meta' entry: not a virtualwheel "
+                                  "checkpoint, or a damaged one") from None
+        if fmt != CHECKPOINT_FORMAT:
+            raise CheckpointError(f"{where}: checkpoint format {fmt!r}, this version reads "
+                                  f"{CHECKPOINT_FORMAT}")
+        if digest != self.digest:
+            raise CheckpointError(f"{where}: written by a run with other settings or another "
+                                  "version of virtualwheel; it cannot be resumed by this one")
+        return Saved(stage=str(stage), meta=meta, arrays=arrays)
+
+    def clear(self, *also: str) -> None:
+        """Remove the checkpoint and the files ``also`` beside it (the run finished)."""
+        for p in (self.path, *(self.folder / name for name in also)):
+            p.unlink(missing_ok=True)
+        try:
+            self.folder.rmdir()
+        except OSError:
+            pass
+
+
+def pack(obj: Any, prefix: str) -> dict[str, np.ndarray]:
+    """The fields of a flat dataclass as arrays named ``prefix + field``: arrays as
+    they are, numbers, strings and booleans as 0-d arrays; a None field is left out."""
+    out = {}
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if v is not None:
+            out[prefix + f.name] = np.asarray(v)
+    return out
+
+
+def unpack(cls: type, arrays, prefix: str):
+    """The dataclass ``cls`` from :func:`pack`'s arrays (a dict, or an open .npz); a
+    field left out takes its default, or None."""
+    kw = {}
+    names = set(arrays.keys())
+    for f in dataclasses.fields(cls):
+        a = arrays[prefix + f.name] if prefix + f.name in names else None
+        if a is None:
+            kw[f.name] = None if f.default is dataclasses.MISSING else f.default
+        elif a.ndim == 0:
+            kw[f.name] = a.item()
+        else:
+            kw[f.name] = a
+    return cls(**kw)
+
+
+def pack_list(items: Iterable[Any], prefix: str) -> dict[str, np.ndarray]:
+    """:func:`pack` for each item, under ``prefix<k>.``; the count under ``prefix#``."""
+    out: dict[str, np.ndarray] = {}
+    n = 0
+    for n, item in enumerate(items, start=1):
+        out.update(pack(item, f"{prefix}{n - 1}."))
+    out[prefix + "#"] = np.asarray(n)
+    return out
+
+
+def unpack_list(cls: type, arrays: dict[str, np.ndarray], prefix: str) -> list:
+    return [unpack(cls, arrays, f"{prefix}{k}.") for k in range(int(arrays[prefix + "#"]))]

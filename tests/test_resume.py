@@ -1,0 +1,176 @@
+"""Checkpoints and resumed runs: a run that saves goes on exactly as one that does
+not; a run killed in the pour, the drain or the press and resumed ends with the
+same results, bit for bit; a checkpoint of another job, or a damaged one, is refused
+with one line."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from virtualwheel.checkpoints import CheckpointError, Checkpoints
+from virtualwheel.cli import EXIT_USAGE, main
+from virtualwheel.packing import PackingSettings
+from virtualwheel.pipeline import PressJob, job_digest, run_press
+
+JOB = PressJob(marking="A46K5V", seed=1, threads=2,
+               packing=replace(PackingSettings(), n_edge=6, frames=3))
+"""A small sample (~150 particles): the bookkeeping, not the physics, is under test."""
+WAIT_S = 300
+"""How long a kill test waits for the checkpoint it kills after: a bound, not a timing."""
+
+
+class _Crash(Exception):
+    pass
+
+
+class _CrashingCheckpoints(Checkpoints):
+    """Saves at every check and raises after the n-th save where ``when(stage, meta)``."""
+
+    def __init__(self, folder, n, when):
+        super().__init__(folder, job_digest(JOB), interval_s=0.0)
+        self.n, self.when, self.seen = n, when, 0
+
+    def save(self, stage, meta, arrays):
+        super().save(stage, meta, arrays)
+        if self.when(stage, meta):
+            self.seen += 1
+            if self.seen == self.n:
+                raise _Crash
+
+
+def _assert_same(a, b):
+    ra, rb = a.compression.record, b.compression.record
+    for name in ra.__dataclass_fields__:
+        assert np.array_equal(getattr(ra, name), getattr(rb, name)), name
+    assert [s.label for s in a.compression.snapshots] == [s.label for s in b.compression.snapshots]
+    for s, t in zip(a.compression.snapshots, b.compression.snapshots):
+        assert np.array_equal(s.positions, t.positions) and np.array_equal(s.contacts, t.contacts)
+    assert np.array_equal(a.packing.checkpoint.positions, b.packing.checkpoint.positions)
+    assert a.packing.inserted == b.packing.inserted and a.compression.steps == b.compression.steps
+    assert len(a.packing.frames) == len(b.packing.frames)
+
+
+@pytest.fixture(scope="module")
+def plain():
+    return run_press(JOB)
+
+
+def test_saving_changes_nothing(plain, tmp_path):
+    ck = Checkpoints(tmp_path, job_digest(JOB), interval_s=0.0)
+    saved = run_press(JOB, checkpoints=ck)
+    assert ck.saves > 100  # at every check of the pour, the drain and the press
+    _assert_same(plain, saved)
+
+
+@pytest.mark.parametrize("n, when", [
+    (3, lambda stage, meta: stage == "pour" and meta["phase"] == "fill"),
+    (2, lambda stage, meta: stage == "pour" and meta["phase"] == "drain"),
+    (5, lambda stage, meta: stage == "press"),
+], ids=["pour", "drain", "press"])
+def test_a_crashed_run_resumes_bitwise(plain, tmp_path, n, when):
+    with pytest.raises(_Crash):
+        run_press(JOB, checkpoints=_CrashingCheckpoints(tmp_path, n, when))
+    resumed = run_press(JOB, checkpoints=Checkpoints(tmp_path, job_digest(JOB), None))
+    _assert_same(plain, resumed)
+
+
+def test_another_jobs_or_a_damaged_checkpoint_is_refused(tmp_path):
+    ck = Checkpoints(tmp_path, job_digest(JOB), interval_s=0.0)
+    ck.save("press", {"x": 1}, {"a": np.zeros(3)})
+    other = replace(JOB, seed=2)
+    with pytest.raises(CheckpointError, match="other settings"):
+        Checkpoints(tmp_path, job_digest(other)).load()
+    data = ck.path.read_bytes()
+    ck.path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+        ck.load()
+    np.savez(ck.path, a=np.zeros(2))
+    with pytest.raises(CheckpointError, match="no valid 'meta'"):
+        ck.load()
+    assert Checkpoints(tmp_path / "none", "x").load() is None
+
+
+def _stage_of(path):
+    try:
+        with np.load(path) as z:
+            return json.loads(str(z["meta"]))["stage"]
+    except (OSError, ValueError, KeyError):
+        return None  # not there yet
+
+
+PRESS_ARGS = ["A46K5V", "--n-edge", "6", "--seed", "1", "--threads", "2",
+              "--levels-of-max", "0,50,100", "--quiet"]
+
+
+def _files(out):
+    """What a press writes that must not depend on a kill: the curve and the beds."""
+    got = {"compression.csv": (out / "compression.csv").read_bytes()}
+    for f in sorted((out / "snapshots").glob("*.npz")):
+        with np.load(f) as z:
+            got[f.name] = {k: z[k] for k in z.files if k != "meta"}
+    summary = json.loads((out / "press.json").read_text())
+    got["results"] = {k: v for k, v in summary["results"].items()}
+    return got
+
+
+def _assert_same_files(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        if isinstance(a[k], dict) and k != "results":
+            for name in a[k]:
+                assert np.array_equal(a[k][name], b[k][name]), (k, name)
+        else:
+            assert a[k] == b[k], k
+
+
+@pytest.fixture(scope="module")
+def press_files(tmp_path_factory):
+    out = tmp_path_factory.mktemp("uninterrupted")
+    res = CliRunner().invoke(main, ["press", *PRESS_ARGS, "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert not (out / "checkpoint").exists()  # removed once the run ended
+    return _files(out)
+
+
+@pytest.mark.parametrize("stage", ["pour", "press"])
+def test_kill_9_then_resume(press_files, tmp_path, stage):
+    """A real fault: SIGKILL of the command once it has checkpointed in ``stage``."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "virtualwheel.cli", "press", *PRESS_ARGS, "--out", str(out),
+           "--checkpoint-every", "0"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    ck = out / "checkpoint" / "checkpoint.npz"
+    deadline = time.time() + WAIT_S
+    while time.time() < deadline and proc.poll() is None and _stage_of(ck) != stage:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "press.json").exists()
+    again = CliRunner().invoke(main, ["press", *PRESS_ARGS, "--out", str(out)])
+    assert again.exit_code == EXIT_USAGE and "--resume" in again.output  # not overwritten
+    res = CliRunner().invoke(main, ["press", "--resume", str(out), "--quiet"])
+    assert res.exit_code == 0, res.output
+    _assert_same_files(press_files, _files(out))
+    assert not (out / "checkpoint").exists()
+
+
+def test_resume_errors_are_one_line(tmp_path):
+    for args, words in [
+        (["press", "--resume", str(tmp_path)], "no checkpoint to resume"),
+        (["press"], "missing MARKING"),
+        (["press", "A46K5V", "--resume", str(tmp_path)], "not both"),
+        (["run", "--resume", str(tmp_path), "--seed", "3"], "only to a new run"),
+    ]:
+        res = CliRunner().invoke(main, args)
+        assert res.exit_code == EXIT_USAGE, (args, res.output)
+        assert words in res.output and "Traceback" not in res.output
