@@ -130,6 +130,30 @@ def test_a_killed_study_resumes(tiny, tmp_path):
     pd.testing.assert_frame_equal(resumed.table[cols], reference.table[cols])
 
 
+def test_a_study_killed_in_a_press_resumes_it(tiny, tmp_path):
+    """Killed while a press runs (its checkpoint saved), the study reruns from that
+    checkpoint: the same table, and the checkpoint is gone once the press is done."""
+    _, reference = tiny
+    cfg = tmp_path / "ck.toml"
+    cfg.write_text('[run]\ncheckpoint_every = "0 s"\n')
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "virtualwheel.cli", "study", *ARGS, "--config", str(cfg),
+           "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + WAIT_S
+    while time.time() < deadline and proc.poll() is None \
+            and not list((out / "cache").glob("press-*.checkpoint/checkpoint.npz")):
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert list((out / "cache").glob("press-*.checkpoint/checkpoint.npz"))
+    resumed = run_study(tiny_spec(map_grits=()), out)
+    cols = [c for c in reference.table if c != "maps_file"]
+    pd.testing.assert_frame_equal(resumed.table[cols], reference.table[cols])
+    assert not list((out / "cache").glob("press-*.checkpoint"))
+
+
 def test_study_files_and_presets(tmp_path):
     f = tmp_path / "s.toml"
     f.write_text('[study]\ngrits = [30, 60]\nlevels_of_max = ["0 %", "100 %"]\n'

@@ -119,8 +119,10 @@ class Checkpoints:
         return Saved(stage=str(stage), meta=meta, arrays=arrays)
 
     def clear(self, *also: str) -> None:
-        """Remove the checkpoint and the files ``also`` beside it (the run finished)."""
-        for p in (self.path, *(self.folder / name for name in also)):
+        """Remove the checkpoint, the files ``also`` beside it and what a save killed
+        half-way left (its temporary file): the run finished."""
+        parts = self.folder.glob(f".{CHECKPOINT_FILE}.*.part") if self.folder.is_dir() else ()
+        for p in (self.path, *(self.folder / name for name in also), *parts):
             p.unlink(missing_ok=True)
         try:
             self.folder.rmdir()
