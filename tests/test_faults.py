@@ -199,3 +199,13 @@ def test_load_config_names_the_file_for_bad_bytes(tmp_path):
     f.write_bytes(b"\xff\xfe[run]\n")
     with pytest.raises(ConfigError, match="c.toml"):
         load_config(f)
+
+
+@pytest.mark.parametrize("key, value", [
+    ("drain_stages", 0), ("max_drain_steps", -5), ("frames", -1), ("skin_fraction", 0.0),
+    ("expected_packing_fraction", 0.8), ("overfill", -0.1), ("full_quantile", 1.5),
+    ("settle_energy_ratio", 0.0), ("max_pour_time", "-2 s"), ("n_edge", 0),
+])
+def test_a_pour_setting_out_of_range_is_one_line(key, value):
+    with pytest.raises(ConfigError, match=f"fuzz.toml: \\[packing\\] .*{key}"):
+        config_from_dict({"packing": {key: value}}, "fuzz.toml")

@@ -1,5 +1,6 @@
 """Studies on Dask: a tiny study end to end, the cache, a killed worker, a killed run."""
 
+import json
 import os
 import signal
 import subprocess
@@ -152,6 +153,38 @@ def test_a_study_killed_in_a_press_resumes_it(tiny, tmp_path):
     cols = [c for c in reference.table if c != "maps_file"]
     pd.testing.assert_frame_equal(resumed.table[cols], reference.table[cols])
     assert not list((out / "cache").glob("press-*.checkpoint"))
+
+
+def test_a_damaged_study_folder(tiny, tmp_path):
+    """Damaged cache entries are done again (same table); a damaged table or settings
+    file makes `report` say so in one line."""
+    import shutil
+
+    from click.testing import CliRunner
+
+    from virtualwheel.cli import EXIT_USAGE, main
+
+    src, reference = tiny
+    out = tmp_path / "s"
+    shutil.copytree(src, out)
+    point = sorted((out / "cache").glob("point-*.json"))[0]
+    point.write_bytes(point.read_bytes()[:40])
+    press = sorted((out / "cache").glob("press-*/press.json"))[0]
+    press.write_text("{")
+    again = run_study(tiny_spec(), out)
+    assert again.computed == 1  # the damaged point; the press is redone, its other points kept
+    assert json.loads(press.read_text())["particle_count"] > 0
+    cols = [c for c in reference.table if c != "maps_file"]
+    pd.testing.assert_frame_equal(again.table[cols], reference.table[cols])
+    for name, data in (("results.parquet", b"PAR1 not parquet"), ("curves.parquet", b""),
+                       ("study.json", b"{ ")):
+        bad = tmp_path / f"bad-{name}"
+        shutil.copytree(out, bad)
+        (bad / name).write_bytes(data)
+        r = CliRunner().invoke(main, ["report", str(bad)])
+        errors = [line for line in r.output.splitlines() if line.startswith("virtualwheel: error")]
+        assert r.exit_code == EXIT_USAGE and len(errors) == 1 and name in errors[0], r.output
+        assert "Traceback" not in r.output
 
 
 def test_study_files_and_presets(tmp_path):

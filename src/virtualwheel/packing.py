@@ -36,6 +36,8 @@ DRAIN_CHECK_TIME = 2.5e-5
 
 SETTLED_SPEED_FRACTION = 0.05
 """A particle counts as part of the settled bed below this fraction of sqrt(g d)."""
+MAX_PACKING_FRACTION = math.pi / math.sqrt(18.0)
+"""The densest packing of equal spheres (Kepler, proved by Hales 2005), 0.7405."""
 MAX_TOP_UPS = 5
 """Top-ups of a mould that is not full before the pour is an error."""
 CEILING_BATCHES = 50
@@ -98,6 +100,22 @@ class PackingSettings:
             raise ValueError(f"time_step_fraction {self.time_step_fraction!r} must lie in (0, 0.5]")
         if not 0 < self.batch_solid_fraction <= 0.35:
             raise ValueError(f"batch_solid_fraction {self.batch_solid_fraction!r} must lie in (0, 0.35]")
+        for name in ("skin_fraction", "batch_height_factor", "settle_energy_ratio",
+                     "drain_energy_ratio", "check_interval_time", "max_pour_time"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} {v!r} must be positive")
+        if not 0 < self.expected_packing_fraction < MAX_PACKING_FRACTION:
+            raise ValueError(f"expected_packing_fraction {self.expected_packing_fraction!r} must "
+                             f"lie in (0, {MAX_PACKING_FRACTION:.4f}) (spheres pack no denser)")
+        if not (math.isfinite(self.overfill) and self.overfill >= 0):
+            raise ValueError(f"overfill {self.overfill!r} must be >= 0")
+        if not 0 <= self.full_quantile <= 1:
+            raise ValueError(f"full_quantile {self.full_quantile!r} must lie in [0, 1]")
+        for name, least in (("drain_stages", 1), ("max_drain_steps", 1), ("frames", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < least:
+                raise ValueError(f"{name} {v!r}: expected a whole number >= {least}")
 
 
 @dataclass(frozen=True)

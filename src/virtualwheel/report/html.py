@@ -46,6 +46,15 @@ def _img(path: Path) -> str:
     return f'<img alt="{html.escape(path.name)}" src="data:image/png;base64,{data}">'
 
 
+def _read(path: Path, reader):
+    """``reader(path)``; a damaged file is a ValueError that names it."""
+    try:
+        return reader(path)
+    except (OSError, ValueError, TypeError) as exc:  # pyarrow's errors are ValueErrors
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"{path}: damaged or not a study file ({first})") from None
+
+
 def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[str]]:
     """Redraw every figure of a finished study and write ``report.html``.
 
@@ -55,10 +64,11 @@ def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[st
     for name in ("results.parquet", "curves.parquet"):
         if not (d / name).exists():
             raise FileNotFoundError(f"{d}: no {name}: not a finished study folder")
-    table = pd.read_parquet(d / "results.parquet")
-    curves = pd.read_parquet(d / "curves.parquet")
+    table = _read(d / "results.parquet", pd.read_parquet)
+    curves = _read(d / "curves.parquet", pd.read_parquet)
     drawn, skipped = draw_all(table, curves, d / "cache", d / "figures")
-    meta = json.loads((d / "study.json").read_text()) if (d / "study.json").exists() else {}
+    meta = _read(d / "study.json", lambda p: json.loads(p.read_text(encoding="utf-8"))) \
+        if (d / "study.json").exists() else {}
     summary = summary_table(table)
     findings = findings_table(check_findings(table))
     write_csv(d / "findings.csv", {c: findings[c].tolist() for c in findings})

@@ -64,6 +64,16 @@ def _press_inputs(cfg: RunConfig) -> dict:
             "threads": t["run"]["threads"]}
 
 
+def _cached(path: Path) -> dict | None:
+    """A cache entry's JSON, or None where it is missing or damaged (then the work is
+    done again: a cache entry is written whole, so damage is the disk's, not ours)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
 def press_hash(cfg: RunConfig) -> str:
     """Hash of everything the pour and press depend on."""
     return _digest(_press_inputs(cfg))
@@ -82,10 +92,11 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
     cache = Path(out) / CACHE
     final = cache / f"press-{press_hash(cfg)}"
     done = final / "press.json"
-    if done.exists():
-        info = json.loads(done.read_text())
-        info["cached"] = True
-        return info
+    info = _cached(done)
+    if info is not None:
+        return {**info, "cached": True}
+    if final.exists():  # damaged (a finished entry is renamed into place whole): redo it
+        shutil.rmtree(final, ignore_errors=True)
     t0 = time.perf_counter()
     job = PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=cfg.run.threads,
                    recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
@@ -135,8 +146,9 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
     cache = Path(out) / CACHE
     key = point_hash(cfg, level, dressings, maps)
     target = cache / f"point-{key}.json"
-    if target.exists():
-        return {**json.loads(target.read_text()), "cached": True}
+    hit = _cached(target)
+    if hit is not None:
+        return {**hit, "cached": True}
     t0 = time.perf_counter()
     snap, _ = load_snapshot(cache / press["dir"] / "snapshots" / f"{level_of_max_label(level)}.npz")
     fired = fire(snap, cfg.firing)
