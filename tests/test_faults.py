@@ -100,6 +100,34 @@ def test_a_damaged_file_is_one_line(files, tmp_path, kind, k, how):
     _assert_clean(_invoke(args), args, may_succeed=how == "flipped" and kind in ("dump", "data"))
 
 
+FLIP_TRIALS = 40
+
+
+@pytest.mark.parametrize("kind", ["snapshot", "fired", "dressed"])
+def test_flipped_bytes_anywhere_in_a_stage_file(files, tmp_path, kind):
+    """Flips at random places of a compressed stage file (a bad CRC, a bad deflate
+    stream, a bad header...): each read gives a SnapshotFormatError or the file."""
+    from virtualwheel.io.snapshot import SnapshotFormatError
+    from virtualwheel.io.stages import load_dressed, load_fired, load_snapshot
+
+    read = {"snapshot": load_snapshot, "fired": load_fired, "dressed": load_dressed}[kind]
+    data = files[kind].read_bytes()
+    rng = np.random.default_rng(7)
+    bad = tmp_path / "bad.npz"
+    failed = 0
+    for _ in range(FLIP_TRIALS):
+        b = bytearray(data)
+        for k in rng.integers(0, len(b), 4):
+            b[k] ^= 1 << int(rng.integers(8))
+        bad.write_bytes(bytes(b))
+        try:
+            read(bad)
+        except SnapshotFormatError as exc:
+            assert str(bad) in str(exc) and "\n" not in str(exc)
+            failed += 1
+    assert failed > FLIP_TRIALS // 2  # most flips are caught (a CRC covers every member)
+
+
 @pytest.mark.parametrize("how", DAMAGE)
 def test_a_damaged_config_is_one_line(tmp_path, how):
     f = tmp_path / "run.toml"

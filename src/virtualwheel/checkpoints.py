@@ -21,7 +21,6 @@ import dataclasses
 import json
 import os
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -29,6 +28,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from .io.atomic import atomic_path
+from .io.npz import NPZ_READ_ERRORS, read_npz
 
 __all__ = ["Checkpoints", "CheckpointError", "Saved", "DEFAULT_INTERVAL_S", "CHECKPOINT_FILE",
            "pack", "unpack", "pack_list", "unpack_list"]
@@ -100,9 +100,8 @@ class Checkpoints:
             return None
         where = str(self.path)
         try:
-            with np.load(self.path, allow_pickle=False) as z:
-                arrays = {k: z[k] for k in z.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+            arrays = read_npz(self.path)
+        except NPZ_READ_ERRORS as exc:
             raise CheckpointError(f"{where}: not a readable checkpoint ({exc})") from None
         try:
             head = json.loads(str(arrays.pop("meta")))

@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from ..compression import Snapshot
 from .atomic import atomic_path
+from .npz import NPZ_READ_ERRORS, read_npz
 from .tables import to_jsonable
 
 __all__ = ["save_snapshot", "load_snapshot", "SnapshotFormatError"]
@@ -90,11 +90,10 @@ def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
     by name. Raises :class:`SnapshotFormatError` naming the file and fault."""
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
+        data = read_npz(path)
     except FileNotFoundError:
         raise SnapshotFormatError(f"{path}: no such snapshot file") from None
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+    except NPZ_READ_ERRORS as exc:
         raise SnapshotFormatError(f"{path}: not a readable snapshot ({exc})") from None
     if str(data.get("format", "")) != FORMAT:
         raise SnapshotFormatError(f"{path}: not a virtualwheel snapshot")

@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..io.atomic import atomic_path  # noqa: E402
+from ..io.npz import NPZ_READ_ERRORS, read_npz  # noqa: E402
 from ..study.spec import FIXED_DRESSING, MAX_LEVEL  # noqa: E402
 from ..units import MM  # noqa: E402
 from .figures import PAPER_MAX_PRESSURE_PSI  # noqa: E402
@@ -162,8 +163,8 @@ def _maps(panels, cache, path, field, label, cmap):
         return False
     data = []
     for title, f in panels:
-        with np.load(Path(cache) / f) as z:
-            data.append((title, z[field].astype(float) * scale, float(z["spacing"])))
+        z = _read_maps(cache, f)
+        data.append((title, z[field].astype(float) * scale, float(z["spacing"])))
     vals = np.concatenate([d[1][np.isfinite(d[1])] for d in data]) if data else np.zeros(1)
     vmin, vmax = (np.percentile(vals, [1, 99]) if vals.size else (0, 1))
     fig, axes = plt.subplots(1, len(data), figsize=(4.0 * len(data), 3.8), dpi=100,
@@ -212,9 +213,19 @@ def _fig43(t, c, cache, path):
     return _maps_two(cache, d.maps_file.iloc[0], path, grit)
 
 
+def _read_maps(cache, f) -> dict[str, np.ndarray]:
+    """A cached surface-map file; a damaged one is a ValueError naming it."""
+    path = Path(cache) / f
+    try:
+        return read_npz(path)
+    except NPZ_READ_ERRORS as exc:
+        raise ValueError(f"{path}: damaged surface maps ({exc}); delete it and rerun "
+                         "the study to make it again") from None
+
+
 def _maps_two(cache, f, path, grit):
-    with np.load(Path(cache) / f) as z:
-        a, b, h = z["protrusion_standard"], z["protrusion_alternative"], float(z["spacing"])
+    z = _read_maps(cache, f)
+    a, b, h = z["protrusion_standard"], z["protrusion_alternative"], float(z["spacing"])
     fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.8), dpi=100)
     for ax, (title, m) in zip(axes, (("(a) protrusion height (0.1 mm)", a),
                                      ("(b) alternative protrusion height", b))):
