@@ -1,0 +1,169 @@
+"""Preparing a measured surface for the measures (issue 7): what a height map from
+a microscope needs before it can be compared with a simulated one.
+
+In order, each step optional and reported:
+
+1. crop: drop a margin on each side (instruments are least reliable at the edge
+   of the field);
+2. spikes: a node further than ``spike_mads`` robust standard deviations
+   (1.4826 x the median absolute deviation) from the median of its 5 x 5
+   neighbourhood is an outlier and becomes "not measured" (Hampel's filter);
+3. levelling: a least-squares plane (or second-order polynomial) through the
+   measured nodes is subtracted (form removal, ISO 25178-2's F-operator). A wheel
+   surface is mostly bond with grains standing out of it; the fit is repeated on
+   the nodes within 3 robust standard deviations of the last form (sigma
+   clipping), so that the grains do not tilt it;
+4. filling: nodes not measured get the mean of their measured neighbours, ring by
+   ring inwards (a harmonic-like fill that never creates new extremes).
+
+SI units: heights and lengths in m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import ndimage
+
+from .io.topography import MeasuredSurface
+
+__all__ = ["PreprocessSettings", "PreprocessStep", "preprocess"]
+
+ROBUST_SIGMA = 1.4826
+"""Median absolute deviation x this = standard deviation, for normal noise."""
+LEVEL_ORDERS = {"none": None, "plane": 1, "poly2": 2}
+LEVEL_CLIP = 3.0
+"""Nodes within this many robust standard deviations of the form fit it again."""
+
+
+@dataclass(frozen=True)
+class PreprocessSettings:
+    """Settings of the preparation of a measured surface."""
+
+    crop: float = 0.0
+    """Margin dropped on every side (m)."""
+    spike_mads: float | None = 6.0
+    """Outlier threshold in robust standard deviations of the 5 x 5 neighbourhood;
+    None: no spike filter. Six keeps a normal noise point with probability 1 - 2e-9."""
+    level: str = "plane"
+    """Form removal: none, plane or poly2."""
+    level_passes: int = 5
+    """Fits of the form, each on the nodes near the previous one (the bond)."""
+    fill: bool = True
+    """Fill the nodes not measured from their neighbours."""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.crop) and self.crop >= 0):
+            raise ValueError(f"crop {self.crop!r} m must be >= 0")
+        if self.spike_mads is not None and not self.spike_mads > 0:
+            raise ValueError(f"spike_mads {self.spike_mads!r} must be positive (or None)")
+        if self.level not in LEVEL_ORDERS:
+            raise ValueError(f"level {self.level!r}: expected one of {', '.join(LEVEL_ORDERS)}")
+        if not (isinstance(self.level_passes, int) and self.level_passes >= 1):
+            raise ValueError(f"level_passes {self.level_passes!r}: expected a whole number >= 1")
+
+
+@dataclass(frozen=True)
+class PreprocessStep:
+    """What one step did, for the report."""
+
+    name: str
+    detail: str
+    nodes_changed: int
+
+
+def _crop(z: np.ndarray, spacing: float, margin: float) -> np.ndarray:
+    k = int(round(margin / spacing))
+    if k == 0:
+        return z
+    if 2 * k >= min(z.shape) - 1:
+        raise ValueError(f"a crop of {margin:g} m leaves nothing of a {z.shape[1]} x "
+                         f"{z.shape[0]} map at {spacing:g} m")
+    return z[k:-k, k:-k]
+
+
+def _spikes(z: np.ndarray, mads: float) -> np.ndarray:
+    """Mask of Hampel outliers (5 x 5 median and MAD, NaN ignored)."""
+    filled = np.where(np.isfinite(z), z, np.nanmedian(z))
+    med = ndimage.median_filter(filled, size=5, mode="nearest")
+    dev = np.abs(filled - med)
+    mad = ndimage.median_filter(dev, size=5, mode="nearest")
+    scale = ROBUST_SIGMA * np.maximum(mad, np.nanmedian(dev) * 1e-3 + 1e-15)
+    return np.isfinite(z) & (dev > mads * scale)
+
+
+def _form(z: np.ndarray, spacing: float, order: int, passes: int) -> np.ndarray:
+    """The fitted form (same shape as z) of the given polynomial order."""
+    ny, nx = z.shape
+    y, x = np.mgrid[0:ny, 0:nx] * spacing
+    terms = [np.ones_like(x), x, y] + ([x * x, x * y, y * y] if order == 2 else [])
+    a = np.stack([t.ravel() for t in terms], axis=1)
+    zz = z.ravel()
+    finite = np.isfinite(zz)
+    use = finite
+    form = np.zeros(z.size)
+    for _ in range(passes):
+        coef, *_ = np.linalg.lstsq(a[use], zz[use], rcond=None)
+        form = a @ coef
+        # sigma clipping: the grains stand far above the bond and drop out; the
+        # band is symmetric, so the bond's roughness does not bias the form
+        r = zz[finite] - form[finite]
+        med = np.median(r)
+        band = LEVEL_CLIP * ROBUST_SIGMA * np.median(np.abs(r - med))
+        keep = finite.copy()
+        keep[finite] = np.abs(r - med) <= band
+        if keep.sum() < len(terms) * 10:
+            break
+        use = keep
+    return form.reshape(z.shape)
+
+
+def _fill(z: np.ndarray) -> np.ndarray:
+    """Nodes not measured get the mean of their measured 8-neighbours, ring by ring."""
+    z = z.copy()
+    kernel = np.ones((3, 3))
+    while True:
+        missing = ~np.isfinite(z)
+        if not missing.any():
+            return z
+        known = np.where(missing, 0.0, z)
+        total = ndimage.convolve(known, kernel, mode="constant")
+        count = ndimage.convolve((~missing).astype(float), kernel, mode="constant")
+        ring = missing & (count > 0)
+        z[ring] = total[ring] / count[ring]
+
+
+def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = PreprocessSettings()
+               ) -> tuple[MeasuredSurface, tuple[PreprocessStep, ...]]:
+    """The prepared surface and what each step did (see the module docstring)."""
+    z = np.asarray(surface.heights, dtype=float)
+    h = surface.spacing
+    steps = []
+    if settings.crop > 0:
+        before = z.shape
+        z = _crop(z, h, settings.crop)
+        steps.append(PreprocessStep("crop", f"{before[1]} x {before[0]} -> {z.shape[1]} x "
+                                    f"{z.shape[0]} nodes", before[0] * before[1] - z.size))
+    if settings.spike_mads is not None:
+        bad = _spikes(z, settings.spike_mads)
+        z = np.where(bad, np.nan, z)
+        steps.append(PreprocessStep("spikes", f"{int(bad.sum())} nodes beyond "
+                                    f"{settings.spike_mads:g} robust SD of their 5 x 5 "
+                                    "neighbourhood set to not measured", int(bad.sum())))
+    order = LEVEL_ORDERS[settings.level]
+    if order is not None:
+        form = _form(z, h, order, settings.level_passes)
+        z = z - form
+        ny, nx = z.shape
+        slope_x = (form[0, -1] - form[0, 0]) / ((nx - 1) * h)
+        slope_y = (form[-1, 0] - form[0, 0]) / ((ny - 1) * h)
+        steps.append(PreprocessStep("level", f"{settings.level} removed (slopes {slope_x:.4g} "
+                                    f"in x, {slope_y:.4g} in y)", int(np.isfinite(z).sum())))
+    if settings.fill:
+        missing = int((~np.isfinite(z)).sum())
+        z = _fill(z)
+        steps.append(PreprocessStep("fill", f"{missing} nodes not measured filled from their "
+                                    "neighbours", missing))
+    return replace(surface, heights=z), tuple(steps)

@@ -1,0 +1,81 @@
+"""Preparing a measured surface: on the validation surface, whose truth is known,
+levelling finds the tilt, the spike filter takes out the large spikes and keeps
+the grains, filling leaves no hole."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from virtualwheel.io.topography import read_surface
+from virtualwheel.preprocess import PreprocessSettings, preprocess
+
+DATA = Path(__file__).parent / "validation"
+TILT = (0.006, -0.003)  # tests/validation/make_surfaces.py: TILT_X, TILT_Y
+NOISE = 0.8e-6  # m: NOISE there
+
+
+@pytest.fixture(scope="module")
+def prepared():
+    clean = read_surface(DATA / "surface_clean.x3p").heights
+    prep, steps = preprocess(read_surface(DATA / "surface_measured.x3p"))
+    return clean, prep.heights, {s.name: s for s in steps}
+
+
+def _slopes(detail: str) -> tuple[float, float]:
+    sx, rest = detail.split("slopes ")[1].split(" in x, ")
+    return float(sx), float(rest.split(" in y")[0])
+
+
+def test_levelling_removes_the_tilt(prepared):
+    """The form found on the measured surface is the instrument's tilt plus the
+    plane the same fit finds on the truth (the bond of this realisation is not
+    flat to 4e-4 under a plane fit): within 3 %."""
+    _, _, steps = prepared
+    truth = read_surface(DATA / "surface_clean.x3p")
+    _, own = preprocess(truth, PreprocessSettings(spike_mads=None, fill=False))
+    ox, oy = _slopes(own[-1].detail)
+    sx, sy = _slopes(steps["level"].detail)
+    assert sx == pytest.approx(TILT[0] + ox, rel=0.03)
+    assert sy == pytest.approx(TILT[1] + oy, rel=0.03)
+
+
+def test_the_prepared_surface_is_the_truth_within_the_noise(prepared):
+    clean, prep, steps = prepared
+    assert np.isfinite(prep).all() and steps["fill"].nodes_changed > 0
+    diff = prep - clean
+    diff -= np.median(diff)  # the fit sits on the bond: a constant offset is left
+    # away from the filled holes (steep flanks), the residual is the noise ...
+    assert np.median(np.abs(diff)) < 2 * NOISE
+    # ... and no large spike is left: none beyond 15 um (spikes reach 60 um)
+    assert np.mean(np.abs(diff) > 15e-6) < 2e-3
+    # 30 spikes were put in; the filter also takes nodes at the foot of steep
+    # flanks beside the holes (0.5 % of the map at most), never a grain's tip (below)
+    assert 10 < steps["spikes"].nodes_changed < 0.005 * prep.size
+
+
+def test_grain_tips_survive_the_spike_filter(prepared):
+    clean, prep, _ = prepared
+    g = np.loadtxt(DATA / "grains_truth.csv", delimiter=",", skiprows=1)
+    h = 10e-6
+    i = np.clip((g[:, 0] * 1e-3 / h).astype(int), 0, clean.shape[1] - 1)
+    j = np.clip((g[:, 1] * 1e-3 / h).astype(int), 0, clean.shape[0] - 1)
+    tip_clean = clean[j, i]
+    tip_prep = prep[j, i] - np.median(prep - clean)
+    assert np.max(np.abs(tip_prep - tip_clean)) < 5e-6
+
+
+@pytest.mark.parametrize("kw, words", [({"crop": -1.0}, "crop"), ({"level": "cubic"}, "level"),
+                                       ({"spike_mads": 0.0}, "spike_mads"),
+                                       ({"level_passes": 0}, "level_passes")])
+def test_bad_settings(kw, words):
+    with pytest.raises(ValueError, match=words):
+        PreprocessSettings(**kw)
+
+
+def test_crop_and_no_steps():
+    s = read_surface(DATA / "surface_clean.x3p")
+    out, steps = preprocess(s, PreprocessSettings(crop=50e-6, spike_mads=None, level="none",
+                                                  fill=False))
+    assert out.shape == (140, 190) and [st.name for st in steps] == ["crop"]
+    assert np.array_equal(out.heights, s.heights[5:-5, 5:-5])
