@@ -43,7 +43,8 @@ class TopographyError(ValueError):
 @dataclass(frozen=True)
 class MeasuredSurface:
     """A measured height map: ``heights`` (ny, nx) in m, NaN where not measured;
-    node (j, i) lies at x = i * spacing, y = j * spacing (m)."""
+    node (j, i) is the centre of its cell, x = (i + 1/2) spacing, y = (j + 1/2)
+    spacing (m), as on a simulated :class:`~virtualwheel.surface.HeightMap`."""
 
     heights: np.ndarray
     spacing: float

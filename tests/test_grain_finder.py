@@ -1,0 +1,72 @@
+"""The grain finder on the validation surfaces, whose grains are known: every grain
+found, nothing else, sizes and tips right; the layer measures from the found tips
+equal those from the true ones."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from virtualwheel.grain_finder import FinderSettings, find_grains
+from virtualwheel.io.topography import read_surface
+from virtualwheel.measures import GrainTips, layer_measures
+from virtualwheel.mix import mix_of
+from virtualwheel.preprocess import preprocess
+from virtualwheel.spec import parse_marking
+from virtualwheel.surface import HeightMap
+
+DATA = Path(__file__).parent / "validation"
+D = mix_of(parse_marking("C80K5V")).grains.d_mean
+
+
+def _truth():
+    g = np.loadtxt(DATA / "grains_truth.csv", delimiter=",", skiprows=1) * 1e-3  # mm -> m
+    return GrainTips(x=g[:, 0], y=g[:, 1], tip=g[:, 2] + g[:, 3], centre_z=g[:, 2],
+                     radius=g[:, 3])
+
+
+@pytest.fixture(scope="module", params=["surface_clean.x3p", "surface_measured.x3p"])
+def found(request):
+    s, _ = preprocess(read_surface(DATA / request.param))
+    tips, bond = find_grains(s, D)
+    return s, tips, bond
+
+
+def test_every_grain_is_found_and_nothing_else(found):
+    _, tips, bond = found
+    t = _truth()
+    dist = np.hypot(tips.x[:, None] - t.x[None, :], tips.y[:, None] - t.y[None, :])
+    match = dist < 0.5 * t.radius[None, :]
+    recall, precision = match.any(axis=0).mean(), match.any(axis=1).mean()
+    assert recall >= 0.95 and precision >= 0.95, (recall, precision)  # measured: 1.0, 1.0
+    k = match.argmax(axis=1)[match.any(axis=1)]
+    ok = match.any(axis=1)
+    # radii from the sphere fit within 5 % (median; measured 0-2 %), protrusions
+    # above the bond within 2 um (median; the noise is 0.8 um, the bond's 1.5 um)
+    assert np.median(np.abs(tips.radius[ok] / t.radius[k] - 1)) < 0.05
+    protrusion = tips.tip[ok] - bond
+    assert np.median(np.abs(protrusion - (t.tip[k]))) < 2e-6
+
+
+def test_the_layer_measures_match_the_truths(found):
+    s, tips, bond = found
+    hm = HeightMap(heights=s.heights - bond, owner=np.full(s.shape, -1), spacing=s.spacing,
+                   origin=(0.0, 0.0))
+    area = s.shape[0] * s.shape[1] * s.spacing ** 2
+    t = _truth()
+    depth = 0.5 * D
+    mine = layer_measures(hm, GrainTips(tips.x, tips.y, tips.tip - bond, tips.centre_z - bond,
+                                        tips.radius), depth, area)
+    true = layer_measures(hm, t, depth, area)
+    assert mine.grain_count == true.grain_count
+    assert mine.mean_protrusion == pytest.approx(true.mean_protrusion, rel=0.05)
+
+
+def test_an_unprepared_map_or_a_bad_size_is_refused():
+    s = read_surface(DATA / "surface_measured.x3p")
+    with pytest.raises(ValueError, match="prepare it"):
+        find_grains(s, D)
+    with pytest.raises(ValueError, match="grain diameter"):
+        find_grains(preprocess(s)[0], -1.0)
+    with pytest.raises(ValueError, match="radius_range"):
+        FinderSettings(radius_range=(2.0, 1.0))
