@@ -70,3 +70,32 @@ def test_an_unprepared_map_or_a_bad_size_is_refused():
         find_grains(preprocess(s)[0], -1.0)
     with pytest.raises(ValueError, match="radius_range"):
         FinderSettings(radius_range=(2.0, 1.0))
+
+
+def test_measure_command_on_measured_files(tmp_path):
+    """`virtualwheel measure FILE` on the x3p and the CSV of the same measurement gives
+    the same summary; a bad file is one line."""
+    import json
+
+    from click.testing import CliRunner
+
+    from virtualwheel.cli import EXIT_USAGE, main
+
+    got = {}
+    for name in ("surface_measured.x3p", "surface_measured.csv"):
+        out = tmp_path / name
+        r = CliRunner().invoke(main, ["measure", str(DATA / name), "--marking", "C80K5V",
+                                      "--out", str(out)])
+        assert r.exit_code == 0, r.output
+        got[name] = json.loads((out / "summary.json").read_text())
+        assert (out / "grains.csv").exists() and (out / "abbott.csv").exists()
+    a, b = got.values()
+    assert a["grains_found"] == b["grains_found"] == 54
+    for lay in ("standard", "alternative"):
+        assert a[lay]["static_grain_count_per_cm2"] == b[lay]["static_grain_count_per_cm2"]
+        assert a[lay]["mean_protrusion_mm"] == pytest.approx(b[lay]["mean_protrusion_mm"],
+                                                             abs=1e-5)
+    bad = tmp_path / "bad.x3p"
+    bad.write_bytes(b"PK\x03\x04 broken")
+    r = CliRunner().invoke(main, ["measure", str(bad), "--out", str(tmp_path / "o")])
+    assert r.exit_code == EXIT_USAGE and "bad.x3p" in r.output and "Traceback" not in r.output

@@ -525,12 +525,35 @@ def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
                f"removed, {counts['loose']} loose; {out}/dressed.npz")
 
 
-@main.command("measure", short_help="Measure a dressed (or earlier) snapshot's surface.")
+@main.command("measure", short_help="Measure a simulated snapshot or a measured surface.")
 @click.argument("snapshot", type=click.Path(dir_okay=False))
+@click.option("--marking", default=None, help="For a measured surface: the wheel's marking, "
+              "whose grit gives the expected grain size (default: the config's).")
+@click.option("--grain-diameter", default=None, type=float, metavar="MM",
+              help="For a measured surface: the expected grain diameter in mm instead.")
+@click.option("--level", default="plane", show_default=True,
+              type=click.Choice(["none", "plane", "poly2"]),
+              help="For a measured surface: the form removed.")
+@click.option("--crop", default=0.0, show_default=True, type=click.FloatRange(min=0.0),
+              metavar="MM", help="For a measured surface: margin dropped on each side.")
+@click.option("--no-spike-filter", is_flag=True, help="For a measured surface: keep spikes.")
+@click.option("--spacing", default=None, type=float, metavar="MM",
+              help="Grid spacing of a CSV grid that does not say it.")
 @_stage_options
-def measure_cmd(snapshot, config_file, out, quiet, debug):
-    """Measure SNAPSHOT (dressed; a pressed or fired one is first fired and dressed by the
-    configuration) and write the summary, tables, surfaces and maps into DIR."""
+def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter, spacing,
+                config_file, out, quiet, debug):
+    """Measure SNAPSHOT and write the summary, tables, surfaces and maps into DIR.
+
+    SNAPSHOT is a simulated state (.npz: dressed; a pressed or fired one is first fired
+    and dressed by the configuration) or a measured surface (.x3p, .csv, .xyz, and
+    with the 'measured' extra .sur, .gwy, .vk4/6/7): prepared (levelled, spikes
+    removed, holes filled), its grains found, and the same measures computed."""
+    from .io.topography import FORMATS
+
+    if Path(snapshot).suffix.lower() in FORMATS:
+        _measure_file(snapshot, marking, grain_diameter, level, crop, no_spike_filter, spacing,
+                      config_file, out, debug)
+        return
     from .dressing import dress
     from .evaluation import measure
     from .firing import fire
@@ -552,6 +575,46 @@ def measure_cmd(snapshot, config_file, out, quiet, debug):
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     _echo_summary(summary, out, time.perf_counter() - t0)
+
+
+def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, spacing,
+                  config_file, out, debug) -> None:
+    """``measure`` on a measured surface file."""
+    from .io.measured_files import write_measured_files
+    from .io.topography import read_surface
+    from .measured import measure_surface
+    from .preprocess import PreprocessSettings
+
+    t0 = time.perf_counter()
+    try:
+        cfg = _with_options(_config(config_file), marking=marking)
+        if grain_diameter is not None:
+            if not grain_diameter > 0:
+                raise click.BadParameter("must be positive", param_hint="--grain-diameter")
+            d = grain_diameter * MM
+        else:
+            d = mix_of(parse_marking(cfg.sample.marking),
+                       grains=cfg.grains.distribution()).grains.d_mean
+        surface = read_surface(path, None if spacing is None else spacing * MM)
+        prep = PreprocessSettings(crop=crop * MM, level=level,
+                                  spike_mads=None if no_spike_filter else
+                                  PreprocessSettings().spike_mads)
+        m = measure_surface(surface, d, cfg.measures, prep)
+        summary = write_measured_files(m, out)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    for st in m.steps:
+        click.echo(f"{st.name}: {st.detail}")
+    for name in ("standard", "alternative"):
+        lay = summary[name]
+        click.echo(f"{name:11s} depth {lay['surface_depth_mm']:.4f} mm: "
+                   f"{lay['static_grain_count_per_cm2']:.1f} grains/cm², mean protrusion "
+                   f"{lay['mean_protrusion_mm']:.4f} mm, mean pore volume "
+                   f"{lay['mean_pore_volume_mm3']:.3e} mm³")
+    a = summary["areal"]
+    click.echo(f"Sa / Sq / Sz {a['Sa_um']:.2f} / {a['Sq_um']:.2f} / {a['Sz_um']:.1f} um; "
+               f"{summary['grains_found']} grains found; results in {out}/ "
+               f"({time.perf_counter() - t0:.1f} s)")
 
 
 CONVERT_TARGETS = (".npz", ".dump", ".data")

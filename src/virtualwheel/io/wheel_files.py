@@ -54,8 +54,18 @@ def body_summary(m: WheelMeasures) -> dict:
     }
 
 
-def layer_summary(lay: LayerMeasures, m: WheelMeasures, surface_bonding: float) -> dict:
-    d = m.mean_grain_diameter
+def areal_summary(a) -> dict:
+    """ISO 25178-2 parameters in µm, % and m/m."""
+    return {"Sa_um": a.Sa * 1e6, "Sq_um": a.Sq * 1e6, "Sp_um": a.Sp * 1e6,
+            "Sv_um": a.Sv * 1e6, "Sz_um": a.Sz * 1e6, "Ssk": a.Ssk, "Sku": a.Sku,
+            "Sdq": a.Sdq, "Sdr_percent": a.Sdr, "Sk_um": a.Sk * 1e6,
+            "Spk_um": a.Spk * 1e6, "Svk_um": a.Svk * 1e6, "Smr1_percent": a.Smr1,
+            "Smr2_percent": a.Smr2}
+
+
+def layer_summary(lay: LayerMeasures, d: float, surface_bonding: float | None) -> dict:
+    """One surface layer's measures in the paper's units; ``d`` the mean grain
+    diameter (m), ``surface_bonding`` the layer's mean bonding force (N) if known."""
     counts, edges = np.histogram(lay.protrusion, bins=PROTRUSION_BINS,
                                  range=(0.0, lay.surface_depth))
     return {
@@ -116,13 +126,11 @@ def _measures_summary(o: WheelOutcome) -> dict:
             "particles": count_states(d),
         },
         "body": body_summary(m),
-        "standard": layer_summary(m.standard, m, m.surface_bonding_strength["standard"]),
-        "alternative": layer_summary(m.alternative, m, m.surface_bonding_strength["alternative"]),
-        "areal": {"Sa_um": a.Sa * 1e6, "Sq_um": a.Sq * 1e6, "Sp_um": a.Sp * 1e6,
-                  "Sv_um": a.Sv * 1e6, "Sz_um": a.Sz * 1e6, "Ssk": a.Ssk, "Sku": a.Sku,
-                  "Sdq": a.Sdq, "Sdr_percent": a.Sdr, "Sk_um": a.Sk * 1e6,
-                  "Spk_um": a.Spk * 1e6, "Svk_um": a.Svk * 1e6, "Smr1_percent": a.Smr1,
-                  "Smr2_percent": a.Smr2},
+        "standard": layer_summary(m.standard, m.mean_grain_diameter,
+                                  m.surface_bonding_strength["standard"]),
+        "alternative": layer_summary(m.alternative, m.mean_grain_diameter,
+                                     m.surface_bonding_strength["alternative"]),
+        "areal": areal_summary(a),
         "height_map": {"spacing_mm": m.height_map.spacing / MM,
                        "nodes_x": m.height_map.shape[1], "nodes_y": m.height_map.shape[0],
                        "uncovered_nodes": m.uncovered_nodes},

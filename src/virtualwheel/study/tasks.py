@@ -180,7 +180,7 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
             maps_file = f"maps-{key}-{dcfg.describe().replace(' ', '')}.npz"
             _save_maps(cache / maps_file, m, dressed)
         for name, lay in (("standard", m.standard), ("alternative", m.alternative)):
-            s = layer_summary(lay, m, m.surface_bonding_strength[name])
+            s = layer_summary(lay, m.mean_grain_diameter, m.surface_bonding_strength[name])
             s.pop("protrusion_histogram")
             s["surface_bonding_strength_n"] = s.pop("mean_bonding_strength_n")
             rows.append({**common, "surface_depth_definition": name, **s, "maps_file": maps_file})

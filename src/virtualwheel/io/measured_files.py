@@ -1,0 +1,53 @@
+"""What ``virtualwheel measure FILE`` writes for a measured surface: summary.json
+(every measure with its unit, the preparation steps), grains.csv (the grains
+found) and abbott.csv (the Abbott-Firestone curve)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+from .. import __version__
+from ..measured import SurfaceMeasures
+from ..units import CM, MM
+from .tables import write_csv, write_json
+from .wheel_files import areal_summary, layer_summary
+
+__all__ = ["write_measured_files", "measured_summary"]
+
+
+def measured_summary(m: SurfaceMeasures) -> dict:
+    hm = m.height_map
+    return {
+        "virtualwheel_version": __version__,
+        "source": m.source,
+        "grain_diameter_mm": m.grain_diameter / MM,
+        "measured_fraction_percent": 100.0 * m.measured_fraction,
+        "preparation": [{"step": s.name, "detail": s.detail, "nodes": s.nodes_changed}
+                        for s in m.steps],
+        "grains_found": m.tips.count,
+        "height_map": {"spacing_mm": hm.spacing / MM, "nodes_x": hm.shape[1],
+                       "nodes_y": hm.shape[0], "area_mm2": hm.area / MM ** 2},
+        "standard": layer_summary(m.standard, m.grain_diameter, None),
+        "alternative": layer_summary(m.alternative, m.grain_diameter, None),
+        "areal": areal_summary(m.areal),
+        "grain_count_against_depth": {"depth_mm": m.depth_curve[0] / MM,
+                                      "grains_per_cm2": m.depth_curve[1] * CM ** 2},
+    }
+
+
+def write_measured_files(m: SurfaceMeasures, out: str | os.PathLike) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = measured_summary(m)
+    write_json(out / "summary.json", summary)
+    t = m.tips
+    write_csv(out / "grains.csv", {
+        "x_mm": t.x / MM, "y_mm": t.y / MM, "tip_above_bond_mm": t.tip / MM,
+        "radius_mm": t.radius / MM,
+        "in_standard_layer": m.standard.in_layer.astype(int),
+        "in_alternative_layer": m.alternative.in_layer.astype(int)})
+    mr, z = m.material_ratio
+    write_csv(out / "abbott.csv", {"material_ratio_percent": mr, "height_mm": z / MM})
+    return summary
