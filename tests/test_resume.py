@@ -174,3 +174,11 @@ def test_resume_errors_are_one_line(tmp_path):
         res = CliRunner().invoke(main, args)
         assert res.exit_code == EXIT_USAGE, (args, res.output)
         assert words in res.output and "Traceback" not in res.output
+
+
+def test_a_finished_run_leaves_no_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    res = CliRunner().invoke(main, ["run", "A46K5V", "--n-edge", "5", "--quiet",
+                                    "--checkpoint-every", "0", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert (out / "summary.json").exists() and not (out / "checkpoint").exists()

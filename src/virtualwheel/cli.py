@@ -19,7 +19,7 @@ from pathlib import Path
 import click
 
 from . import __version__
-from .checkpoints import DEFAULT_INTERVAL_S
+from .checkpoints import DEFAULT_INTERVAL_S, Checkpoints
 from .compression import CompressionError, CompressionSettings
 from .config import RunConfig, dressing_depth, load_config, show_config
 from .dem.backends import ENGINES, engine_factory
@@ -151,8 +151,6 @@ def _checkpoints_for(out: str, digest: str, every: float, args: dict | None,
                      engine: str):
     """The run's checkpoints in ``out`` (None for an engine that cannot resume). A new
     run (``args`` given) refuses a folder that holds a killed run's checkpoint."""
-    from .checkpoints import Checkpoints
-
     if engine != "embedded" or not is_root():
         return None
     ckpt = Checkpoints(Path(out) / CHECKPOINT_DIR, digest, every)
@@ -164,9 +162,10 @@ def _checkpoints_for(out: str, digest: str, every: float, args: dict | None,
     return ckpt
 
 
-def _finish_checkpoints(ckpt) -> None:
+def _finish_checkpoints(ckpt, *also: str) -> None:
+    """The run ended: its checkpoint, settings and folder go."""
     if ckpt is not None:
-        ckpt.clear(JOB_FILE)
+        ckpt.clear(JOB_FILE, *also)
 
 
 @main.command("press", short_help="Pour and press a sample of a wheel marking.")
@@ -421,9 +420,7 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
             "pressure_at_max_psi": r["pressure_at_max_psi"],
             "poured_packing_fraction": r["poured_packing_fraction"],
             "stop_reason": r["stop_reason"], "files": "press/"}})
-        _finish_checkpoints(ckpt)
-        if ckpt is not None:
-            (Path(out) / CHECKPOINT_DIR / RUN_CONFIG_FILE).unlink(missing_ok=True)
+        _finish_checkpoints(ckpt, RUN_CONFIG_FILE)
     except SIM_ERRORS as exc:
         _fail(exc, EXIT_SIMULATION, debug)
     except USER_ERRORS as exc:

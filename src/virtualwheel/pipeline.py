@@ -81,14 +81,14 @@ def run_press(job: PressJob, progress: Progress = silent,
     if checkpoints is not None and job.engine != "embedded":
         raise ValueError(f"checkpoints and --resume need the embedded engine, not {job.engine}")
     saved = checkpoints.load() if checkpoints is not None else None
-    if saved is not None and saved.stage == "press":
+    in_press = saved if saved is not None and saved.stage == "press" else None
+    if in_press is not None:
         packing = packing_from_arrays(mix, job.packing, saved.meta["bed"], saved.arrays)
     else:
         packing = pour(mix, rng, job.packing, threads=job.threads, progress=progress,
                        engine=engine, checkpoints=checkpoints, resume=saved)
     result = press(packing, job.compression, threads=job.threads, progress=progress,
-                   engine=engine, checkpoints=checkpoints,
-                   resume=saved if saved is not None and saved.stage == "press" else None)
+                   engine=engine, checkpoints=checkpoints, resume=in_press)
     t_pour = sum(packing.wall_seconds.values())
     return PressOutcome(job=job, spec=spec, mix=mix, packing=packing, compression=result,
                         wall_seconds={"pour_and_drain": t_pour, "press": result.wall_seconds,

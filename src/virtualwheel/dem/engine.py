@@ -569,8 +569,8 @@ class Simulation(SimulationMeasures):
         self.time = cp.time
         self._next_id = cp.next_id
         if exact:
-            self._install_list(cp.nbr_start.copy(), cp.nbr.copy(), cp.shear.copy(),
-                               cp.touched.copy(), cp.list_reference.copy())
+            self._install_list(self._nbr_start, self._nbr, self._shear, cp.touched.copy(),
+                               cp.list_reference.copy())
             self.plate_height = cp.plate_height
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench
