@@ -1,29 +1,44 @@
 """The grain finder of measured surfaces on a simulated one, where the truth is
 known (issue 7, item 4): run the chain, take the dressed surface's height map as if
-measured, find its grains, and compare them with the particles that form the
-surface, and the layer measures from the map with those from the particle list.
+measured, measure it with the code of ``virtualwheel measure FILE``
+(``measured.measure_surface``: prepare, find the grains, the layer measures), and
+compare the grains found with the particles that form the surface, and the layer
+measures from the map with those from the particle list.
 
     python benchmarks/finder_on_simulated.py [--marking A80K5V] [--n-edge 12]
+        [--seed 0] [--as-measured]
+
+--as-measured first gives the map what a microscope would (tilt, noise, spikes,
+points not measured: ``tests/validation/make_surfaces.measured``) and prepares it
+with the default settings (plane levelling, spike filter, filling); without it the
+map's holes (no particle) are filled and nothing else is done.
 """
 
 import argparse
+import importlib.util
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from virtualwheel.config import RunConfig
-from virtualwheel.grain_finder import find_grains
+from virtualwheel.evaluation import MeasureSettings
 from virtualwheel.io.topography import MeasuredSurface
-from virtualwheel.measures import GrainTips, layer_measures
+from virtualwheel.measured import measure_surface
 from virtualwheel.pipeline import run_wheel
-from virtualwheel.preprocess import PreprocessSettings, preprocess
+from virtualwheel.preprocess import PreprocessSettings
+
+MATCH_PLAN = 0.5
+"""A grain found matches a particle if its tip lies within this many radii of the
+particle's centre in plan."""
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--marking", default="A80K5V")
 ap.add_argument("--n-edge", type=int, default=12)
 ap.add_argument("--seed", type=int, default=0)
 ap.add_argument("--threads", type=int, default=2)
+ap.add_argument("--as-measured", action="store_true")
 a = ap.parse_args()
 
 t0 = time.perf_counter()
@@ -33,28 +48,44 @@ cfg = replace(cfg, sample=replace(cfg.sample, marking=a.marking, seed=a.seed),
               run=replace(cfg.run, threads=a.threads))
 m = run_wheel(cfg).measures
 hm = m.height_map
-# as measured: no tilt, noise or spikes to remove; the holes (no particle) filled
-ready, _ = preprocess(MeasuredSurface(hm.heights, hm.spacing, "simulated"),
-                      PreprocessSettings(spike_mads=None, level="none"))
+z = hm.heights
+if a.as_measured:
+    spec = importlib.util.spec_from_file_location(
+        "make_surfaces", Path(__file__).parents[1] / "tests/validation/make_surfaces.py")
+    make = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make)
+    z = make.measured(z, np.random.default_rng(a.seed), hm.spacing)
+    prep = PreprocessSettings()
+else:
+    prep = PreprocessSettings(spike_mads=None, level="none")
 d = m.mean_grain_diameter
-found, bond = find_grains(ready, d)
+# the same two surface depths as the particle list's measures
+s = measure_surface(MeasuredSurface(z, hm.spacing, "simulated"), d,
+                    MeasureSettings(alternative_depth=m.alternative.surface_depth), prep)
+found, t = s.tips, m.tips
 fx, fy = found.x + hm.origin[0], found.y + hm.origin[1]
-t = m.tips
-dist = np.hypot(fx[:, None] - t.x[None, :], fy[:, None] - t.y[None, :])
-visible = (dist < 0.5 * t.radius[None, :]) & (np.abs(found.tip[:, None] - t.tip[None, :]) < 0.1 * d)
-print(f"{a.marking}, n_edge {a.n_edge}, seed {a.seed}: {found.count} peaks found, "
-      f"{visible.any(axis=1).mean():.2f} of them a particle's tip within d/10 "
-      f"({time.perf_counter() - t0:.0f} s)")
-mine = GrainTips(x=fx, y=fy, tip=found.tip, centre_z=found.centre_z, radius=found.radius)
-print("| layer | grains in the layer: particles / found | recall | mean protrusion (um): "
-      "particles / found | mean pore volume (1e-3 mm³): particles / found |")
+
+
+def matches(sel_found, sel_true):
+    near = np.hypot(fx[sel_found][:, None] - t.x[sel_true][None, :],
+                    fy[sel_found][:, None] - t.y[sel_true][None, :]) \
+        < MATCH_PLAN * t.radius[sel_true][None, :]
+    return near.any(axis=0).mean(), near.any(axis=1).mean()
+
+
+every = np.ones(found.count, bool)
+# the particles that show in the map: own at least one node
+shown = np.isin(m.tip_particles, np.unique(hm.owner[hm.owner >= 0]))
+_, precision = matches(every, shown)
+print(f"{a.marking}, n_edge {a.n_edge}, seed {a.seed}{', as measured' if a.as_measured else ''}"
+      f": {found.count} grains found, precision {precision:.2f} against the particles "
+      f"in the map ({time.perf_counter() - t0:.0f} s)")
+print("| layer | grains in the layer: particles / found | recall / precision | mean protrusion "
+      "(µm): particles / found | mean pore volume (1e-3 mm³): particles / found |")
 print("|---|---|---|---|---|")
 for name in ("standard", "alternative"):
-    true = getattr(m, name)
-    mm = layer_measures(hm, mine, true.surface_depth, hm.area)
-    idx = np.flatnonzero(true.in_layer)
-    rec = (np.hypot(fx[:, None] - t.x[idx][None, :], fy[:, None] - t.y[idx][None, :])
-           < 0.5 * t.radius[idx][None, :]).any(axis=0).mean()
-    print(f"| {name} | {true.grain_count} / {mm.grain_count} | {rec:.2f} | "
-          f"{true.mean_protrusion * 1e6:.1f} / {mm.mean_protrusion * 1e6:.1f} | "
-          f"{true.mean_pore_volume * 1e12:.3f} / {mm.mean_pore_volume * 1e12:.3f} |")
+    true, mine = getattr(m, name), getattr(s, name)
+    recall, precision = matches(mine.in_layer, true.in_layer)
+    print(f"| {name} | {true.grain_count} / {mine.grain_count} | {recall:.2f} / {precision:.2f} | "
+          f"{true.mean_protrusion * 1e6:.1f} / {mine.mean_protrusion * 1e6:.1f} | "
+          f"{true.mean_pore_volume * 1e12:.3f} / {mine.mean_pore_volume * 1e12:.3f} |")

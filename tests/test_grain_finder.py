@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from virtualwheel.grain_finder import FinderSettings, find_grains
-from virtualwheel.io.topography import read_surface
+from virtualwheel.io.topography import MeasuredSurface, read_surface
 from virtualwheel.measures import GrainTips, layer_measures
 from virtualwheel.mix import mix_of
 from virtualwheel.preprocess import preprocess
@@ -60,6 +60,26 @@ def test_the_layer_measures_match_the_truths(found):
     true = layer_measures(hm, t, depth, area)
     assert mine.grain_count == true.grain_count
     assert mine.mean_protrusion == pytest.approx(true.mean_protrusion, rel=0.05)
+
+
+def test_a_grain_cut_flat_is_one_grain_with_its_cut_height_as_tip():
+    """A dressed grain's flat top is a plateau of equal maxima: one grain, its tip the
+    cut face (as a simulated cut grain's), its sphere the grain's. Before the plateau
+    rule one cut grain of a simulated surface gave 17 peaks (benchmarks/RESULTS.md)."""
+    h, r, cut = 2e-6, 80e-6, 60e-6  # spacing, radius, cut height above the centre
+    n = 200
+    x = (np.arange(n) + 0.5) * h
+    xx, yy = np.meshgrid(x, x)
+    cx, cy = 0.2e-3, 0.2e-3
+    cap = np.sqrt(np.maximum(r * r - (xx - cx) ** 2 - (yy - cy) ** 2, 0.0))
+    z = np.minimum(cap, cut)  # the bond at the sphere's equator, the top cut flat
+    tips, bond = find_grains(MeasuredSurface(z, h, "cut grain"), 2 * r)
+    assert tips.count == 1
+    assert bond == 0.0
+    assert tips.tip[0] == pytest.approx(cut, abs=1e-12)  # the plateau's height itself
+    # the fitted sphere: nodes on the cut face and the flank; within 5 % of the grain's
+    assert tips.radius[0] == pytest.approx(r, rel=0.05)
+    assert np.hypot(tips.x[0] - cx, tips.y[0] - cy) < 2 * h
 
 
 def test_an_unprepared_map_or_a_bad_size_is_refused():

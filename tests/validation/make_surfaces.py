@@ -93,12 +93,12 @@ def clean_surface(g: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return z
 
 
-def measured(z: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def measured(z: np.ndarray, rng: np.random.Generator, spacing: float = SPACING) -> np.ndarray:
     """What the instrument gives: tilt, noise, spikes, points not measured (NaN)."""
     ny, nx = z.shape
-    gy, gx = np.gradient(z, SPACING)
+    gy, gx = np.gradient(z, spacing)
     steep = np.hypot(gx, gy) > STEEP_SLOPE
-    X, Y = np.meshgrid(np.arange(nx) * SPACING, np.arange(ny) * SPACING)
+    X, Y = np.meshgrid(np.arange(nx) * spacing, np.arange(ny) * spacing)
     m = z + TILT_X * X + TILT_Y * Y + rng.normal(0.0, NOISE, z.shape)
     spikes = rng.random(z.shape) < SPIKE_FRACTION
     m[spikes] += rng.uniform(-SPIKE_HEIGHT, SPIKE_HEIGHT, int(spikes.sum()))
