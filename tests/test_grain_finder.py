@@ -119,3 +119,41 @@ def test_measure_command_on_measured_files(tmp_path):
     bad.write_bytes(b"PK\x03\x04 broken")
     r = CliRunner().invoke(main, ["measure", str(bad), "--out", str(tmp_path / "o")])
     assert r.exit_code == EXIT_USAGE and "bad.x3p" in r.output and "Traceback" not in r.output
+
+
+def test_prominence_by_hand():
+    """A row 0 5 1 3 0: the peak 5 stands 5 above the lowest node, the peak 3 stands
+    2 above the saddle 1 that leads to the 5; every other node is no peak. Steepest
+    ascent: the 1 and the left 0 rise to the 5, the right 0 to the 3."""
+    from virtualwheel.grain_finder import topographic_prominence
+
+    prom, peak = topographic_prominence(np.array([[0.0, 5.0, 1.0, 3.0, 0.0]]))
+    assert prom.tolist() == [[0.0, 5.0, 0.0, 2.0, 0.0]]
+    assert peak.tolist() == [[1, 1, 1, 3, 3]]
+    # in 2-D a diagonal neighbour is a neighbour; a plateau is one peak, its first node
+    z = np.array([[4.0, 0.0, 0.0],
+                  [0.0, 1.0, 0.0],
+                  [0.0, 0.0, 2.0]])
+    prom, _ = topographic_prominence(z)
+    assert prom[0, 0] == 4.0 and prom[2, 2] == 1.0 and np.count_nonzero(prom) == 2
+    prom, peak = topographic_prominence(np.array([[0.0, 3.0, 3.0, 0.0]]))
+    assert prom.tolist() == [[0.0, 3.0, 0.0, 0.0]] and peak.tolist() == [[1, 1, 1, 1]]
+    with pytest.raises(ValueError, match="finite"):
+        topographic_prominence(np.array([[0.0, np.nan]]))
+
+
+def test_prominence_is_a_property_of_the_peaks(rng):
+    """On random maps: prominence >= 0, > 0 only at strict local maxima (8-neighbours,
+    no ties in random data), and every strict local maximum has some; the highest
+    node's is the map's range."""
+    from scipy import ndimage
+
+    from virtualwheel.grain_finder import topographic_prominence
+
+    for _ in range(20):
+        z = rng.random((rng.integers(2, 30), rng.integers(2, 30)))
+        prom, peak = topographic_prominence(z)
+        local = z == ndimage.maximum_filter(z, size=3, mode="nearest")
+        assert (prom >= 0).all() and ((prom > 0) == local).all()
+        assert prom.flat[z.argmax()] == pytest.approx(z.max() - z.min())
+        assert local.flat[np.unique(peak)].all()  # every node rises to a local maximum
