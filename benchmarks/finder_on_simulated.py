@@ -6,12 +6,14 @@ compare the grains found with the particles that form the surface, and the layer
 measures from the map with those from the particle list.
 
     python benchmarks/finder_on_simulated.py [--marking A80K5V] [--n-edge 12]
-        [--seed 0] [--as-measured]
+        [--seed 0]
 
---as-measured first gives the map what a microscope would (tilt, noise, spikes,
-points not measured: ``tests/validation/make_surfaces.measured``) and prepares it
-with the default settings (plane levelling, spike filter, filling); without it the
-map's holes (no particle) are filled and nothing else is done.
+Three versions of the map, each measured: "clean" (its holes, where no particle
+is, filled; nothing else done), "as measured" (what a microscope would give:
+tilt, noise, spikes, points not measured, ``tests/validation/make_surfaces.measured``;
+prepared with the default settings: plane levelling, spike filter, filling) and
+"as measured, tilt known" (the same less its tilt, prepared without levelling: what
+the levelling costs).
 """
 
 import argparse
@@ -38,7 +40,6 @@ ap.add_argument("--marking", default="A80K5V")
 ap.add_argument("--n-edge", type=int, default=12)
 ap.add_argument("--seed", type=int, default=0)
 ap.add_argument("--threads", type=int, default=2)
-ap.add_argument("--as-measured", action="store_true")
 a = ap.parse_args()
 
 t0 = time.perf_counter()
@@ -48,44 +49,45 @@ cfg = replace(cfg, sample=replace(cfg.sample, marking=a.marking, seed=a.seed),
               run=replace(cfg.run, threads=a.threads))
 m = run_wheel(cfg).measures
 hm = m.height_map
-z = hm.heights
-if a.as_measured:
-    spec = importlib.util.spec_from_file_location(
-        "make_surfaces", Path(__file__).parents[1] / "tests/validation/make_surfaces.py")
-    make = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(make)
-    z = make.measured(z, np.random.default_rng(a.seed), hm.spacing)
-    prep = PreprocessSettings()
-else:
-    prep = PreprocessSettings(spike_mads=None, level="none")
+spec = importlib.util.spec_from_file_location(
+    "make_surfaces", Path(__file__).parents[1] / "tests/validation/make_surfaces.py")
+make = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(make)
+raw = make.measured(hm.heights, np.random.default_rng(a.seed), hm.spacing)
+ny, nx = raw.shape
+tilt = make.TILT_X * (np.arange(nx) * hm.spacing)[None, :] \
+    + make.TILT_Y * (np.arange(ny) * hm.spacing)[:, None]
+versions = (("clean", hm.heights, PreprocessSettings(spike_mads=None, level="none")),
+            ("as measured", raw, PreprocessSettings()),
+            ("as measured, tilt known", raw - tilt, PreprocessSettings(level="none")))
 d = m.mean_grain_diameter
-# the same two surface depths as the particle list's measures
-s = measure_surface(MeasuredSurface(z, hm.spacing, "simulated"), d,
-                    MeasureSettings(alternative_depth=m.alternative.surface_depth), prep)
-found, t = s.tips, m.tips
-fx, fy = found.x + hm.origin[0], found.y + hm.origin[1]
+t = m.tips
+shown = np.isin(m.tip_particles, np.unique(hm.owner[hm.owner >= 0]))  # own a node of the map
+print(f"{a.marking}, n_edge {a.n_edge}, seed {a.seed}: {shown.sum()} particles in the map, "
+      f"chain {time.perf_counter() - t0:.0f} s")
+print("| map | layer | grains in the layer: particles / found | recall / precision | "
+      "mean protrusion (µm): particles / found | mean pore volume (1e-3 mm³): particles / found |")
+print("|---|---|---|---|---|---|")
+for version, z, prep in versions:
+    # the same two surface depths as the particle list's measures
+    s = measure_surface(MeasuredSurface(z, hm.spacing, "simulated"), d,
+                        MeasureSettings(alternative_depth=m.alternative.surface_depth), prep)
+    found = s.tips
+    fx, fy = found.x + hm.origin[0], found.y + hm.origin[1]
 
+    def matches(sel_found, sel_true):
+        near = np.hypot(fx[sel_found][:, None] - t.x[sel_true][None, :],
+                        fy[sel_found][:, None] - t.y[sel_true][None, :]) \
+            < MATCH_PLAN * t.radius[sel_true][None, :]
+        return near.any(axis=0).mean(), near.any(axis=1).mean()
 
-def matches(sel_found, sel_true):
-    near = np.hypot(fx[sel_found][:, None] - t.x[sel_true][None, :],
-                    fy[sel_found][:, None] - t.y[sel_true][None, :]) \
-        < MATCH_PLAN * t.radius[sel_true][None, :]
-    return near.any(axis=0).mean(), near.any(axis=1).mean()
-
-
-every = np.ones(found.count, bool)
-# the particles that show in the map: own at least one node
-shown = np.isin(m.tip_particles, np.unique(hm.owner[hm.owner >= 0]))
-_, precision = matches(every, shown)
-print(f"{a.marking}, n_edge {a.n_edge}, seed {a.seed}{', as measured' if a.as_measured else ''}"
-      f": {found.count} grains found, precision {precision:.2f} against the particles "
-      f"in the map ({time.perf_counter() - t0:.0f} s)")
-print("| layer | grains in the layer: particles / found | recall / precision | mean protrusion "
-      "(µm): particles / found | mean pore volume (1e-3 mm³): particles / found |")
-print("|---|---|---|---|---|")
-for name in ("standard", "alternative"):
-    true, mine = getattr(m, name), getattr(s, name)
-    recall, precision = matches(mine.in_layer, true.in_layer)
-    print(f"| {name} | {true.grain_count} / {mine.grain_count} | {recall:.2f} / {precision:.2f} | "
-          f"{true.mean_protrusion * 1e6:.1f} / {mine.mean_protrusion * 1e6:.1f} | "
-          f"{true.mean_pore_volume * 1e12:.3f} / {mine.mean_pore_volume * 1e12:.3f} |")
+    _, precision = matches(np.ones(found.count, bool), shown)
+    print(f"| {version}: {found.count} found, precision {precision:.2f} | | | | | |")
+    for name in ("standard", "alternative"):
+        true, mine = getattr(m, name), getattr(s, name)
+        recall, precision = matches(mine.in_layer, true.in_layer)
+        print(f"| | {name} | {true.grain_count} / {mine.grain_count} | {recall:.2f} / "
+              f"{precision:.2f} | {true.mean_protrusion * 1e6:.1f} / "
+              f"{mine.mean_protrusion * 1e6:.1f} | {true.mean_pore_volume * 1e12:.3f} / "
+              f"{mine.mean_pore_volume * 1e12:.3f} |")
+print(f"({time.perf_counter() - t0:.0f} s in all)")

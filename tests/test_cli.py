@@ -113,6 +113,68 @@ def test_fire_dress_measure_on_the_snapshot_give_the_run(run_out, tmp_path):
     assert res.exit_code == 0, res.output
 
 
+def _rows(folder):
+    return {r["measure"]: r for r in json.loads((folder / "compare.json").read_text())["rows"]}
+
+
+def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
+    """Issue 7's done-when: a simulated surface beside a measured-like file of the test
+    data: the table (every measure, B - A), compare.csv/json and the figure; A's
+    numbers are the run's summary, B's those of `measure FILE` for the run's grain size."""
+    from pathlib import Path
+
+    out, _ = run_out
+    measured = Path(__file__).parent / "validation" / "surface_measured.x3p"
+    r = CliRunner()
+    res = r.invoke(main, ["compare", str(out), str(measured), "--out", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+    assert "| standard: static grain count | 1/cm² |" in res.output
+    for name in ("compare.csv", "compare.json", "compare.png"):
+        assert (tmp_path / "c" / name).stat().st_size > 0
+    rows = _rows(tmp_path / "c")
+    run = json.loads((out / "summary.json").read_text())
+    d = run["body"]["mean_grain_diameter_mm"]
+    res = r.invoke(main, ["measure", str(measured), "--grain-diameter", str(d), "--out",
+                          str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    file = json.loads((tmp_path / "m" / "summary.json").read_text())
+    assert rows["grain diameter d"]["a"] == rows["grain diameter d"]["b"] == d
+    for layer in ("standard", "alternative"):
+        row = rows[f"{layer}: static grain count"]
+        assert row["a"] == run[layer]["static_grain_count_per_cm2"]
+        assert row["b"] == file[layer]["static_grain_count_per_cm2"]
+        assert row["b_minus_a"] == pytest.approx(row["b"] - row["a"])
+    assert rows["areal: Sq"]["a"] == run["areal"]["Sq_um"]
+    assert rows["standard: mean bonding strength (simulated only)"]["b"] is None
+    # the measure folder is a surface too, and gives what its file gives
+    res = r.invoke(main, ["compare", str(tmp_path / "m"), str(measured), "--grain-diameter",
+                          str(d), "--out", str(tmp_path / "same")])
+    assert res.exit_code == 0, res.output
+    for row in _rows(tmp_path / "same").values():
+        if row["b"] is None:  # the bonding strength, which a measurement lacks
+            assert row["a"] is None
+        else:
+            assert row["a"] == pytest.approx(row["b"], rel=1e-9, abs=1e-12), row
+
+
+def test_the_grain_finder_on_the_simulated_map_finds_the_particle_layers(run_out, tmp_path):
+    """Issue 7, item 4: the run's own height map (surface.x3p) measured as if it came
+    from a microscope (no levelling: a simulated map is level) gives the run's layer
+    grain counts and protrusions. On A80K5V (n_edge 12 and 25, benchmarks/RESULTS.md)
+    the layers matched to 0-2 grains of 48-220; here a small sample: equal counts,
+    protrusions within 2 %. The surface depth of the alternative layer differs by
+    design (a measurement knows no bond shell: d/2), so only the standard one is held."""
+    out, _ = run_out
+    res = CliRunner().invoke(main, ["compare", str(out), str(out / "surface.x3p"), "--level",
+                                    "none", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    rows = _rows(tmp_path)
+    count = rows["standard: static grain count"]
+    assert count["a"] > 0 and count["b"] == pytest.approx(count["a"], rel=1e-9)
+    prot = rows["standard: mean protrusion height"]
+    assert prot["b"] == pytest.approx(prot["a"], rel=0.02)
+
+
 def test_config_show_feeds_back(tmp_path):
     r = CliRunner()
     res = r.invoke(main, ["config", "--show"])
@@ -128,6 +190,10 @@ def test_config_show_feeds_back(tmp_path):
     (["run", "A46K5V", "--compression", "3", "--compression-of-max", "50"], "not both"),
     (["run", "Z46K5X"], "is not a bond"),
     (["measure", "nothing.npz"], "no such snapshot file"),
+    (["compare", "nowhere", "tests/validation/surface_measured.x3p"], "neither an output folder"),
+    (["compare", "tests", "tests/validation/surface_measured.x3p"], "no summary.json"),
+    (["compare", "tests/validation/grains_truth.csv", "tests/validation/surface_clean.x3p"],
+     "grains_truth.csv"),
 ])
 def test_bad_run_input_is_one_line(args, words, tmp_path):
     res = CliRunner().invoke(main, args + ["--out", str(tmp_path)])

@@ -1,5 +1,5 @@
-"""The command line: ``virtualwheel press | run | fire | dress | measure | convert |
-study | report | config``.
+"""The command line: ``virtualwheel press | run | fire | dress | measure | compare |
+convert | study | report | config``.
 
 A user's mistake (a bad marking, a bad option) ends with one line on stderr and
 exit code 2; a simulation that cannot go on ends with one line and exit code 3.
@@ -522,20 +522,46 @@ def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
                f"removed, {counts['loose']} loose; {out}/dressed.npz")
 
 
+def _surface_file_options(f):
+    """How a measured surface file is read, prepared and sized (measure, compare)."""
+    f = click.option("--spacing", default=None, type=float, metavar="MM",
+                     help="Grid spacing of a CSV grid that does not say it.")(f)
+    f = click.option("--no-spike-filter", is_flag=True,
+                     help="For a measured surface: keep spikes.")(f)
+    f = click.option("--crop", default=0.0, show_default=True, type=click.FloatRange(min=0.0),
+                     metavar="MM", help="For a measured surface: margin dropped on each side.")(f)
+    f = click.option("--level", default="plane", show_default=True,
+                     type=click.Choice(["none", "plane", "poly2"]),
+                     help="For a measured surface: the form removed.")(f)
+    f = click.option("--grain-diameter", default=None, type=float, metavar="MM",
+                     help="For a measured surface: the expected grain diameter in mm "
+                     "instead.")(f)
+    f = click.option("--marking", default=None, help="For a measured surface: the wheel's "
+                     "marking, whose grit gives the expected grain size (default: the "
+                     "config's).")(f)
+    return f
+
+
+def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter):
+    """(expected grain diameter m, preparation) of a measured surface file."""
+    from .preprocess import PreprocessSettings
+
+    if grain_diameter is not None:
+        if not grain_diameter > 0:
+            raise click.BadParameter("must be positive", param_hint="--grain-diameter")
+        d = grain_diameter * MM
+    else:
+        d = mix_of(parse_marking(cfg.sample.marking),
+                   grains=cfg.grains.distribution()).grains.d_mean
+    prep = PreprocessSettings(crop=crop * MM, level=level,
+                              spike_mads=None if no_spike_filter else
+                              PreprocessSettings().spike_mads)
+    return d, prep
+
+
 @main.command("measure", short_help="Measure a simulated snapshot or a measured surface.")
 @click.argument("snapshot", type=click.Path(dir_okay=False))
-@click.option("--marking", default=None, help="For a measured surface: the wheel's marking, "
-              "whose grit gives the expected grain size (default: the config's).")
-@click.option("--grain-diameter", default=None, type=float, metavar="MM",
-              help="For a measured surface: the expected grain diameter in mm instead.")
-@click.option("--level", default="plane", show_default=True,
-              type=click.Choice(["none", "plane", "poly2"]),
-              help="For a measured surface: the form removed.")
-@click.option("--crop", default=0.0, show_default=True, type=click.FloatRange(min=0.0),
-              metavar="MM", help="For a measured surface: margin dropped on each side.")
-@click.option("--no-spike-filter", is_flag=True, help="For a measured surface: keep spikes.")
-@click.option("--spacing", default=None, type=float, metavar="MM",
-              help="Grid spacing of a CSV grid that does not say it.")
+@_surface_file_options
 @_stage_options
 def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter, spacing,
                 config_file, out, quiet, debug):
@@ -580,22 +606,12 @@ def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, s
     from .io.measured_files import write_measured_files
     from .io.topography import read_surface
     from .measured import measure_surface
-    from .preprocess import PreprocessSettings
 
     t0 = time.perf_counter()
     try:
         cfg = _with_options(_config(config_file), marking=marking)
-        if grain_diameter is not None:
-            if not grain_diameter > 0:
-                raise click.BadParameter("must be positive", param_hint="--grain-diameter")
-            d = grain_diameter * MM
-        else:
-            d = mix_of(parse_marking(cfg.sample.marking),
-                       grains=cfg.grains.distribution()).grains.d_mean
+        d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter)
         surface = read_surface(path, None if spacing is None else spacing * MM)
-        prep = PreprocessSettings(crop=crop * MM, level=level,
-                                  spike_mads=None if no_spike_filter else
-                                  PreprocessSettings().spike_mads)
         m = measure_surface(surface, d, cfg.measures, prep)
         summary = write_measured_files(m, out)
     except USER_ERRORS as exc:
@@ -612,6 +628,52 @@ def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, s
     click.echo(f"Sa / Sq / Sz {a['Sa_um']:.2f} / {a['Sq_um']:.2f} / {a['Sz_um']:.1f} um; "
                f"{summary['grains_found']} grains found; results in {out}/ "
                f"({time.perf_counter() - t0:.1f} s)")
+
+
+@main.command("compare", short_help="Two surfaces side by side: every measure, and the curves.")
+@click.argument("first", metavar="A", type=click.Path())
+@click.argument("second", metavar="B", type=click.Path())
+@_surface_file_options
+@_stage_options
+def compare_cmd(first, second, marking, grain_diameter, level, crop, no_spike_filter, spacing,
+                config_file, out, quiet, debug):
+    """Compare surfaces A and B, simulated or measured: each an output folder of `run`
+    or `measure`, or a surface file (.x3p, .csv, .xyz, ...; measured as `measure FILE`
+    does). Prints the table of every measure with B - A, and writes compare.csv,
+    compare.json and compare.png (height distributions, Abbott-Firestone curves and
+    grain counts against depth) into DIR.
+
+    A surface file's expected grain size: --grain-diameter, else --marking, else the
+    grain diameter of the other surface if that is a folder, else the config's marking."""
+    from .compare import compare_surfaces, is_surface_file, surface_from_file, surface_from_output
+    from .io.compare_files import comparison_text, write_comparison
+
+    try:
+        cfg = _with_options(_config(config_file), marking=marking)
+        d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter)
+        paths = (first, second)
+        folders = {p: surface_from_output(p) for p in paths if Path(p).is_dir()}
+        if grain_diameter is None and marking is None and folders:
+            d = next(iter(folders.values())).grain_diameter
+        surfaces = []
+        for p in paths:
+            if p in folders:
+                surfaces.append(folders[p])
+                continue
+            if not is_surface_file(p):
+                raise click.BadParameter(
+                    f"{p}: neither an output folder of run or measure nor a surface file",
+                    param_hint="A" if p == first else "B")
+            surfaces.append(surface_from_file(p, d, cfg.measures, prep,
+                                              None if spacing is None else spacing * MM))
+        a, b = surfaces
+        rows = compare_surfaces(a, b)
+        write_comparison(rows, a, b, out)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    click.echo(comparison_text(rows, a, b))
+    if not quiet:
+        click.echo(f"compare.csv, compare.json, compare.png in {out}/")
 
 
 CONVERT_TARGETS = (".npz", ".dump", ".data")

@@ -1,17 +1,18 @@
 """What ``virtualwheel measure FILE`` writes for a measured surface: summary.json
 (every measure with its unit, the preparation steps), grains.csv (the grains
-found) and abbott.csv (the Abbott-Firestone curve)."""
+found), abbott.csv (the Abbott-Firestone curve) and surface.x3p (the prepared
+height map, heights above the bond level: what ``virtualwheel compare`` reads)."""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-
 from .. import __version__
 from ..measured import SurfaceMeasures
 from ..units import CM, MM
 from .tables import write_csv, write_json
+from .topography import write_x3p
 from .wheel_files import areal_summary, layer_summary
 
 __all__ = ["write_measured_files", "measured_summary"]
@@ -50,4 +51,8 @@ def write_measured_files(m: SurfaceMeasures, out: str | os.PathLike) -> dict:
         "in_alternative_layer": m.alternative.in_layer.astype(int)})
     mr, z = m.material_ratio
     write_csv(out / "abbott.csv", {"material_ratio_percent": mr, "height_mm": z / MM})
+    hm = m.height_map
+    write_x3p(out / "surface.x3p", hm.heights, hm.spacing, f"virtualwheel {__version__}",
+              f"{m.source}, prepared: " + "; ".join(s.name for s in m.steps)
+              + ", heights above the bond level")
     return summary

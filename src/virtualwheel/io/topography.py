@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from ..units import MM
+from .atomic import atomic_path
 
-__all__ = ["MeasuredSurface", "TopographyError", "read_surface", "FORMATS"]
+__all__ = ["MeasuredSurface", "TopographyError", "read_surface", "write_x3p", "FORMATS"]
 
 SURFALIZE_FORMATS = (".sur", ".gwy", ".vk4", ".vk6", ".vk7")
 FORMATS = (".x3p", ".csv", ".xyz", ".txt") + SURFALIZE_FORMATS
@@ -177,3 +178,18 @@ def read_surface(path: str | os.PathLike, spacing: float | None = None) -> Measu
         raise TopographyError(f"{path}: not a text file") from None
     except OSError as exc:
         raise TopographyError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+
+
+def write_x3p(path: str | os.PathLike, heights: np.ndarray, spacing: float, creator: str,
+              comment: str, software_probe: bool = False) -> None:
+    """Write a height map (m, NaN not measured) as ISO 25178-72 .x3p, atomically;
+    ``software_probe``: the heights come from a simulation, not an instrument."""
+    import x3pio
+
+    meta = x3pio.Metadata(creator=creator, comment=comment)
+    if software_probe:
+        meta = x3pio.Metadata(creator=creator, comment=comment, probing_system=x3pio.ProbingSystem(
+            x3pio.ProbingType.SOFTWARE, "virtualwheel simulation"))
+    with atomic_path(Path(path)) as tmp:
+        x3pio.write(tmp, np.asarray(heights, float), x_scale=spacing, y_scale=spacing,
+                    metadata=meta)

@@ -30,8 +30,8 @@ from ..measures import LayerMeasures
 from ..pipeline import WheelOutcome
 from ..report.contours import plot_surface_map
 from ..units import CM, MM
-from .atomic import atomic_path
 from .tables import write_csv, write_json
+from .topography import write_x3p
 from .vtk import write_vti, write_vtp
 
 __all__ = ["write_wheel_files", "body_summary", "layer_summary", "print_table"]
@@ -146,18 +146,6 @@ def _per_particle_layer(m: WheelMeasures, lay: LayerMeasures, values: np.ndarray
     return out
 
 
-def _write_x3p(path: Path, m: WheelMeasures, comment: str) -> None:
-    import x3pio
-
-    meta = x3pio.Metadata(creator=f"virtualwheel {__version__}",
-                          probing_system=x3pio.ProbingSystem(x3pio.ProbingType.SOFTWARE,
-                                                             "virtualwheel simulation"),
-                          comment=comment)
-    with atomic_path(path) as tmp:
-        x3pio.write(tmp, m.height_map.heights, x_scale=m.height_map.spacing,
-                    y_scale=m.height_map.spacing, metadata=meta)
-
-
 def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
                       extra: dict | None = None) -> dict:
     """Write every file of a measured sample into ``out``; returns the summary."""
@@ -187,8 +175,9 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
                "protrusion": np.nan_to_num(prot_map, nan=0.0),
                "bonding_force": np.nan_to_num(bond_map, nan=0.0),
                "particle": owner.astype(np.int64)})
-    _write_x3p(out / "surface.x3p", m, f"{marking}, seed {cfg.sample.seed}, {snap.label}, "
-               f"dressing {d.settings.describe()}")
+    write_x3p(out / "surface.x3p", hm.heights, hm.spacing, f"virtualwheel {__version__}",
+              f"{marking}, seed {cfg.sample.seed}, {snap.label}, dressing "
+              f"{d.settings.describe()}", software_probe=True)
     comp = f"{snap.compression_percent:.2f} %" if math.isfinite(snap.compression_percent) \
         else "unknown"
     title = (f"{marking}, {comp} compression, dressing "
