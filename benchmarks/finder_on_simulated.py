@@ -11,9 +11,10 @@ measures from the map with those from the particle list.
 Three versions of the map, each measured: "clean" (its holes, where no particle
 is, filled; nothing else done), "as measured" (what a microscope would give:
 tilt, noise, spikes, points not measured, ``tests/validation/make_surfaces.measured``;
-prepared with the default settings: plane levelling, spike filter, filling) and
-"as measured, tilt known" (the same less its tilt, prepared without levelling: what
-the levelling costs).
+prepared with the default settings: plane levelling, spike filter, filling), the
+same levelled by the grains' envelope (``--level envelope``), and "as measured,
+tilt known" (the same less its tilt, prepared without levelling: what the
+levelling costs).
 """
 
 import argparse
@@ -59,6 +60,7 @@ tilt = make.TILT_X * (np.arange(nx) * hm.spacing)[None, :] \
     + make.TILT_Y * (np.arange(ny) * hm.spacing)[:, None]
 versions = (("clean", hm.heights, PreprocessSettings(spike_mads=None, level="none")),
             ("as measured", raw, PreprocessSettings()),
+            ("as measured, envelope levelling", raw, PreprocessSettings(level="envelope")),
             ("as measured, tilt known", raw - tilt, PreprocessSettings(level="none")))
 d = m.mean_grain_diameter
 t = m.tips

@@ -79,3 +79,42 @@ def test_crop_and_no_steps():
                                                   fill=False))
     assert out.shape == (140, 190) and [st.name for st in steps] == ["crop"]
     assert np.array_equal(out.heights, s.heights[5:-5, 5:-5])
+
+
+def _dressed(rng, tilt, n=240, h=5e-6, d=160e-6):
+    """A dressed wheel's surface by hand: spheres of diameter d on a square lattice
+    of pitch 1.25 d (jittered), their centres at random depths, every top above the
+    cut height cut flat by the dresser, a rough bond below; then tilted."""
+    x = (np.arange(n) + 0.5) * h
+    xx, yy = np.meshgrid(x, x)
+    z = rng.normal(-0.4 * d, 2e-6, (n, n))  # the bond, well below the faces
+    pitch = 1.25 * d
+    for cy in np.arange(0.5, n * h / pitch) * pitch:
+        for cx in np.arange(0.5, n * h / pitch) * pitch:
+            ox, oy = rng.uniform(-0.1, 0.1, 2) * d
+            cz = rng.uniform(-0.5, 0.0) * d  # tops from the bond up to above the cut
+            r2 = (d / 2) ** 2 - (xx - cx - ox) ** 2 - (yy - cy - oy) ** 2
+            cap = np.where(r2 >= 0, cz + np.sqrt(np.maximum(r2, 0.0)), -np.inf)
+            z = np.maximum(z, np.minimum(cap, 0.0))  # cut at 0
+    return z + tilt[0] * xx + tilt[1] * yy, h, d
+
+
+def test_envelope_levelling_finds_the_dressed_plane(rng):
+    """On a dressed surface whose cut faces lie on a tilted plane, the envelope
+    levelling finds that plane: the slopes within 1e-4 (2 % of the tilt; the tiles'
+    tops are cut faces, exact but for the ~20 % of tiles with no cut grain, which
+    lie below the quantile), and the faces come out level to 0.1 µm."""
+    from virtualwheel.io.topography import MeasuredSurface
+
+    z, h, d = _dressed(rng, TILT)
+    prep, steps = preprocess(MeasuredSurface(z, h, "dressed"),
+                             PreprocessSettings(spike_mads=None, level="envelope"), d)
+    sx, sy = _slopes(steps[-2].detail)
+    assert sx == pytest.approx(TILT[0], abs=1e-4) and sy == pytest.approx(TILT[1], abs=1e-4)
+    faces = prep.heights[prep.heights > np.quantile(prep.heights, 0.98)]
+    assert np.ptp(faces) < 0.1e-6
+    with pytest.raises(ValueError, match="needs the grain diameter"):
+        preprocess(MeasuredSurface(z, h, "dressed"), PreprocessSettings(level="envelope"))
+    with pytest.raises(ValueError, match="too few"):
+        preprocess(MeasuredSurface(z[:40, :40], h, "small"),
+                   PreprocessSettings(level="envelope"), d)

@@ -531,8 +531,10 @@ def _surface_file_options(f):
     f = click.option("--crop", default=0.0, show_default=True, type=click.FloatRange(min=0.0),
                      metavar="MM", help="For a measured surface: margin dropped on each side.")(f)
     f = click.option("--level", default="plane", show_default=True,
-                     type=click.Choice(["none", "plane", "poly2"]),
-                     help="For a measured surface: the form removed.")(f)
+                     type=click.Choice(["none", "plane", "poly2", "envelope"]),
+                     help="For a measured surface: the form removed: a plane or "
+                     "polynomial fitted to the bond, or the plane of the grains' tops "
+                     "(envelope: for a dressed wheel).")(f)
     f = click.option("--grain-diameter", default=None, type=float, metavar="MM",
                      help="For a measured surface: the expected grain diameter in mm "
                      "instead.")(f)

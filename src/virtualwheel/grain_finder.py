@@ -12,9 +12,10 @@ grain's flank rises higher within a disc around it. A flat top (a grain cut by t
 dresser) is a plateau of equal maxima: it is one grain, at the plateau's node
 nearest its centroid. Its sphere is fitted to the nodes within ``fit_radius`` x d
 of the tip that lie above half the tip's protrusion (an algebraic least-squares
-sphere, Pratt's form); the tip is the fitted sphere's top, or the highest of
-those nodes where that is lower (a cut face lies below its sphere's top, as a
-simulated cut grain's tip is its cut height). A fit that fails or gives a radius
+sphere, Pratt's form); the tip is the fitted sphere's top, or the smoothed
+peak's height where that is lower (a cut face lies below its sphere's top, as a
+simulated cut grain's tip is its cut height; the smoothed height, as noise and
+small spikes lift the highest raw node). A fit that fails or gives a radius
 outside ``radius_range`` x d/2 falls back to the expected radius d/2 with the
 centre below the smoothed tip. d is the expected grain diameter (from the grit).
 
@@ -223,7 +224,6 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
         theirs = peak_of[j0:j1, i0:i1]
         near &= (theirs == mine) | ~np.isin(theirs, peaks)
         face = labels[j0:j1, i0:i1] == lab
-        top_z = float(pz[face | ((np.abs(px - i) <= 1) & (np.abs(py - j) <= 1))].max())
         if nodes > 1:  # a cut face is not on the grain's sphere, nor its edge that smoothing rounded
             near &= ~ndimage.binary_dilation(face, iterations=edge) if edge else ~face
         x0, y0, r = (i + 0.5) * h, (j + 0.5) * h, math.nan
@@ -233,8 +233,13 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
             r, cz = 0.5 * d, tip - 0.5 * d
         else:
             x0, y0 = cx, cy
-            # a cut grain's tip is its cut face, below its sphere's top
-            tip = min(cz + r, top_z)
+            # a cut grain's tip is its cut face, below its sphere's top; the smoothed
+            # peak, not the highest raw node, which noise and small spikes lift
+            # (by ~6 µm on a noisy grit-46 face). Smoothing lowers a curved top (a
+            # one-node peak) by sigma²/R, given back so that an uncut grain keeps
+            # its sphere's top; a flat face it leaves as it is.
+            curved = (settings.smooth_nodes * h) ** 2 / r if nodes == 1 else 0.0
+            tip = min(cz + r, tip + curved)
         out.append((x0, y0, tip, cz, r))
     a = np.array(out, dtype=float).reshape(-1, 5)
     return GrainTips(x=a[:, 0], y=a[:, 1], tip=a[:, 2], centre_z=a[:, 3], radius=a[:, 4]), bond

@@ -51,7 +51,7 @@ def measure_surface(surface: MeasuredSurface, grain_diameter: float,
                     prep: PreprocessSettings = PreprocessSettings(),
                     finder: FinderSettings = FinderSettings()) -> SurfaceMeasures:
     """Prepare ``surface``, find its grains and measure it (see the module docstring)."""
-    ready, steps = preprocess(surface, prep)
+    ready, steps = preprocess(surface, prep, grain_diameter)
     tips, bond = find_grains(ready, grain_diameter, finder)
     z = ready.heights - bond
     hm = HeightMap(heights=z, owner=np.full(z.shape, -1, np.int64), spacing=ready.spacing,

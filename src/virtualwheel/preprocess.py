@@ -8,11 +8,18 @@ In order, each step optional and reported:
 2. spikes: a node further than ``spike_mads`` robust standard deviations
    (1.4826 x the median absolute deviation) from the median of its 5 x 5
    neighbourhood is an outlier and becomes "not measured" (Hampel's filter);
-3. levelling: a least-squares plane (or second-order polynomial) through the
-   measured nodes is subtracted (form removal, ISO 25178-2's F-operator). A wheel
-   surface is mostly bond with grains standing out of it; the fit is repeated on
-   the nodes within 3 robust standard deviations of the last form (sigma
-   clipping), so that the grains do not tilt it;
+3. levelling: a form is subtracted (ISO 25178-2's F-operator). ``plane`` and
+   ``poly2``: a least-squares plane (or second-order polynomial) through the
+   bond: a wheel surface is mostly bond with grains standing out of it, so the fit
+   is repeated on the nodes within 3 robust standard deviations of the last form
+   (sigma clipping) and the grains do not tilt it. ``envelope``: the plane on
+   which the grains' tops lie, for a dressed wheel: the map is cut into tiles of
+   ``ENVELOPE_TILE`` grain diameters, and the plane through the tiles' highest
+   nodes is the one that ``ENVELOPE_QUANTILE`` of them lie below (a quantile
+   regression): the dresser's cut faces, not the bond. On a field only some ten
+   grains wide the bond is no plane: fitted on simulated surfaces, which are level
+   by construction, it tilts by 0.01-0.015 (40-60 µm over 4 mm,
+   benchmarks/RESULTS.md); the envelope does not;
 4. filling: nodes not measured get the mean of their measured neighbours, ring by
    ring inwards (a harmonic-like fill that never creates new extremes).
 
@@ -33,9 +40,16 @@ __all__ = ["PreprocessSettings", "PreprocessStep", "preprocess"]
 
 ROBUST_SIGMA = 1.4826
 """Median absolute deviation x this = standard deviation, for normal noise."""
-LEVEL_ORDERS = {"none": None, "plane": 1, "poly2": 2}
+LEVEL_ORDERS = {"none": None, "plane": 1, "poly2": 2, "envelope": 1}
 LEVEL_CLIP = 3.0
 """Nodes within this many robust standard deviations of the form fit it again."""
+ENVELOPE_TILE = 2.0
+"""Side of the envelope's tiles in grain diameters: one to four grains' tops per
+tile, so that most tiles hold a grain of the outermost layer."""
+ENVELOPE_QUANTILE = 0.9
+"""Share of the tiles' tops below the envelope plane: high enough that the plane
+rests on the outermost grains (the dressed faces), not so high that one grain or
+a spike the filter left sets it."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +62,8 @@ class PreprocessSettings:
     """Outlier threshold in robust standard deviations of the 5 x 5 neighbourhood;
     None: no spike filter. Six keeps a normal noise point with probability 1 - 2e-9."""
     level: str = "plane"
-    """Form removal: none, plane or poly2."""
+    """Form removal: none, plane, poly2 (fitted to the bond) or envelope (the plane
+    of the grains' tops; needs the grain diameter)."""
     level_passes: int = 5
     """Fits of the form, each on the nodes near the previous one (the bond)."""
     fill: bool = True
@@ -120,6 +135,37 @@ def _form(z: np.ndarray, spacing: float, order: int, passes: int) -> np.ndarray:
     return form.reshape(z.shape)
 
 
+def _envelope(z: np.ndarray, spacing: float, tile: float) -> np.ndarray:
+    """The envelope plane (same shape as z): quantile regression of the tiles' tops."""
+    from scipy.optimize import linprog
+
+    ny, nx = z.shape
+    k = max(int(round(tile / spacing)), 2)
+    tops = []
+    for j0 in range(0, ny - k // 2, k):  # a last tile shorter than half a tile is left out
+        for i0 in range(0, nx - k // 2, k):
+            block = z[j0:j0 + k, i0:i0 + k]
+            if np.isfinite(block).any():
+                jj, ii = np.unravel_index(np.nanargmax(block), block.shape)
+                tops.append(((i0 + ii) * spacing, (j0 + jj) * spacing, block[jj, ii]))
+    if len(tops) < 6:
+        raise ValueError(f"a {nx} x {ny} map holds {len(tops)} tiles of {tile:.3g} m: too "
+                         "few for envelope levelling (6 at least); level by plane")
+    t = np.array(tops)
+    n = len(t)
+    a = np.column_stack([np.ones(n), t[:, 0], t[:, 1]])
+    q = ENVELOPE_QUANTILE
+    # minimise q·(above) + (1 - q)·(below) over the residuals t_z - a·coef = above - below
+    res = linprog(np.r_[np.zeros(3), np.full(n, q), np.full(n, 1.0 - q)],
+                  A_eq=np.hstack([a, np.eye(n), -np.eye(n)]), b_eq=t[:, 2],
+                  bounds=[(None, None)] * 3 + [(0.0, None)] * (2 * n), method="highs")
+    if not res.success:
+        raise ValueError(f"envelope levelling failed ({res.message}); level by plane")
+    c0, cx, cy = res.x[:3]
+    y, x = np.mgrid[0:ny, 0:nx] * spacing
+    return c0 + cx * x + cy * y
+
+
 def _fill(z: np.ndarray) -> np.ndarray:
     """Nodes not measured get the mean of their measured 8-neighbours, ring by ring."""
     z = z.copy()
@@ -135,9 +181,11 @@ def _fill(z: np.ndarray) -> np.ndarray:
         z[ring] = total[ring] / count[ring]
 
 
-def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = PreprocessSettings()
+def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = PreprocessSettings(),
+               grain_diameter: float | None = None
                ) -> tuple[MeasuredSurface, tuple[PreprocessStep, ...]]:
-    """The prepared surface and what each step did (see the module docstring)."""
+    """The prepared surface and what each step did (see the module docstring);
+    ``grain_diameter`` (m) sizes the tiles of envelope levelling."""
     z = np.asarray(surface.heights, dtype=float)
     h = surface.spacing
     steps = []
@@ -153,8 +201,13 @@ def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = Preproce
                                     f"{settings.spike_mads:g} robust SD of their 5 x 5 "
                                     "neighbourhood set to not measured", int(bad.sum())))
     order = LEVEL_ORDERS[settings.level]
-    if order is not None:
+    if settings.level == "envelope":
+        if grain_diameter is None or not grain_diameter > 0:
+            raise ValueError("envelope levelling needs the grain diameter")
+        form = _envelope(z, h, ENVELOPE_TILE * grain_diameter)
+    elif order is not None:
         form = _form(z, h, order, settings.level_passes)
+    if order is not None:
         z = z - form
         ny, nx = z.shape
         slope_x = (form[0, -1] - form[0, 0]) / ((nx - 1) * h)
