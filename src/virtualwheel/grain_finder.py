@@ -1,18 +1,22 @@
 """Finding the grains of a measured surface (issue 7): the tips that the measures
 of MODEL.md §9 need, from a prepared height map alone.
 
-A grain is a peak that stands out of the bond: a local maximum of the lightly
-smoothed map (Gaussian, ``smooth_nodes``) whose topographic prominence (the
-descent from it to the highest saddle that leads to higher ground) and whose
-height above the bond level (the map's median: a wheel surface is mostly bond)
-are both at least ``min_prominence`` x d, and that has no higher such peak within
-``separation`` x d (a grain's own bumps). Prominence, not "the highest point of a
+A grain is a peak that stands out of its surroundings: a local maximum of the
+lightly smoothed map (Gaussian, ``smooth_nodes``) whose topographic prominence
+(the descent from it to the highest saddle that leads to higher ground) is at
+least ``min_prominence`` x d, and that has no higher such peak within
+``separation`` x d (a grain's own bumps). Its height is not asked: a grain deep
+in a pore, below the bond level, is a grain (the alternative layer of a coarse
+simulated wheel reaches below the map's median, where a height rule lost 9 % of
+its grains, benchmarks/RESULTS.md). Prominence, not "the highest point of a
 disc", lets a low grain beside a tall one count: its tip is a peak though the tall
 grain's flank rises higher within a disc around it. A flat top (a grain cut by the
 dresser) is a plateau of equal maxima: it is one grain, at the plateau's node
 nearest its centroid. Its sphere is fitted to the nodes within ``fit_radius`` x d
-of the tip that lie above half the tip's protrusion (an algebraic least-squares
-sphere, Pratt's form); the tip is the fitted sphere's top, or the smoothed
+of the tip (more past a cut face) that lie above half the tip's protrusion over
+the bond level, the map's median (a wheel surface is mostly bond), and that do not
+rise to another grain's peak; not to a cut face itself (an algebraic
+least-squares sphere, Pratt's form). The tip is the fitted sphere's top, or the smoothed
 peak's height where that is lower (a cut face lies below its sphere's top, as a
 simulated cut grain's tip is its cut height; the smoothed height, as noise and
 small spikes lift the highest raw node). A fit that fails or gives a radius
@@ -57,8 +61,8 @@ class FinderSettings:
     """Of two peaks closer than this (x d) only the higher is a grain: two grains'
     tips lie at least ~d/2 apart, a grain's own bumps much closer."""
     min_prominence: float = 0.03
-    """Least prominence of a tip, and least height above the bond level (x d):
-    5 µm for grit 80, six times the noise of a good microscope."""
+    """Least prominence of a tip (x d): 5 µm for grit 80, six times the noise of
+    a good microscope."""
     fit_radius: float = 0.3
     """Nodes within this distance of the tip (x d) may enter the sphere fit."""
     radius_range: tuple[float, float] = (0.5, 2.0)
@@ -198,8 +202,7 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
     index = np.arange(1, n_flat + 1)
     node_prom, peak_of = topographic_prominence(smooth)
     prom = np.asarray(ndimage.maximum(node_prom, labels, index), float)
-    height = np.asarray(ndimage.maximum(smooth, labels, index), float).reshape(-1)
-    grain = (prom.reshape(-1) >= least) & (height > bond + least)
+    grain = prom.reshape(-1) >= least
     labels = np.where(np.isin(labels, index[grain]), labels, 0)
     labels, n_peaks = ndimage.label(labels > 0, structure=np.ones((3, 3), bool))
     jj, ii, size = _plateau_centres(labels, n_peaks)
