@@ -68,7 +68,8 @@ shown = np.isin(m.tip_particles, np.unique(hm.owner[hm.owner >= 0]))  # own a no
 print(f"{a.marking}, n_edge {a.n_edge}, seed {a.seed}: {shown.sum()} particles in the map, "
       f"chain {time.perf_counter() - t0:.0f} s")
 print("| map | layer | grains in the layer: particles / found | recall / precision | "
-      "mean protrusion (µm): particles / found | mean pore volume (1e-3 mm³): particles / found |")
+      "mean protrusion (µm): particles / found | "
+      "mean pore volume (1e-3 mm³): particles / found |")
 print("|---|---|---|---|---|---|")
 for version, z, prep in versions:
     # the same two surface depths as the particle list's measures

@@ -134,10 +134,11 @@ def test_x3p_reads_back_in_x3pio(tmp_path, rng):
     import x3pio
 
     from virtualwheel.evaluation import measure
-    from virtualwheel.io.wheel_files import _write_x3p
+    from virtualwheel.io.topography import write_x3p
 
     m = measure(_wheel(rng))
-    _write_x3p(tmp_path / "s.x3p", m, "test")
+    write_x3p(tmp_path / "s.x3p", m.height_map.heights, m.height_map.spacing, "test",
+              "test", software_probe=True)
     x3p = x3pio.read(tmp_path / "s.x3p")
     z = x3p.layers[0].z
     assert z.shape == m.height_map.shape

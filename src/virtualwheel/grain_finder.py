@@ -227,7 +227,7 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
         theirs = peak_of[j0:j1, i0:i1]
         near &= (theirs == mine) | ~np.isin(theirs, peaks)
         face = labels[j0:j1, i0:i1] == lab
-        if nodes > 1:  # a cut face is not on the grain's sphere, nor its edge that smoothing rounded
+        if nodes > 1:  # a cut face is not on the sphere, nor its edge that smoothing rounded
             near &= ~ndimage.binary_dilation(face, iterations=edge) if edge else ~face
         x0, y0, r = (i + 0.5) * h, (j + 0.5) * h, math.nan
         if near.sum() >= 6:
