@@ -192,6 +192,10 @@ def test_config_show_feeds_back(tmp_path):
     (["measure", "nothing.npz"], "no such snapshot file"),
     (["compare", "nowhere", "tests/validation/surface_measured.x3p"], "neither an output folder"),
     (["compare", "tests", "tests/validation/surface_measured.x3p"], "no summary.json"),
+    (["compare", "tests/validation/surface_clean.x3p", "tests/validation/surface_measured.x3p",
+      "--grain-diameter", "-1"], "--grain-diameter -1 mm: must be positive"),
+    (["measure", "tests/validation/surface_clean.x3p", "--grain-diameter", "0"],
+     "must be positive"),
     (["compare", "tests/validation/grains_truth.csv", "tests/validation/surface_clean.x3p"],
      "grains_truth.csv"),
 ])
@@ -199,6 +203,7 @@ def test_bad_run_input_is_one_line(args, words, tmp_path):
     res = CliRunner().invoke(main, args + ["--out", str(tmp_path)])
     assert res.exit_code == EXIT_USAGE, res.output
     assert words in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1, res.output
 
 
 def test_a_bad_config_file_is_one_line(tmp_path):

@@ -38,7 +38,7 @@ EXIT_USAGE = 2
 EXIT_SIMULATION = 3
 
 USER_ERRORS = (MarkingError, UnmodelledBondError, GrainSizeError, ValueError,
-               LammpsUnavailableError)
+               LammpsUnavailableError, click.UsageError)
 SIM_ERRORS = (DemError, PackingError, CompressionError)
 
 
@@ -59,7 +59,9 @@ def _levels(text: str | None, name: str) -> tuple[float, ...]:
 def _fail(exc: BaseException, code: int, debug: bool) -> None:
     if debug:
         raise exc
-    click.echo(f"virtualwheel: error: {exc}", err=True)
+    # a click error raised in a command body: its message with the option it names
+    text = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
+    click.echo(f"virtualwheel: error: {text}", err=True)
     sys.exit(code)
 
 
@@ -550,7 +552,7 @@ def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter)
 
     if grain_diameter is not None:
         if not grain_diameter > 0:
-            raise click.BadParameter("must be positive", param_hint="--grain-diameter")
+            raise ValueError(f"--grain-diameter {grain_diameter:g} mm: must be positive")
         d = grain_diameter * MM
     else:
         d = mix_of(parse_marking(cfg.sample.marking),
@@ -663,9 +665,8 @@ def compare_cmd(first, second, marking, grain_diameter, level, crop, no_spike_fi
                 surfaces.append(folders[p])
                 continue
             if not is_surface_file(p):
-                raise click.BadParameter(
-                    f"{p}: neither an output folder of run or measure nor a surface file",
-                    param_hint="A" if p == first else "B")
+                raise ValueError(f"{p}: neither an output folder of run or measure nor a "
+                                 "surface file")
             surfaces.append(surface_from_file(p, d, cfg.measures, prep,
                                               None if spacing is None else spacing * MM))
         a, b = surfaces
