@@ -186,10 +186,10 @@ def write_x3p(path: str | os.PathLike, heights: np.ndarray, spacing: float, crea
     ``software_probe``: the heights come from a simulation, not an instrument."""
     import x3pio
 
-    meta = x3pio.Metadata(creator=creator, comment=comment)
-    if software_probe:
-        meta = x3pio.Metadata(creator=creator, comment=comment, probing_system=x3pio.ProbingSystem(
-            x3pio.ProbingType.SOFTWARE, "virtualwheel simulation"))
+    probe = {"probing_system": x3pio.ProbingSystem(x3pio.ProbingType.SOFTWARE,
+                                                   "virtualwheel simulation")} \
+        if software_probe else {}
+    meta = x3pio.Metadata(creator=creator, comment=comment, **probe)
     with atomic_path(Path(path)) as tmp:
         x3pio.write(tmp, np.asarray(heights, float), x_scale=spacing, y_scale=spacing,
                     metadata=meta)
