@@ -4,6 +4,8 @@ MM = 1.0e-3
 """One millimetre in metres."""
 CM = 1.0e-2
 """One centimetre in metres."""
+UM = 1.0e-6
+"""One micrometre in metres."""
 PSI = 6894.757
 """One pound-force per square inch in pascals (MODEL.md, units)."""
 N_PER_MM2 = 1.0e6

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..units import MM
+from ..units import MM, UM
 from .atomic import atomic_path
 
 __all__ = ["MeasuredSurface", "TopographyError", "read_surface", "write_x3p", "FORMATS"]
@@ -153,7 +153,7 @@ def _read_surfalize(path: Path) -> MeasuredSurface:
     if not math.isclose(s.step_x, s.step_y, rel_tol=1e-6):
         raise TopographyError(f"{path}: spacings {s.step_x:g} and {s.step_y:g} µm differ: "
                               "only square grids are supported")
-    return _checked(path, np.asarray(s.data, float) * 1e-6, s.step_x * 1e-6)  # µm
+    return _checked(path, np.asarray(s.data, float) * UM, s.step_x * UM)  # surfalize: µm
 
 
 def read_surface(path: str | os.PathLike, spacing: float | None = None) -> MeasuredSurface:

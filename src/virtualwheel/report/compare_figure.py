@@ -15,13 +15,12 @@ import numpy as np  # noqa: E402
 from ..areal import material_ratio_curve  # noqa: E402
 from ..compare import ComparedSurface  # noqa: E402
 from ..io.atomic import atomic_path  # noqa: E402
-from ..units import CM  # noqa: E402
+from ..units import CM, UM  # noqa: E402
 
 __all__ = ["plot_comparison"]
 
 HISTOGRAM_BINS = 60
 """Bins of the height distribution over the depth range shown."""
-UM = 1e-6
 
 
 def plot_comparison(path: str | os.PathLike, a: ComparedSurface, b: ComparedSurface) -> None:
