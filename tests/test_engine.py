@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from virtualwheel.dem.engine import EngineSettings
+from virtualwheel.dem.contact import effective_moduli
+from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings
 from virtualwheel.dem.errors import (NeighbourBufferFullError, ParticleEscapedError,
                                      UnsafeTimeStepError)
 from virtualwheel.dem.neighbours import build_half_list, transfer_history
 
-from conftest import R, lattice, make_law, make_sim
+from conftest import RHO, R, lattice, make_law, make_sim
 
 ENERGY_TOL = 2e-3
 """Relative total-energy error of an undamped, frictionless gas of spheres with
@@ -138,3 +139,62 @@ def test_settings_are_checked():
         EngineSettings(skin=-1.0)
     with pytest.raises(ValueError, match="threads"):
         EngineSettings(skin=1e-5, threads=0)
+
+
+def test_contact_frequency_by_hand():
+    """Two equal spheres overlapping by delta, one of them also on the floor:
+    omega_i = sqrt(sum k_n / m), k_n = 2 E* sqrt(R* delta), R* = R/2 between the
+    spheres and R against the wall."""
+    law = make_law()
+    sim = make_sim(law, gravity=0.0)
+    delta, delta_w = 2e-3 * R, 5e-4 * R
+    z = R - delta_w
+    sim.add([[20 * R, 20 * R, z], [20 * R, 20 * R, z + 2 * R - delta]], [R, R], [R / 1.06] * 2)
+    e_star, _ = effective_moduli(law.particle, law.particle)
+    e_star_w, _ = effective_moduli(law.particle, law.wall)
+    m = RHO * 4.0 / 3.0 * np.pi * R ** 3
+    k = 2 * e_star * np.sqrt(R / 2 * delta)
+    k_w = 2 * e_star_w * np.sqrt(R * delta_w)
+    assert sim.highest_contact_frequency() == pytest.approx(np.sqrt((k + k_w) / m), rel=1e-9)
+
+
+def _settling_pile(rng, fire_fraction):
+    sim = make_sim(make_law(), gravity=9.81, fire_time_step_fraction=fire_fraction)
+    pts = lattice(4, 2.05 * R, [3 * R, 3 * R, 1.05 * R], rng, jitter=0.02)
+    sim.add(pts, np.full(len(pts), R), np.full(len(pts), R / 1.06))
+    sim.run(3000)  # fall and land: overlaps of gravity alone
+    sim.quench = True
+    return sim
+
+
+def test_fire_lengthens_its_step_within_its_bounds(rng):
+    """Under gravity alone the contacts are soft: FIRE's step grows beyond the run's
+    (the simulated time runs ahead of steps x dt), never beyond its longest, and the
+    dynamics after it run at the run's own step again."""
+    sim = _settling_pile(rng, 0.5)
+    t0, steps = sim.time, 2000
+    sim.run(steps)
+    longest = min(sim.stable_time_step(0.5), FIRE_STIFFNESS_LIMIT / sim.highest_contact_frequency())
+    assert longest > 1.5 * sim.dt  # the case tests something: soft contacts
+    assert steps * sim.dt * 1.2 < sim.time - t0 <= steps * longest * (1 + 1e-9)
+    sim.quench = False
+    t1 = sim.time
+    sim.run(100)
+    assert sim.time - t1 == pytest.approx(100 * sim.dt, rel=1e-12)
+    fixed = _settling_pile(np.random.default_rng(12345), 0.2)  # FIRE at the run's step
+    t0 = fixed.time
+    fixed.run(steps)
+    assert fixed.time - t0 == pytest.approx(steps * fixed.dt, rel=1e-12)
+
+
+def test_fire_step_is_held_by_stiff_contacts():
+    """A sphere pressed hard between two (omega dt above FIRE_STIFFNESS_LIMIT at the
+    run's step) keeps FIRE at the run's own step: a longer one is where a pressed bed
+    gave way."""
+    sim = make_sim(make_law(), gravity=0.0, fire_time_step_fraction=0.5)
+    sim.add([[20 * R, 20 * R, (20 + 1.6 * k) * R] for k in range(3)], [R] * 3, [R / 1.06] * 3)
+    assert sim.highest_contact_frequency() * sim.dt > FIRE_STIFFNESS_LIMIT
+    sim.quench = True
+    t0 = sim.time
+    sim.run(500)
+    assert sim.time - t0 == pytest.approx(500 * sim.dt, rel=1e-12)

@@ -7,7 +7,9 @@ released); the mould is topped up if it is not full; the particles that stick ou
 above the fill height are removed. The pour runs at a reduced modulus (larger
 time step); the real modulus is then restored in stages and the stored energy
 drained by FIRE velocity quenching, so that what follows starts from rest at the
-real stiffness.
+real stiffness. The drain's FIRE keeps the drain's own time step: beds drained
+with FIRE's lengthened step (dem/engine.py) drained in 2.3x fewer steps but pressed
+more chaotically (measured: benchmarks/RESULTS.md, "FIRE's time step").
 """
 
 from __future__ import annotations
@@ -134,6 +136,7 @@ class PackingResult:
     pour_time: float  # simulated s
     wall_seconds: dict[str, float] = field(default_factory=dict)
     frames: tuple[Frame, ...] = ()
+    drain_steps: int = 0  # steps of the drain at the raised moduli
 
     @property
     def count(self) -> int:
@@ -242,7 +245,8 @@ class _Pour:
                   ceiling=self.fill_height + CEILING_BATCHES * self.batch_height)
         self.sim = engine(box, pour_law, self.rho, self.dt_pour,
                           EngineSettings(skin=settings.skin_fraction * self.d_p,
-                                         threads=threads))
+                                         threads=threads,
+                                         fire_time_step_fraction=settings.time_step_fraction))
         self.v_mean = mix.mean_particle_volume()
         n_total = int(math.ceil(settings.expected_packing_fraction * (1 + settings.overfill)
                                 * self.side ** 2 * self.fill_height / self.v_mean))
@@ -480,7 +484,7 @@ def pour(mix: Mix, rng: np.random.Generator, settings: PackingSettings = Packing
         checkpoint=sim.checkpoint(), inserted=job.inserted, removed=job.removed,
         packing_fraction=job.packing_fraction(),
         bed_height=float(np.max(sim.x[:, 2] + sim.radius)), pour_time=job.pour_time,
-        wall_seconds=dict(job.wall), frames=tuple(job.frames))
+        wall_seconds=dict(job.wall), frames=tuple(job.frames), drain_steps=job.drained)
 
 
 def packing_arrays(bed: PackingResult) -> tuple[dict, dict[str, np.ndarray]]:
@@ -488,7 +492,7 @@ def packing_arrays(bed: PackingResult) -> tuple[dict, dict[str, np.ndarray]]:
     meta = {"side": bed.side, "fill_height": bed.fill_height, "inserted": bed.inserted,
             "removed": bed.removed, "packing_fraction": bed.packing_fraction,
             "bed_height": bed.bed_height, "pour_time": bed.pour_time,
-            "wall_seconds": bed.wall_seconds}
+            "wall_seconds": bed.wall_seconds, "drain_steps": bed.drain_steps}
     return meta, {**pack(bed.checkpoint, "bed."), **pack_list(bed.frames, "bed_frame.")}
 
 
@@ -501,4 +505,5 @@ def packing_from_arrays(mix: Mix, settings: PackingSettings, meta: dict,
         removed=meta["removed"], packing_fraction=meta["packing_fraction"],
         bed_height=meta["bed_height"], pour_time=meta["pour_time"],
         wall_seconds=dict(meta["wall_seconds"]),
-        frames=tuple(unpack_list(Frame, arrays, "bed_frame.")))
+        frames=tuple(unpack_list(Frame, arrays, "bed_frame.")),
+        drain_steps=int(meta.get("drain_steps", 0)))

@@ -33,6 +33,20 @@ DEFAULT_TIME_STEP_FRACTION = 0.2
 """Time step as a fraction of the smallest particle's Rayleigh time, MODEL.md §4."""
 MAX_TIME_STEP_FRACTION = 0.5
 """Above this fraction of the Rayleigh time the engine refuses to run."""
+DEFAULT_FIRE_TIME_STEP_FRACTION = MAX_TIME_STEP_FRACTION
+"""Longest time step FIRE may take, as a fraction of the smallest particle's Rayleigh
+time: the engine's limit (and see FIRE_STIFFNESS_LIMIT). FIRE lengthens its step while
+the power stays positive and halves it (down to the run's own) where it turns
+negative; a relaxation is a search for rest, not a trajectory."""
+FIRE_STIFFNESS_LIMIT = 0.5
+"""FIRE's step also keeps omega_max dt below this, omega_max = max_i sqrt(sum k_n / m_i)
+over the Hertz tangent stiffnesses k_n = 2 E* sqrt(R* delta) of particle i's contacts
+at the start of each run. The global power alone does not see a few stiff contacts go
+unstable: a pressed bed (6.2 N/mm², omega_max dt = 0.57 at 0.2 T_R) relaxed with FIRE
+up to 0.5 T_R gave way (plate 5.4 -> 0.2 N/mm²). The press itself runs converged at
+omega_max dt = 0.57 and gives way near 0.75-0.8 (0.3 T_R above 2 N/mm²); 0.5 keeps a
+margin of 1.5 in omega (a factor 5 in overlap). benchmarks/RESULTS.md, "FIRE's time
+step"."""
 
 
 @dataclass(frozen=True)
@@ -68,10 +82,16 @@ class EngineSettings:
     """Neighbour-list rebuilds between spatial re-sorts of the particle arrays."""
     gravity: float = STANDARD_GRAVITY
     """Downward gravitational acceleration (m/s²)."""
+    fire_time_step_fraction: float = DEFAULT_FIRE_TIME_STEP_FRACTION
+    """FIRE's longest time step / Rayleigh time of the smallest particle (a relaxation
+    never steps shorter than the run's own time step)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.skin) and self.skin > 0):
             raise ValueError(f"skin {self.skin!r} m must be positive")
+        if not 0 < self.fire_time_step_fraction <= MAX_TIME_STEP_FRACTION:
+            raise ValueError(f"fire_time_step_fraction {self.fire_time_step_fraction!r} must "
+                             f"lie in (0, {MAX_TIME_STEP_FRACTION}]")
         if not (isinstance(self.max_neighbours, int) and 1 <= self.max_neighbours <= K.BLOCK):
             raise ValueError(f"max_neighbours {self.max_neighbours!r}: expected an integer "
                              f"1-{K.BLOCK} (the force loop's block of pairs)")
@@ -204,6 +224,22 @@ class SimulationMeasures:
         """Gravitational potential energy above the floor (J)."""
         return float(np.sum(self.mass * self.settings.gravity * self.x[:, 2]))
 
+    def highest_contact_frequency(self) -> float:
+        """max_i sqrt(sum k_n / m_i) (rad/s) over the particles, k_n = 2 E* sqrt(R* delta)
+        the Hertz tangent stiffness of each of i's contacts (walls included): the
+        highest translational frequency of a particle held by its contacts now."""
+        law = self._law
+        e_star, _ = effective_moduli(law.particle, law.particle)
+        e_star_w, _ = effective_moduli(law.particle, law.wall)
+        i, j, d = self.contact_pairs()
+        ri, rj = self.radius[i], self.radius[j]
+        k = 2.0 * e_star * np.sqrt(ri * rj / (ri + rj) * (ri + rj - d))
+        p, _, dist = self.wall_contacts()
+        k_w = 2.0 * e_star_w * np.sqrt(self.radius[p] * (self.radius[p] - dist))
+        n = self.count
+        total = np.bincount(i, k, n) + np.bincount(j, k, n) + np.bincount(p, k_w, n)
+        return float(np.sqrt(np.max(total / self.mass))) if n else 0.0
+
     def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Particle-wall contacts (particle, wall index, distance centre-wall)."""
         dist = self.wall_distances()
@@ -318,7 +354,7 @@ class Simulation(SimulationMeasures):
         p[K.P_SIDES_ON] = 1.0 if self.box.side_walls else 0.0
         p[K.P_HALF_SKIN] = 0.5 * self.settings.skin
         p[K.P_ZMAX] = self.box.ceiling
-        p[K.P_QUENCH] = 1.0 if self.quench else 0.0
+        # P_QUENCH is left to run(), which starts FIRE afresh when it turns on
 
     # ------------------------------------------------------------------ particles
     @property
@@ -440,9 +476,20 @@ class Simulation(SimulationMeasures):
             return RunStats(nsteps, 0.0, 0.0, 0.0, 0)
         self._check_time_step()
         numba.set_num_threads(self.settings.threads)
-        if self.quench and self._prm[K.P_QUENCH] == 0.0:
-            self._prm[K.P_FIRE_ALPHA] = K.FIRE_ALPHA_START
-            self._prm[K.P_FIRE_POSITIVE] = 0.0
+        if self.quench:
+            if self._prm[K.P_QUENCH] == 0.0:  # a relaxation begins at the run's time step
+                self._prm[K.P_FIRE_ALPHA] = K.FIRE_ALPHA_START
+                self._prm[K.P_FIRE_POSITIVE] = 0.0
+                self._prm[K.P_DT] = self._dt
+            self._prm[K.P_FIRE_DT_MIN] = self._dt
+            longest = self.stable_time_step(self.settings.fire_time_step_fraction)
+            omega = self.highest_contact_frequency()
+            if omega > 0.0:
+                longest = min(longest, FIRE_STIFFNESS_LIMIT / omega)
+            self._prm[K.P_FIRE_DT_MAX] = max(self._dt, longest)
+            self._prm[K.P_DT] = min(self._prm[K.P_DT], self._prm[K.P_FIRE_DT_MAX])
+        else:
+            self._prm[K.P_DT] = self._dt
         self._prm[K.P_QUENCH] = 1.0 if self.quench else 0.0
         if self.plate_height is not None:
             self._prm[K.P_PLATE_Z] = self.plate_height
@@ -486,7 +533,7 @@ class Simulation(SimulationMeasures):
             remaining -= done
             resume = False
         self._sync_plate()
-        self.time += nsteps * self._dt
+        self.time += float(stats[K.S_TIME]) if self.quench else nsteps * self._dt
         steps = max(int(stats[K.S_STEPS]), 1)
         return RunStats(
             steps=int(stats[K.S_STEPS]),

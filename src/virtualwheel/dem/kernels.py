@@ -46,12 +46,16 @@ P_ZMAX = 16
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
-N_PARAMS = 20
+P_FIRE_DT_MIN = 20  # FIRE: the time step stays within [P_FIRE_DT_MIN, P_FIRE_DT_MAX];
+P_FIRE_DT_MAX = 21  # P_DT is FIRE's current one while it runs
+N_PARAMS = 22
 
-# FIRE (Bitzek et al., PRL 97 (2006) 170201), at a fixed time step
+# FIRE (Bitzek et al., PRL 97 (2006) 170201), their parameters
 FIRE_ALPHA_START = 0.1
 FIRE_F_ALPHA = 0.99
 FIRE_N_MIN = 5
+FIRE_F_INC = 1.1
+FIRE_F_DEC = 0.5
 
 N_WALLS = 6
 
@@ -75,7 +79,8 @@ S_PLATE_FZ = 1  # summed over steps: vertical force of the particles on the plat
 S_FLOOR_FZ = 2  # summed over steps: vertical force of the particles on the floor (N)
 S_SIDES_FZ = 3  # summed over steps: vertical force of the particles on the side walls
 S_BAD = 4  # index of the offending particle for ESCAPED / NON_FINITE
-N_STATS = 5
+S_TIME = 5  # simulated time of the steps (s): FIRE changes the time step
+N_STATS = 6
 
 
 @numba.njit(cache=True, inline="always")
@@ -460,7 +465,9 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
 
 @numba.njit(cache=True, parallel=True)
 def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
-    """FIRE: mix velocities towards the force direction, or stop all motion."""
+    """FIRE: mix velocities towards the force direction and lengthen the time step
+    while the power stays positive; where it turns negative, stop all motion and
+    shorten the time step."""
     nchunks = chunks.shape[0] - 1
     p_ = 0.0
     v2 = 0.0
@@ -477,6 +484,7 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
     if p_ < 0.0:
         prm[P_FIRE_ALPHA] = FIRE_ALPHA_START
         prm[P_FIRE_POSITIVE] = 0.0
+        prm[P_DT] = max(prm[P_DT] * FIRE_F_DEC, prm[P_FIRE_DT_MIN])
         for c in prange(nchunks):
             for i in range(chunks[c], chunks[c + 1]):
                 for d in range(3):
@@ -496,6 +504,7 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
     prm[P_FIRE_POSITIVE] += 1.0
     if prm[P_FIRE_POSITIVE] > FIRE_N_MIN:
         prm[P_FIRE_ALPHA] = a * FIRE_F_ALPHA
+        prm[P_DT] = min(prm[P_DT] * FIRE_F_INC, prm[P_FIRE_DT_MAX])
 
 
 @numba.njit(cache=True)
@@ -510,7 +519,6 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
     ``resume_force`` true. ``prm[P_PLATE_Z]`` moves with the plate.
     """
     nchunks = chunks.shape[0] - 1
-    dt = prm[P_DT]
     quench = prm[P_QUENCH] != 0.0
     pending = False  # the previous step's second half kick, fused into the next drift
     for s in range(nsteps):
@@ -519,7 +527,7 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
                         chunks, flags, prm, 2.0 if pending else 1.0)
             pending = False
             if prm[P_PLATE_ON] != 0.0:
-                prm[P_PLATE_Z] += dt * prm[P_PLATE_V]
+                prm[P_PLATE_Z] += prm[P_DT] * prm[P_PLATE_V]
             need = 0
             for c in range(nchunks):
                 if flags[c, 1] >= 0:
@@ -537,6 +545,7 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
             for wl in range(2, N_WALLS):
                 stats[S_SIDES_FZ] += wall_force[c, wl, 2]
         stats[S_STEPS] += 1
+        stats[S_TIME] += prm[P_DT]
         if quench:
             _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
             for c in range(nchunks):
