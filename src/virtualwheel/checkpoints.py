@@ -33,8 +33,9 @@ from .io.npz import NPZ_READ_ERRORS, read_npz
 __all__ = ["Checkpoints", "CheckpointError", "Saved", "DEFAULT_INTERVAL_S", "CHECKPOINT_FILE",
            "pack", "unpack", "pack_list", "unpack_list"]
 
-CHECKPOINT_FORMAT = 1
-"""Version of the checkpoint file; a file of another version is refused."""
+CHECKPOINT_FORMAT = 2
+"""Version of the checkpoint file; a file of another version is refused (2: the
+engine's parameters hold FIRE's time step and its bounds, 22 values instead of 20)."""
 CHECKPOINT_FILE = "checkpoint.npz"
 DEFAULT_INTERVAL_S = 60.0
 """Wall seconds between checkpoints: at most a minute of work is lost, and saving
