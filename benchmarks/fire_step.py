@@ -83,12 +83,19 @@ if a.top_of:
     relax_snapshot(a.top_of)
     raise SystemExit
 print(f"{a.marking}, n_edge {a.n_edge}, seed {a.seed}, threads {a.threads}", flush=True)
-for fraction in a.fire:
-    engine = engine_with(fraction)
+
+
+def drained_bed(engine):
     t0 = time.perf_counter()
     bed = pour(mix, np.random.default_rng(a.seed), PackingSettings(n_edge=a.n_edge, frames=0),
-               threads=a.threads, engine=engine if a.drain_too else Simulation)
-    t_bed = time.perf_counter() - t0
+               threads=a.threads, engine=engine)
+    return bed, time.perf_counter() - t0
+
+
+shared = None if a.drain_too else drained_bed(Simulation)  # the drain at its own step
+for fraction in a.fire:
+    engine = engine_with(fraction)
+    bed, t_bed = drained_bed(engine) if a.drain_too else shared
     settings = replace(CompressionSettings(), levels_of_max_percent=tuple(a.levels_of_max))
     t1 = time.perf_counter()
     r = press(bed, settings, threads=a.threads, engine=engine)

@@ -533,6 +533,7 @@ class Simulation(SimulationMeasures):
             remaining -= done
             resume = False
         self._sync_plate()
+        # FIRE's steps vary; the dynamics keep nsteps * dt (bitwise as before)
         self.time += float(stats[K.S_TIME]) if self.quench else nsteps * self._dt
         steps = max(int(stats[K.S_STEPS]), 1)
         return RunStats(
