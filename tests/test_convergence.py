@@ -16,13 +16,18 @@ increments by up to ~10 %, and any change of the code reshuffles the samples.
 Per seed, the difference between a variant and the baseline scatters by about
 6 % (same bed) to 7 % (new bed) in the increments and at the maximum, so a
 four-seed mean scatters by 3-3.5 %; the tolerances are three of those standard
-deviations. Measured means with the code of this commit: within 8.5 % for the
-press variants and 9.4 % for the pour variants (benchmarks/RESULTS.md has the
+deviations. Measured means on one thread per seed (2026-12-14): the press
+variants within 6.3 % in the increments and the maximum, 7.8 % in the pressure
+there; the pour variants within 9.0 % and 11.6 % (benchmarks/RESULTS.md has the
 tables). At full size (`make validate`) every variant is within 2.5 %: this small
 test guards against a gross loss of convergence, the full-size run measures it.
 A failure after a change that does not touch the numerics should be judged
 against the full-size run.
 """
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 import numpy as np
 import pytest
@@ -34,15 +39,24 @@ from virtualwheel.packing import PackingSettings
 from virtualwheel.spec import parse_marking
 
 SEEDS = [0, 1, 2, 3]
+WORKERS = 2
+"""Processes, one thread each, the seeds dealt out among them. A bed of ~500
+particles gains nothing from a second thread (measured 2026-12-14: 5.8-6.2 s for
+the baseline press on one thread, 5.7-8.2 s on two), so two single-thread processes
+use both cores; "spawn", since a forked child of a process that has run OpenMP
+threads cannot start its own."""
 SAME_BED = {"increment": 0.10, "max_c": 0.10, "max_p": 0.15}
 NEW_BED = {"increment": 0.12, "max_c": 0.12, "max_p": 0.25}
 
 
 @pytest.fixture(scope="module")
 def rows():
-    return run_convergence(mix_of(parse_marking("A46K5V")), SEEDS,
-                           PackingSettings(n_edge=8, frames=0), CompressionSettings(),
-                           threads=2)
+    run = partial(run_convergence, mix_of(parse_marking("A46K5V")),
+                  packing=PackingSettings(n_edge=8, frames=0),
+                  compression=CompressionSettings(), threads=1)
+    with ProcessPoolExecutor(WORKERS, mp_context=multiprocessing.get_context("spawn")) as pool:
+        parts = pool.map(run, [SEEDS[k::WORKERS] for k in range(WORKERS)])
+        return [row for part in parts for row in part]
 
 
 def _response(rows, name):
