@@ -459,7 +459,7 @@ class Simulation(SimulationMeasures):
             self._flags = np.zeros((c, 2), np.int64)
             self._power = np.zeros((c, 5))
         if getattr(self, "_blk", None) is None or self._blk.shape[0] != c:
-            self._blk_k = np.zeros((c, K.BLOCK), np.int64)
+            self._blk_k = np.zeros((c, 3 * K.BLOCK), np.int64)  # pair k, its i, its j
             self._blk = np.zeros((c, K.BLOCK_FIELDS * K.BLOCK))
 
     def _sort_spatially(self) -> None:

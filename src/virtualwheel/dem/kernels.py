@@ -62,8 +62,10 @@ N_WALLS = 6
 BLOCK = 256
 """Touching pairs per block of the force loop: the block (25 fields) stays in the
 first-level cache (measured: 128 and 256 alike, 512 1.8x slower)."""
-# fields of a block: the law's inputs, then its results
-(B_DX, B_DY, B_DZ, B_RSUM, B_RR, B_MI, B_MJ, B_VX, B_VY, B_VZ, B_WX, B_WY, B_WZ,
+# fields of a block: the law's inputs, then its results; beside it (``blk_k``) each
+# pair's list index k, its i and its j, written by the touch test so that the gather
+# and the sums read neither the list nor the radii again
+(B_DX, B_DY, B_DZ, B_RI, B_RJ, B_MI, B_MJ, B_VX, B_VY, B_VZ, B_WX, B_WY, B_WZ,
  B_SX, B_SY, B_SZ, B_FX, B_FY, B_FZ, B_CX, B_CY, B_CZ, B_NSX, B_NSY, B_NSZ) = range(25)
 BLOCK_FIELDS = 25
 
@@ -109,7 +111,9 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
         dx = b[B_DX * BLOCK + q]
         dy = b[B_DY * BLOCK + q]
         dz = b[B_DZ * BLOCK + q]
-        rsum = b[B_RSUM * BLOCK + q]
+        ri = b[B_RI * BLOCK + q]
+        rj = b[B_RJ * BLOCK + q]
+        rsum = ri + rj
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         inv_r = 1.0 / r
         nx = dx * inv_r
@@ -125,7 +129,7 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
         vrz = b[B_VZ * BLOCK + q] - (wx * ny - wy * nx)
         mi = b[B_MI * BLOCK + q]
         mj = b[B_MJ * BLOCK + q]
-        r_eff = b[B_RR * BLOCK + q] / rsum
+        r_eff = ri * rj / rsum
         m_eff = mi * mj / (mi + mj)
         fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
             delta, nx, ny, nz, vrx, vry, vrz,
@@ -179,13 +183,18 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
-            rsum = radius[i] + radius[j]
+            ri = radius[i]
+            rj = radius[j]
+            rsum = ri + rj
             touch = dx * dx + dy * dy + dz * dz < rsum * rsum
             bk[nt] = k
+            bk[BLOCK + nt] = i
+            bk[2 * BLOCK + nt] = j
             b[B_DX * BLOCK + nt] = dx
             b[B_DY * BLOCK + nt] = dy
             b[B_DZ * BLOCK + nt] = dz
-            b[B_RSUM * BLOCK + nt] = rsum
+            b[B_RI * BLOCK + nt] = ri
+            b[B_RJ * BLOCK + nt] = rj
             nt += touch
             # a pair that stops touching loses its history (a branch almost never
             # taken costs nothing)
@@ -198,11 +207,10 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
         # (2) the rest of what the law needs, contiguous
         for q in range(nt):
             kk = bk[q]
-            i = nbr_i[kk]
-            j = nbr_j[kk]
-            ri = radius[i]
-            rj = radius[j]
-            b[B_RR * BLOCK + q] = ri * rj
+            i = bk[BLOCK + q]
+            j = bk[2 * BLOCK + q]
+            ri = b[B_RI * BLOCK + q]
+            rj = b[B_RJ * BLOCK + q]
             b[B_MI * BLOCK + q] = mass[i]
             b[B_MJ * BLOCK + q] = mass[j]
             b[B_VX * BLOCK + q] = v[i, 0] - v[j, 0]
@@ -219,10 +227,10 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
         # (4) the forces on i, the reactions on j (deferred beyond the chunk)
         for q in range(nt):
             kk = bk[q]
-            i = nbr_i[kk]
-            j = nbr_j[kk]
-            ri = radius[i]
-            rj = radius[j]
+            i = bk[BLOCK + q]
+            j = bk[2 * BLOCK + q]
+            ri = b[B_RI * BLOCK + q]
+            rj = b[B_RJ * BLOCK + q]
             shear[kk, 0] = b[B_NSX * BLOCK + q]
             shear[kk, 1] = b[B_NSY * BLOCK + q]
             shear[kk, 2] = b[B_NSZ * BLOCK + q]
