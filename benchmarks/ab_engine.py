@@ -1,13 +1,15 @@
 """The engine of another commit against this one, side by side in one process.
 
-    python benchmarks/ab_engine.py COMMIT [--threads 1 2] [--rounds 8] [--steps 500]
+    python benchmarks/ab_engine.py COMMIT [--threads 1 2] [--rounds 8] [--steps 500] [--forces]
 
 COMMIT's ``src/virtualwheel`` is extracted (git archive) into a temporary folder as
 the package ``vw_old``; both engines press the standard bed of throughput.py
 (benchmarks/out/bed-25.npz, made by it) from the same state, in alternating runs
 of ``--steps`` steps. Printed: the best rate of each, the median and range of the
 per-round ratios (this machine's speed drifts, so only ratios measured in the same
-minute count) and the largest position difference at the end.
+minute count) and the largest position difference at the end. With ``--forces``
+only the force computation is timed, ``--steps`` calls of it on the same state per
+run, and the rates are force computations of all particles per second.
 """
 
 import argparse
@@ -33,6 +35,7 @@ ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
 ap.add_argument("--rounds", type=int, default=8)
 ap.add_argument("--steps", type=int, default=500)
 ap.add_argument("--plate-speed", type=float, default=0.2, help="m/s")
+ap.add_argument("--forces", action="store_true", help="time the force computation alone")
 a = ap.parse_args()
 
 root = Path(__file__).resolve().parent.parent
@@ -66,7 +69,9 @@ def make(engine, threads):
     return sim
 
 
-print(f"{time.strftime('%Y-%m-%d %H:%M')}: {a.commit} (old) against the working tree (new)")
+print(f"{time.strftime('%Y-%m-%d %H:%M')}: {a.commit} (old) against the working tree (new)"
+      + (", the force computation alone" if a.forces else ""))
+unit = "particle force computations/s" if a.forces else "particle-steps/s"
 for th in a.threads:
     sims = {"old": make(old_engine, th), "new": make(new_engine, th)}
     best = dict.fromkeys(sims, 0.0)
@@ -75,12 +80,16 @@ for th in a.threads:
         rate = {}
         for name, sim in sims.items():
             t = time.perf_counter()
-            sim.run(a.steps)
+            if a.forces:
+                for _ in range(a.steps):
+                    sim._compute_forces()
+            else:
+                sim.run(a.steps)
             rate[name] = sim.count * a.steps / (time.perf_counter() - t)
             best[name] = max(best[name], rate[name])
         ratios.append(rate["new"] / rate["old"])
     d = np.abs(sims["old"].state().positions - sims["new"].state().positions).max()
-    print(f"threads {th}: old {best['old']:.3e}, new {best['new']:.3e} particle-steps/s "
-          f"(best of {a.rounds} x {a.steps} steps); new/old per round: median "
+    print(f"threads {th}: old {best['old']:.3e}, new {best['new']:.3e} {unit} "
+          f"(best of {a.rounds} x {a.steps}); new/old per round: median "
           f"{np.median(ratios):.2f}, range {min(ratios):.2f}-{max(ratios):.2f}; largest "
           f"position difference at the end {d:.2e} m", flush=True)
