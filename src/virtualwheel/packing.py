@@ -1,8 +1,9 @@
 """Mould, mixing and packing (MODEL.md §4, the paper's Figure 6).
 
 The mould is a box of inner side L = n_edge d_p,mean and fill height L. Particles
-are inserted at random, non-overlapping positions in batches above the bed, fall
-under gravity and settle (kinetic energy below a fraction of the potential energy
+are inserted at random, non-overlapping positions in batches, one batch per check,
+each above the highest particle (so the charge starts as a column of about three
+mould sides at the batch's solid fraction), fall under gravity and settle (kinetic energy below a fraction of the potential energy
 released); the mould is topped up if it is not full; the particles that stick out
 above the fill height are removed. The pour runs at a reduced modulus (larger
 time step); the real modulus is then restored in stages and the stored energy
@@ -36,8 +37,6 @@ DRAIN_CHECK_TIME = 2.5e-5
 """Simulated time between checks of the drain (s): a few contact periods."""
 
 
-SETTLED_SPEED_FRACTION = 0.05
-"""A particle counts as part of the settled bed below this fraction of sqrt(g d)."""
 MAX_PACKING_FRACTION = math.pi / math.sqrt(18.0)
 """The densest packing of equal spheres (Kepler, proved by Hales 2005), 0.7405."""
 MAX_TOP_UPS = 5
@@ -257,7 +256,6 @@ class _Pour:
         self.frames: list[Frame] = []
         self.initial_pe = 0.0  # potential energy of the particles as inserted (J)
         self.queue = 0  # next particle of radii to insert
-        self.last_batch_first_id = 0
         self.steps = 0
         # where the pour stands, so that a checkpoint can say it (see _COUNTERS)
         self.phase = "fill"  # fill (pour, settle, top up), then drain
@@ -275,7 +273,7 @@ class _Pour:
         progress("pour", 0.0, f"{n_total} particles, mould {self.side * 1e3:.3f} mm, "
                  f"dt {self.dt_pour:.3g} s")
 
-    _COUNTERS = ("queue", "last_batch_first_id", "initial_pe", "steps", "phase", "settling",
+    _COUNTERS = ("queue", "initial_pe", "steps", "phase", "settling",
                  "top_ups", "t_end", "drain_stage", "stage_begun", "calm", "drained",
                  "inserted", "removed", "pour_time", "wall")
 
@@ -310,26 +308,14 @@ class _Pour:
         sim = self.sim
         return float(np.max(sim.x[:, 2] + sim.radius)) if sim.count else 0.0
 
-    def settled_top(self) -> float:
-        """Top of the particles that have come to rest (m)."""
-        sim = self.sim
-        v_slow = SETTLED_SPEED_FRACTION * math.sqrt(sim.settings.gravity * self.d_p)
-        slow = np.einsum("ij,ij->i", sim.v, sim.v) < v_slow ** 2
-        if not np.any(slow):
-            return 0.0
-        return float(np.max(sim.x[slow, 2] + sim.radius[slow]))
-
-    def room_for_a_batch(self) -> bool:
-        """The last batch has fallen to within half a batch height of the settled bed
-        (particles keep their ids through the engine's re-sorting)."""
-        sim = self.sim
-        if sim.count == 0:
-            return True
-        last = sim.x[sim.ids >= self.last_batch_first_id, 2]
-        return float(last.max()) < self.settled_top() + 0.5 * self.batch_height
-
     def insert_next(self) -> None:
-        """Insert the next batch at random, non-overlapping places above the bed."""
+        """Insert the next batch at random, non-overlapping places above the highest
+        particle. The batches are stacked one per check, without waiting for the last
+        one to fall: waiting would add a fall time per batch. (Until 2026-12-14 a
+        batch waited for the last one to come within half a batch height of the
+        settled bed; the newest batch, inserted at rest, still counted as settled one
+        check later, so for grits 20-80 the batches went in one per check as now, with
+        bitwise the same beds; a finer grit would have waited.)"""
         q, count = self.queue, min(self.per_batch, len(self.radii) - self.queue)
         z0 = self.bed_top() + 0.5 * self.d_p
         lo = np.array([0.0, 0.0, z0])
@@ -343,8 +329,7 @@ class _Pour:
         self.radii[q:q + count] = self.radii[order]
         self.grain_radii[q:q + count] = self.grain_radii[order]
         m = placed.size
-        self.last_batch_first_id = int(self.sim.add(pos, self.radii[q:q + m],
-                                                    self.grain_radii[q:q + m])[0])
+        self.sim.add(pos, self.radii[q:q + m], self.grain_radii[q:q + m])
         self.initial_pe += float(np.sum(self.rho * sphere_volume(self.radii[q:q + m])
                                         * self.sim.settings.gravity * pos[:, 2]))
         self.queue += m
@@ -356,7 +341,7 @@ class _Pour:
             self.t_end = sim.time + st.max_pour_time
         while True:
             self.save_point()
-            if self.queue < len(self.radii) and self.room_for_a_batch():
+            if self.queue < len(self.radii):
                 self.insert_next()
             sim.run(self.check_steps)
             self.steps += self.check_steps
