@@ -43,8 +43,8 @@ WORKERS = 2
 """Processes, one thread each, the seeds dealt out among them. A bed of ~500
 particles gains nothing from a second thread (measured 2026-12-14: 5.8-6.2 s for
 the baseline press on one thread, 5.7-8.2 s on two), so two single-thread processes
-use both cores; "spawn", since a forked child of a process that has run OpenMP
-threads cannot start its own."""
+use both cores; "spawn", since GNU OpenMP is not fork-safe (a forked child of a
+process that has run OpenMP threads may hang in its own first parallel loop)."""
 SAME_BED = {"increment": 0.10, "max_c": 0.10, "max_p": 0.15}
 NEW_BED = {"increment": 0.12, "max_c": 0.12, "max_p": 0.25}
 
