@@ -6,11 +6,11 @@ each above the highest particle (so the charge starts as a column of about three
 mould sides at the batch's solid fraction), fall under gravity and settle (kinetic
 energy below a fraction of the potential energy released); the mould is topped up
 if it is not full; the particles that stick out above the fill height are removed.
-The pour runs at a reduced modulus (larger time step); the real modulus is then restored in stages and the stored energy
-drained by FIRE velocity quenching, so that what follows starts from rest at the
-real stiffness. The drain's FIRE keeps the drain's own time step: beds drained
-with FIRE's lengthened step (dem/engine.py) drained in 2.3x fewer steps but pressed
-more chaotically (measured: benchmarks/RESULTS.md, "FIRE's time step").
+The pour runs at a reduced modulus (larger time step); the real modulus is then
+restored in stages and the stored energy drained by FIRE velocity quenching, so
+that what follows starts from rest at the real stiffness. The drain's FIRE keeps
+the drain's own time step: beds drained with FIRE's lengthened step
+(dem/engine.py) drained in 2.3x fewer steps but pressed more chaotically (measured: benchmarks/RESULTS.md, "FIRE's time step").
 """
 
 from __future__ import annotations
