@@ -10,7 +10,8 @@ The pour runs at a reduced modulus (larger time step); the real modulus is then
 restored in stages and the stored energy drained by FIRE velocity quenching, so
 that what follows starts from rest at the real stiffness. The drain's FIRE keeps
 the drain's own time step: beds drained with FIRE's lengthened step
-(dem/engine.py) drained in 2.3x fewer steps but pressed more chaotically (measured: benchmarks/RESULTS.md, "FIRE's time step").
+(dem/engine.py) drained in 2.3x fewer steps but pressed more chaotically
+(measured: benchmarks/RESULTS.md, "FIRE's time step").
 """
 
 from __future__ import annotations
