@@ -483,9 +483,10 @@ class Simulation(SimulationMeasures):
                 self._prm[K.P_DT] = self._dt
             self._prm[K.P_FIRE_DT_MIN] = self._dt
             longest = self.stable_time_step(self.settings.fire_time_step_fraction)
-            omega = self.highest_contact_frequency()
-            if omega > 0.0:
-                longest = min(longest, FIRE_STIFFNESS_LIMIT / omega)
+            if longest > self._dt:  # the stiffness bound can only shorten it
+                omega = self.highest_contact_frequency()
+                if omega > 0.0:
+                    longest = min(longest, FIRE_STIFFNESS_LIMIT / omega)
             self._prm[K.P_FIRE_DT_MAX] = max(self._dt, longest)
             self._prm[K.P_DT] = min(self._prm[K.P_DT], self._prm[K.P_FIRE_DT_MAX])
         else:
