@@ -293,7 +293,8 @@ class Simulation(SimulationMeasures):
         self.wall_shear = np.zeros((n, K.N_WALLS, 3))
         self._nbr_start = np.zeros(1, np.int64)
         self._nbr = np.zeros(0, np.int64)
-        self._nbr_i = np.zeros(0, np.int64)
+        self._pairs = (self._nbr_start.view(np.uint64), np.zeros(0, np.uint64),
+                       self._nbr.view(np.uint64))
         self._shear = np.zeros((0, 3))
         self._touched = np.zeros(0, np.uint8)
         self._x_ref = np.zeros((0, 3))
@@ -434,7 +435,11 @@ class Simulation(SimulationMeasures):
         positions ``x_ref``) the neighbour list, with the chunks and buffers it needs."""
         n = self.count
         self._nbr_start, self._nbr, self._shear, self._touched = start, nbr, shear, touched
-        self._nbr_i = np.repeat(np.arange(n, dtype=nbr.dtype), np.diff(start))
+        # the kernels' view of the list: (start, each pair's i, its j), unsigned (see
+        # kernels.py)
+        self._pairs = (start.view(np.uint64),
+                       np.repeat(np.arange(n, dtype=np.uint64), np.diff(start)),
+                       nbr.view(np.uint64))
         self._x_ref = x_ref
         self._refresh_mass()
         c = self.settings.threads
@@ -459,7 +464,7 @@ class Simulation(SimulationMeasures):
             self._flags = np.zeros((c, 2), np.int64)
             self._power = np.zeros((c, 5))
         if getattr(self, "_blk", None) is None or self._blk.shape[0] != c:
-            self._blk_k = np.zeros((c, 3 * K.BLOCK), np.int64)  # pair k, its i, its j
+            self._blk_k = np.zeros((c, 3 * K.BLOCK), np.uint64)  # pair k, its i, its j
             self._blk = np.zeros((c, K.BLOCK_FIELDS * K.BLOCK))
 
     def _sort_spatially(self) -> None:
@@ -504,7 +509,7 @@ class Simulation(SimulationMeasures):
             status, done = K.run_steps(
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
-                self._nbr_start, self._nbr_i, self._nbr, self._shear, self._touched,
+                *self._pairs, self._shear, self._touched,
                 self.wall_shear, self._chunks, self._defer_j, self._defer_f, self._defer_n,
                 self._blk_k, self._blk, self._wall_force, self._flags,
                 self._power, self._prm, stats)
@@ -560,8 +565,8 @@ class Simulation(SimulationMeasures):
         left as they are (the kernel would advance them by one step)."""
         numba.set_num_threads(self.settings.threads)
         kept = self._shear.copy(), self._touched.copy(), self.wall_shear.copy()
-        K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, self._nbr_start,
-                         self._nbr_i, self._nbr, self._shear, self._touched, self.wall_shear,
+        K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, *self._pairs,
+                         self._shear, self._touched, self.wall_shear,
                          self._chunks, self._defer_j, self._defer_f, self._defer_n,
                          self._blk_k, self._blk, self._wall_force, self.force, self.torque,
                          self._prm)

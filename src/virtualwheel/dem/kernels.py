@@ -3,10 +3,17 @@
 Array conventions (SI): positions, velocities, angular velocities (N, 3) in m,
 m/s, rad/s; radii (N,) m; masses (N,) kg. The neighbour list is a half list in
 compressed rows: the partners j > i of particle i are ``nbr_j[nbr_start[i]:
-nbr_start[i+1]]`` and ``nbr_i`` repeats each i for its pairs; ``shear`` (K, 3) holds each listed pair's tangential history
-(zero where the pair does not touch), ``touched`` (K,) uint8 whether it touched.
+nbr_start[i+1]]`` and ``nbr_i`` repeats each i for its pairs (all three uint64);
+``shear`` (K, 3) holds each listed pair's tangential history (zero where the pair
+does not touch), ``touched`` (K,) uint8 whether it touched.
 Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
 y = Ly) keep a history per particle in ``wall_shear`` (N, 6, 3).
+
+Indices read from arrays (the list, the block's pair records) are unsigned
+(uint64): numba then skips the fix-up of negative indices that it otherwise emits
+at every access through a signed index it cannot prove non-negative (measured:
+x1.08-1.12 on the whole engine). Mixing them with signed integers would make numba
+compute in floating point, so the constants they meet are unsigned too (U1 ...).
 
 Every parallel loop runs over a fixed list of chunks of particles (contiguous
 index ranges; the engine sorts particles by cell, so most pairs fall inside one
@@ -21,6 +28,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 from numba import prange
 
 from .contact import FASTMATH, hertz_mindlin
@@ -68,6 +76,11 @@ first-level cache (measured: 128 and 256 alike, 512 1.8x slower)."""
 (B_DX, B_DY, B_DZ, B_RI, B_RJ, B_MI, B_MJ, B_VX, B_VY, B_VZ, B_WX, B_WY, B_WZ,
  B_SX, B_SY, B_SZ, B_FX, B_FY, B_FZ, B_CX, B_CY, B_CZ, B_NSX, B_NSY, B_NSZ) = range(25)
 BLOCK_FIELDS = 25
+# unsigned constants for unsigned indices (see the module docstring)
+U0 = np.uint64(0)
+U1 = np.uint64(1)
+U_BLOCK = np.uint64(BLOCK)
+U_BLOCK2 = np.uint64(2 * BLOCK)
 
 # status codes returned by run_steps
 DONE = 0
@@ -160,9 +173,15 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     mu = prm[P_MU]
     b = blk[c]
     bk = blk_k[c]
+    b_dx = b[B_DX * BLOCK:(B_DX + 1) * BLOCK]
+    b_dy = b[B_DY * BLOCK:(B_DY + 1) * BLOCK]
+    b_dz = b[B_DZ * BLOCK:(B_DZ + 1) * BLOCK]
+    b_ri = b[B_RI * BLOCK:(B_RI + 1) * BLOCK]
+    b_rj = b[B_RJ * BLOCK:(B_RJ + 1) * BLOCK]
     lo = chunks[c]
     hi = chunks[c + 1]
-    nd = 0
+    hi_u = np.uint64(hi)
+    nd = U0
     for k in range(N_WALLS):
         for d in range(3):
             wall_force[c, k, d] = 0.0
@@ -170,14 +189,14 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
         for d in range(3):
             force[i, d] = 0.0
             torque[i, d] = 0.0
-    k = nbr_start[lo]
-    ke = nbr_start[hi]
+    k = np.uint64(nbr_start[lo])
+    ke = np.uint64(nbr_start[hi])
     while k < ke:
         # (1) the next touching pairs (at most BLOCK) of the chunk's listed pairs,
         # gathered without a branch on contact (a mispredicted branch per pair stalls
         # the pipeline: measured 3x slower); the distance vector is kept
-        nt = 0
-        while k < ke and nt < BLOCK:
+        nt = U0
+        while k < ke and nt < U_BLOCK:
             i = nbr_i[k]
             j = nbr_j[k]
             dx = x[i, 0] - x[j, 0]
@@ -188,14 +207,14 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             rsum = ri + rj
             touch = dx * dx + dy * dy + dz * dz < rsum * rsum
             bk[nt] = k
-            bk[BLOCK + nt] = i
-            bk[2 * BLOCK + nt] = j
-            b[B_DX * BLOCK + nt] = dx
-            b[B_DY * BLOCK + nt] = dy
-            b[B_DZ * BLOCK + nt] = dz
-            b[B_RI * BLOCK + nt] = ri
-            b[B_RJ * BLOCK + nt] = rj
-            nt += touch
+            bk[U_BLOCK + nt] = i
+            bk[U_BLOCK2 + nt] = j
+            b_dx[nt] = dx
+            b_dy[nt] = dy
+            b_dz[nt] = dz
+            b_ri[nt] = ri
+            b_rj[nt] = rj
+            nt += np.uint64(touch)
             # a pair that stops touching loses its history (a branch almost never
             # taken costs nothing)
             if touched[k] > touch:
@@ -203,7 +222,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 shear[k, 1] = 0.0
                 shear[k, 2] = 0.0
             touched[k] = touch
-            k += 1
+            k += U1
         # (2) the rest of what the law needs, contiguous
         for q in range(nt):
             kk = bk[q]
@@ -246,7 +265,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             torque[i, 0] -= ri * cx
             torque[i, 1] -= ri * cy
             torque[i, 2] -= ri * cz
-            if j < hi:
+            if j < hi_u:
                 force[j, 0] -= fx
                 force[j, 1] -= fy
                 force[j, 2] -= fz
@@ -261,7 +280,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 defer_f[c, nd, 3] = -rj * cx
                 defer_f[c, nd, 4] = -rj * cy
                 defer_f[c, nd, 5] = -rj * cz
-                nd += 1
+                nd += U1
     _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force, torque, prm)
     return nd
 

@@ -57,6 +57,7 @@ def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, count_only
     yi = x[i, 1]
     zi = x[i, 2]
     ri = radius[i]
+    iu = np.uint64(i)
     m = 0
     jx0 = max(ix - 1, 0)
     jx1 = min(ix + 1, dims[0] - 1)
@@ -70,7 +71,7 @@ def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, count_only
                 dy = yi - x[j, 1]
                 dz = zi - x[j, 2]
                 rc = ri + radius[j] + skin
-                if (j > i) & (dx * dx + dy * dy + dz * dz < rc * rc):
+                if (j > iu) & (dx * dx + dy * dy + dz * dz < rc * rc):
                     if not count_only:
                         nbr[pos + m] = j
                     m += 1
@@ -113,6 +114,8 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
         return start, np.zeros(0, np.int64)
     lo, cell, dims = _grid(x, radius, skin)
     cid, cstart, order = _bin(x, lo, cell, dims)
+    # unsigned, so that numba indexes through them without a negative-index fix-up
+    cstart, order = cstart.view(np.uint64), order.view(np.uint64)
     dummy = np.zeros(0, np.int64)
     _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, dummy, True)
     counts = start[1:].copy()
