@@ -198,3 +198,41 @@ def test_fire_step_is_held_by_stiff_contacts():
     t0 = sim.time
     sim.run(500)
     assert sim.time - t0 == pytest.approx(500 * sim.dt, rel=1e-12)
+
+
+def _walled_pile(threads):
+    """A pile filling a narrow mould from wall to wall, landed, with a plate coming
+    down on it faster than any press (so that the plate itself asks for rebuilds)."""
+    rng = np.random.default_rng(5)
+    sim = make_sim(make_law(), box_side=8.2 * R, threads=threads)
+    pts = lattice(4, 2.05 * R, [1.05 * R, 1.05 * R, 1.05 * R], rng, jitter=0.02)
+    sim.add(pts, np.full(len(pts), R), np.full(len(pts), R / 1.06))
+    sim.run(2000)
+    top = float(np.max(sim.x[:, 2] + sim.radius))
+    sim.set_plate(top + 0.37 * R, -4.0)
+    return sim
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_wall_candidates_miss_no_wall_contact(threads):
+    """The force loop looks for wall contacts only among the particles chosen at each
+    rebuild. Looking at every particle instead must give the same run, bit for bit,
+    through contacts with the floor, all four sides and the plate, and through
+    rebuilds the moving plate asks for."""
+    a, b = _walled_pile(threads), _walled_pile(threads)
+
+    def every_particle(self=b, plate=None):
+        type(self)._choose_wall_candidates(self, plate)
+        n = np.arange(self.count, dtype=np.uint64)
+        self._near = (n, np.searchsorted(n, self._chunks).astype(np.uint64))
+
+    b._choose_wall_candidates = every_particle
+    b._rebuild()
+    seen = set()
+    for _ in range(25):
+        ra, rb = a.run(10), b.run(10)
+        seen.update(a.wall_contacts()[1].tolist())
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.wall_shear, b.wall_shear)
+        assert ra == rb
+    assert seen == {0, 1, 2, 3, 4, 5}
+    assert len(a._near[0]) < a.count  # the choice left some particles out

@@ -33,9 +33,10 @@ from .io.npz import NPZ_READ_ERRORS, read_npz
 __all__ = ["Checkpoints", "CheckpointError", "Saved", "DEFAULT_INTERVAL_S", "CHECKPOINT_FILE",
            "pack", "unpack", "pack_list", "unpack_list"]
 
-CHECKPOINT_FORMAT = 2
+CHECKPOINT_FORMAT = 3
 """Version of the checkpoint file; a file of another version is refused (2: the
-engine's parameters hold FIRE's time step and its bounds, 22 values instead of 20)."""
+engine's parameters hold FIRE's time step and its bounds, 22 values instead of 20;
+3: and where the plate was when the walls' candidates were chosen, 24 values)."""
 CHECKPOINT_FILE = "checkpoint.npz"
 DEFAULT_INTERVAL_S = 60.0
 """Wall seconds between checkpoints: at most a minute of work is lost, and saving

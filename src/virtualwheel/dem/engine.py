@@ -38,6 +38,12 @@ DEFAULT_FIRE_TIME_STEP_FRACTION = MAX_TIME_STEP_FRACTION
 time: the engine's limit (and see FIRE_STIFFNESS_LIMIT). FIRE lengthens its step while
 the power stays positive and halves it (down to the run's own) where it turns
 negative; a relaxation is a search for rest, not a trajectory."""
+PLATE_SLACK_SKINS = 2.0
+"""How far (in Verlet skins) the plate may move between list rebuilds before it asks
+for one itself: the force loop looks for wall contacts only among particles chosen
+at the rebuild, and those for the plate lie within that much more of it. The press
+moves the plate ~0.2 skins between the rebuilds that the particles ask for, so it
+never asks; a fast approach asks about every 2 skins (a rebuild ~17 ms)."""
 FIRE_STIFFNESS_LIMIT = 0.5
 """FIRE's step also keeps omega_max dt below this, omega_max = max_i sqrt(sum k_n / m_i)
 over the Hertz tangent stiffnesses k_n = 2 E* sqrt(R* delta) of particle i's contacts
@@ -324,6 +330,8 @@ class Simulation(SimulationMeasures):
             self.plate_height - self.x[:, 2] >= self.radius + self.settings.skin
         self.wall_shear[far, 1] = 0.0
         self._set_params()
+        if hasattr(self, "_chunks"):  # else the first list chooses them
+            self._choose_wall_candidates()
         self._forces_valid = False
 
     def set_plate_velocity(self, velocity: float) -> None:
@@ -463,9 +471,37 @@ class Simulation(SimulationMeasures):
             self._wall_force = np.zeros((c, K.N_WALLS, 3))
             self._flags = np.zeros((c, 2), np.int64)
             self._power = np.zeros((c, 5))
+        self._choose_wall_candidates()
         if getattr(self, "_blk", None) is None or self._blk.shape[0] != c:
             self._blk_k = np.zeros((c, 3 * K.BLOCK), np.uint64)  # pair k, its i, its j
             self._blk = np.zeros((c, K.BLOCK_FIELDS * K.BLOCK))
+
+    def _choose_wall_candidates(self, plate: float | None = None) -> None:
+        """The particles the force loop looks at for wall contacts: those that can
+        come within R + skin of a wall (where it reads a wall) before the list is
+        rebuilt. Until then a particle stays within skin / 2 of ``x_ref``, so one
+        farther than R + 3/2 skin from every wall there is never looked at; the plate
+        may move by ``PLATE_SLACK_SKINS`` skins more before the kernels ask for a
+        rebuild. ``plate``: the plate's height to choose them for (default: where it
+        is now, within a run too; a resumed run passes the one it had chosen for)."""
+        skin = self.settings.skin
+        xr = self._x_ref
+        gap = xr[:, 2].copy()  # the floor
+        if self.box.side_walls:
+            gap = np.minimum.reduce([gap, xr[:, 0], self.box.lx - xr[:, 0],
+                                     xr[:, 1], self.box.ly - xr[:, 1]])
+        reach = self.radius + 1.5 * skin
+        near = gap < reach
+        slack = PLATE_SLACK_SKINS * skin
+        if plate is None:
+            plate = float(self._prm[K.P_PLATE_Z])
+        if self._prm[K.P_PLATE_ON] != 0.0:
+            near |= plate - xr[:, 2] < reach + slack
+        idx = np.flatnonzero(near)
+        self._near = (idx.astype(np.uint64),
+                      np.searchsorted(idx, self._chunks).astype(np.uint64))
+        self._prm[K.P_PLATE_REF] = plate
+        self._prm[K.P_PLATE_SLACK] = slack
 
     def _sort_spatially(self) -> None:
         order = cell_order(self.x, self.radius, self.settings.skin)
@@ -509,10 +545,9 @@ class Simulation(SimulationMeasures):
             status, done = K.run_steps(
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
-                *self._pairs, self._shear, self._touched,
-                self.wall_shear, self._chunks, self._defer_j, self._defer_f, self._defer_n,
-                self._blk_k, self._blk, self._wall_force, self._flags,
-                self._power, self._prm, stats)
+                *self._pairs, self._shear, self._touched, self.wall_shear, *self._near,
+                self._chunks, self._defer_j, self._defer_f, self._defer_n, self._blk_k,
+                self._blk, self._wall_force, self._flags, self._power, self._prm, stats)
             if status == K.NEED_REBUILD:
                 remaining -= done
                 rebuilds += 1
@@ -566,7 +601,7 @@ class Simulation(SimulationMeasures):
         numba.set_num_threads(self.settings.threads)
         kept = self._shear.copy(), self._touched.copy(), self.wall_shear.copy()
         K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, *self._pairs,
-                         self._shear, self._touched, self.wall_shear,
+                         self._shear, self._touched, self.wall_shear, *self._near,
                          self._chunks, self._defer_j, self._defer_f, self._defer_n,
                          self._blk_k, self._blk, self._wall_force, self.force, self.torque,
                          self._prm)
@@ -629,6 +664,7 @@ class Simulation(SimulationMeasures):
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench
             self._prm[:] = cp.params
+            self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True
             return
         self._rebuild()

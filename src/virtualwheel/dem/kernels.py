@@ -56,7 +56,9 @@ P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
 P_FIRE_DT_MIN = 20  # FIRE: the time step stays within [P_FIRE_DT_MIN, P_FIRE_DT_MAX];
 P_FIRE_DT_MAX = 21  # P_DT is FIRE's current one while it runs
-N_PARAMS = 22
+P_PLATE_REF = 22  # the plate's height when the walls' candidates were chosen
+P_PLATE_SLACK = 23  # how far the plate may move from there before the list is rebuilt
+N_PARAMS = 24
 
 # FIRE (Bitzek et al., PRL 97 (2006) 170201), their parameters
 FIRE_ALPHA_START = 0.1
@@ -162,8 +164,8 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
-                       wall_shear, chunks, defer_j, defer_f, blk_k, blk, wall_force, force,
-                       torque, prm):
+                  wall_shear, near, near_start, chunks, defer_j, defer_f, blk_k, blk,
+                  wall_force, force, torque, prm):
     """The forces of chunk c (see compute_forces); returns its count of deferred
     reactions."""
     dt = prm[P_DT]
@@ -281,15 +283,20 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 defer_f[c, nd, 4] = -rj * cy
                 defer_f[c, nd, 5] = -rj * cz
                 nd += U1
-    _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force, torque, prm)
+    _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_force, force,
+                 torque, prm)
     return nd
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force, torque, prm):
+def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_force, force,
+                 torque, prm):
     """The walls within R + skin of each particle of chunk c: their forces on it and
     its on them. A particle cannot cross that zone in one step, so a history is
-    still cleared as its contact ends, and a wall farther away has none to read."""
+    still cleared as its contact ends, and a wall farther away has none to read.
+    Only the chunk's candidates ``near[near_start[c]:near_start[c+1]]`` are looked
+    at: the particles that can come that close before the list is rebuilt (the
+    engine chooses them; scanning every particle cost 0.12 ms a step)."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     e_star_w = prm[P_ESTAR_W]
@@ -302,16 +309,17 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force
     plate_on = prm[P_PLATE_ON] != 0.0
     sides_on = prm[P_SIDES_ON] != 0.0
     skin = 2.0 * prm[P_HALF_SKIN]
-    for i in range(chunks[c], chunks[c + 1]):
+    for q in range(near_start[c], near_start[c + 1]):
+        i = near[q]
         ri = radius[i]
         xi = x[i, 0]
         yi = x[i, 1]
         zi = x[i, 2]
         reach = ri + skin
-        near = zi < reach or (plate_on and hz - zi < reach)
+        close = zi < reach or (plate_on and hz - zi < reach)
         if sides_on:
-            near = near or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
-        if not near:
+            close = close or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
+        if not close:
             continue
         mi = mass[i]
         vxi = v[i, 0]
@@ -360,8 +368,8 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, chunks, wall_force, force
 
 @numba.njit(cache=True, parallel=True)
 def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
-                   wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk,
-                   wall_force, force, torque, prm):
+                   wall_shear, near, near_start, chunks, defer_j, defer_f, defer_n, blk_k,
+                   blk, wall_force, force, torque, prm):
     """Contact forces and torques on every particle; wall forces per chunk.
 
     Chunk c owns particles chunks[c] <= i < chunks[c+1] and writes their forces
@@ -370,6 +378,8 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
     chunk order. ``wall_force`` (C, 6, 3) receives the force of the particles on
     each wall, per chunk. ``touched[k]`` is 1 where listed pair k touched at the
     last force computation (or may have a history); ``nbr_i[k]`` is pair k's i.
+    ``near`` (uint64) lists the particles that may be near a wall, chunk c's from
+    ``near_start[c]``.
 
     A chunk goes through its listed pairs as one flat run, in blocks of at most
     BLOCK touching pairs: (1) find the touching pairs, (2) gather what the law
@@ -380,8 +390,9 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
     nchunks = chunks.shape[0] - 1
     for c in prange(nchunks):
         defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
-                                        shear, touched, wall_shear, chunks, defer_j, defer_f,
-                                        blk_k, blk, wall_force, force, torque, prm)
+                                   shear, touched, wall_shear, near, near_start, chunks,
+                                   defer_j, defer_f, blk_k, blk, wall_force, force, torque,
+                                   prm)
     for c in range(nchunks):
         for q in range(defer_n[c]):
             j = defer_j[c, q]
@@ -536,14 +547,16 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
 
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
-              inv_inertia, x_ref, nbr_start, nbr_i, nbr_j, shear, touched, wall_shear, chunks,
-              defer_j, defer_f, defer_n, blk_k, blk, wall_force, flags,
+              inv_inertia, x_ref, nbr_start, nbr_i, nbr_j, shear, touched, wall_shear, near,
+              near_start, chunks, defer_j, defer_f, defer_n, blk_k, blk, wall_force, flags,
               power, prm, stats):
     """Advance up to ``nsteps`` velocity-Verlet steps.
 
     Returns (status, steps done). On NEED_REBUILD the particles have drifted but
     no force has been computed: rebuild the list and call again with
-    ``resume_force`` true. ``prm[P_PLATE_Z]`` moves with the plate.
+    ``resume_force`` true. ``prm[P_PLATE_Z]`` moves with the plate; a plate that
+    moved more than ``prm[P_PLATE_SLACK]`` from ``prm[P_PLATE_REF]`` needs a rebuild
+    too (the walls' candidates were chosen for a plate within that distance).
     """
     nchunks = chunks.shape[0] - 1
     quench = prm[P_QUENCH] != 0.0
@@ -553,9 +566,10 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
             _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
                         chunks, flags, prm, 2.0 if pending else 1.0)
             pending = False
+            need = 0
             if prm[P_PLATE_ON] != 0.0:
                 prm[P_PLATE_Z] += prm[P_DT] * prm[P_PLATE_V]
-            need = 0
+                need = int(abs(prm[P_PLATE_Z] - prm[P_PLATE_REF]) > prm[P_PLATE_SLACK])
             for c in range(nchunks):
                 if flags[c, 1] >= 0:
                     stats[S_BAD] = flags[c, 1]
@@ -564,8 +578,8 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
             if need:
                 return NEED_REBUILD, s
         compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
-                       wall_shear, chunks, defer_j, defer_f, defer_n, blk_k, blk,
-                       wall_force, force, torque, prm)
+                       wall_shear, near, near_start, chunks, defer_j, defer_f, defer_n, blk_k,
+                       blk, wall_force, force, torque, prm)
         for c in range(nchunks):
             stats[S_PLATE_FZ] += wall_force[c, 1, 2]
             stats[S_FLOOR_FZ] += wall_force[c, 0, 2]
