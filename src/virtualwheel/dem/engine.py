@@ -465,7 +465,7 @@ class Simulation(SimulationMeasures):
         room = int(crossing.max()) if len(crossing) else 0
         if getattr(self, "_defer_j", None) is None or self._defer_j.shape[1] < room \
                 or self._defer_j.shape[0] != c:
-            self._defer_j = np.zeros((c, room + 16), np.int64)
+            self._defer_j = np.zeros((c, room + 16), np.uint64)
             self._defer_f = np.zeros((c, room + 16, 6))
             self._defer_n = np.zeros(c, np.int64)
             self._wall_force = np.zeros((c, K.N_WALLS, 3))

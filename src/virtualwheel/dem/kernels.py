@@ -187,7 +187,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     for k in range(N_WALLS):
         for d in range(3):
             wall_force[c, k, d] = 0.0
-    for i in range(lo, hi):
+    for i in range(np.uint64(lo), hi_u):
         for d in range(3):
             force[i, d] = 0.0
             torque[i, d] = 0.0
@@ -440,7 +440,7 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
     for c in prange(nchunks):
         rebuild = False
         bad = -1
-        for i in range(chunks[c], chunks[c + 1]):
+        for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
             _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
             x[i, 0] += dt * v[i, 0]
             x[i, 1] += dt * v[i, 1]
@@ -474,7 +474,7 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
         bad = -1
         for d in range(5):
             power[c, d] = 0.0
-        for i in range(chunks[c], chunks[c + 1]):
+        for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
             _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
             fz = force[i, 2] + gz / inv_mass[i]
             p_ = 0.0
@@ -524,7 +524,7 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
         prm[P_FIRE_POSITIVE] = 0.0
         prm[P_DT] = max(prm[P_DT] * FIRE_F_DEC, prm[P_FIRE_DT_MIN])
         for c in prange(nchunks):
-            for i in range(chunks[c], chunks[c + 1]):
+            for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
                 for d in range(3):
                     v[i, d] = 0.0
                     w[i, d] = 0.0
@@ -533,7 +533,7 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
     sv = a * math.sqrt(v2 / f2) if f2 > 0.0 else 0.0
     sw = a * math.sqrt(w2 / t2) if t2 > 0.0 else 0.0
     for c in prange(nchunks):
-        for i in range(chunks[c], chunks[c + 1]):
+        for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
             gzm = gz / inv_mass[i]
             for d in range(3):
                 f = force[i, d] + (gzm if d == 2 else 0.0)
