@@ -458,7 +458,7 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
                     & (x[i, 1] >= -r) & (x[i, 1] <= ly + r)
             sw = w[i, 0] + w[i, 1] + w[i, 2]
             if not (inside & (sw - sw == 0.0)):
-                bad = i
+                bad = np.int64(i)
         flags[c, 0] = rebuild
         flags[c, 1] = bad
 
@@ -497,7 +497,7 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
             if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1]) and math.isfinite(v[i, 2])
                     and math.isfinite(w[i, 0]) and math.isfinite(w[i, 1])
                     and math.isfinite(w[i, 2])):
-                bad = i
+                bad = np.int64(i)
         flags[c, 1] = bad
 
 
