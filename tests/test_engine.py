@@ -7,7 +7,7 @@ from virtualwheel.dem.contact import effective_moduli
 from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings
 from virtualwheel.dem.errors import (NeighbourBufferFullError, ParticleEscapedError,
                                      UnsafeTimeStepError)
-from virtualwheel.dem.neighbours import build_half_list, transfer_history
+from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, transfer_history
 
 from conftest import RHO, R, lattice, make_law, make_sim
 
@@ -63,15 +63,19 @@ def test_momentum_is_conserved_in_free_space(rng):
     assert np.all(np.abs(p1 - p0) < 1e-12 * scale)
 
 
-def test_neighbour_list_matches_brute_force(rng):
-    x = rng.random((400, 3)) * 20 * R
+@pytest.mark.parametrize("side", [20, 8])
+def test_neighbour_list_matches_brute_force(rng, side):
+    """A loose cloud, and one so dense that some rows outgrow the build's single
+    scan (more than ROW_SLOTS partners) and take its second."""
+    x = rng.random((400, 3)) * side * R
     r = R * (0.8 + 0.4 * rng.random(400))
     skin = 0.2 * R
-    start, nbr = build_half_list(x, r, skin)
+    start, nbr = build_half_list(x, r, skin, max_neighbours=400)
     got = {(i, int(j)) for i in range(400) for j in nbr[start[i]:start[i + 1]]}
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     want = {(i, j) for i in range(400) for j in range(i + 1, 400) if d[i, j] < r[i] + r[j] + skin}
     assert got == want
+    assert (np.diff(start).max() > ROW_SLOTS) == (side == 8)
 
 
 def test_history_follows_a_permutation(rng):

@@ -19,6 +19,10 @@ from .errors import NeighbourBufferFullError
 
 __all__ = ["build_half_list", "transfer_history", "cell_order"]
 
+ROW_SLOTS = 16
+"""Room for partners per particle in the list build's single scan: a pressed bed has
+at most 11 partners j > i within the cut-off (16 801 particles, mean 3.2)."""
+
 
 @numba.njit(cache=True)
 def _bin(x, lo, cell, dims):
@@ -46,9 +50,9 @@ def _bin(x, lo, cell, dims):
 
 
 @numba.njit(cache=True)
-def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, count_only):
-    """Partners j > i of particle i within its cut-off; written from ``nbr[pos]``
-    unless ``count_only``. Returns their count."""
+def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, cap):
+    """Partners j > i of particle i within its cut-off; the first ``cap`` of them
+    written from ``nbr[pos]``. Returns their count."""
     c = cid[i]
     ix = c % dims[0]
     iy = (c // dims[0]) % dims[1]
@@ -72,20 +76,27 @@ def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, count_only
                 dz = zi - x[j, 2]
                 rc = ri + radius[j] + skin
                 if (j > iu) & (dx * dx + dy * dy + dz * dz < rc * rc):
-                    if not count_only:
+                    if m < cap:
                         nbr[pos + m] = j
                     m += 1
     return m
 
 
 @numba.njit(cache=True, parallel=True)
-def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, count_only):
-    """Count (count_only) or fill the half list rows of every particle."""
+def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, pos, nbr, cap, counts):
+    """The half list row of every particle i: its partners' count in ``counts[i]``,
+    the first ``cap`` of them in ``nbr`` from ``pos[i]``."""
     n = x.shape[0]
     for i in prange(n):
-        m = _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, start[i], count_only)
-        if count_only:
-            start[i + 1] = m
+        counts[i] = _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos[i], cap)
+
+
+@numba.njit(cache=True, parallel=True)
+def _compact(rows, slots, counts, start, nbr):
+    """Row i of ``rows`` (``slots`` wide, ``counts[i]`` used) to ``nbr[start[i]:]``."""
+    for i in prange(counts.shape[0]):
+        for m in range(counts[i]):
+            nbr[start[i] + m] = rows[i * slots + m]
 
 
 def _grid(x: np.ndarray, radius: np.ndarray, skin: float):
@@ -116,9 +127,12 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     cid, cstart, order = _bin(x, lo, cell, dims)
     # unsigned, so that numba indexes through them without a negative-index fix-up
     cstart, order = cstart.view(np.uint64), order.view(np.uint64)
-    dummy = np.zeros(0, np.int64)
-    _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, dummy, True)
-    counts = start[1:].copy()
+    # one scan into rows of ROW_SLOTS partners, packed afterwards; a second scan
+    # only where some row is longer (counting first, then filling, cost two)
+    rows = np.empty(n * ROW_SLOTS, np.int64)
+    counts = np.empty(n, np.int64)
+    _scan(x, radius, skin, lo, cell, dims, cid, cstart, order,
+          np.arange(n, dtype=np.int64) * ROW_SLOTS, rows, ROW_SLOTS, counts)
     worst = int(counts.max())
     if worst > max_neighbours:
         i = int(counts.argmax())
@@ -126,9 +140,12 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
             f"particle {i} has {worst} neighbours within its cut-off (limit "
             f"{max_neighbours}): the packing has collapsed; reduce the time step or "
             "the plate speed")
-    np.cumsum(start, out=start)
+    np.cumsum(counts, out=start[1:])
     nbr = np.empty(int(start[-1]), np.int64)
-    _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, False)
+    if worst <= ROW_SLOTS:
+        _compact(rows, ROW_SLOTS, counts, start, nbr)
+    else:
+        _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, worst, counts)
     return start, nbr
 
 
