@@ -9,10 +9,12 @@ does not touch), ``touched`` (K,) uint8 whether it touched.
 Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
 y = Ly) keep a history per particle in ``wall_shear`` (N, 6, 3).
 
-Indices read from arrays (the list, the block's pair records) are unsigned
-(uint64): numba then skips the fix-up of negative indices that it otherwise emits
-at every access through a signed index it cannot prove non-negative (measured:
-x1.08-1.12 on the whole engine). Mixing them with signed integers would make numba
+Indices read from arrays (the list, the block's pair records, the wall candidates,
+the deferred reactions' targets) and loop counters that start at a value read from
+an array are unsigned (uint64): numba then skips the fix-up of negative indices that
+it otherwise emits at every access through a signed index it cannot prove
+non-negative (measured side by side: x1.14 on the whole engine for the pair loops,
+x1.07 more for the integrator's). Mixing them with signed integers would make numba
 compute in floating point, so the constants they meet are unsigned too (U1 ...).
 
 Every parallel loop runs over a fixed list of chunks of particles (contiguous

@@ -127,8 +127,8 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     cid, cstart, order = _bin(x, lo, cell, dims)
     # unsigned, so that numba indexes through them without a negative-index fix-up
     cstart, order = cstart.view(np.uint64), order.view(np.uint64)
-    # one scan into rows of ROW_SLOTS partners, packed afterwards; a second scan
-    # only where some row is longer (counting first, then filling, cost two)
+    # one scan into rows of ROW_SLOTS partners, packed afterwards; a second, full
+    # scan only when some row is longer (counting first, then filling, cost two)
     rows = np.empty(n * ROW_SLOTS, np.int64)
     counts = np.empty(n, np.int64)
     _scan(x, radius, skin, lo, cell, dims, cid, cstart, order,
