@@ -56,6 +56,8 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=4000)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--top", type=int, default=12)
+    ap.add_argument("--listing", type=int, default=0,
+                    help="print every instruction of the loops up to this size (instructions)")
     ap.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
@@ -95,7 +97,8 @@ def main() -> None:
             loops.append((sum(ips.get(x, 0) for x in addrs[lo:hi]), lo, hi))
     for count, lo, hi in sorted(loops, reverse=True)[:a.top]:
         print(f"\n{100 * count / total:5.1f} %  loop {addrs[lo]:x}-{addrs[hi - 1]:x}")
-        hot = sorted(range(lo, hi), key=lambda q: -ips.get(addrs[q], 0))[:6]
+        hot = range(lo, hi) if hi - lo <= a.listing else \
+            sorted(range(lo, hi), key=lambda q: -ips.get(addrs[q], 0))[:6]
         for q in sorted(hot):
             print(f"    {100 * ips.get(addrs[q], 0) / total:5.2f} %  {rows[q][1][:70]}")
 

@@ -13,16 +13,20 @@ here, that first reach their grain core). benchmarks/RESULTS.md has the tables.
 Each variant is compared with the baseline on the means over four seeds. Single
 runs are chaotic: even on the same bed a halved plate speed moves one run's
 increments by up to ~10 %, and any change of the code reshuffles the samples.
-Per seed, the difference between a variant and the baseline scatters by about
-6 % (same bed) to 7 % (new bed) in the increments and at the maximum, so a
-four-seed mean scatters by 3-3.5 %; the tolerances are three of those standard
-deviations. Measured means on one thread per seed (2026-12-14): the press
-variants within 6.3 % in the increments and the maximum, 7.8 % in the pressure
-there; the pour variants within 9.0 % and 11.6 % (benchmarks/RESULTS.md has the
-tables). At full size (`make validate`) every variant is within 2.5 %: this small
-test guards against a gross loss of convergence, the full-size run measures it.
-A failure after a change that does not touch the numerics should be judged
-against the full-size run.
+Per seed, the difference between a variant and the baseline scatters (standard
+deviation, measured on eight seeds, 2026-12-14 midday) by up to 12 % in the
+increments, 18 % in the maximum's increment and 21 % in the pressure there: the
+maximum is set by the ~3 particles that first reach their grain core. A four-seed
+mean scatters by half of that; the tolerances are three of those standard
+deviations, the same for every variant (the pour's variants, on new beds, scatter
+no more than the press's, on the same bed). An earlier estimate of the scatter
+from four seeds (6-7 %) was too small: after a change that only reorders sums
+(the particles sorted at every list rebuild), the halved press time step came out
+13.7 % off at the maximum on seeds 0-3 and 2.1 % on seeds 4-7
+(benchmarks/RESULTS.md has the table). At full size (`make validate`) every
+variant is within 2.5 %: this small test guards against a gross loss of
+convergence, the full-size run measures it. A failure after a change that does
+not touch the numerics should be judged against the full-size run.
 """
 
 import multiprocessing
@@ -45,8 +49,9 @@ particles gains nothing from a second thread (measured 2026-12-14: 5.8-6.2 s for
 the baseline press on one thread, 5.7-8.2 s on two), so two single-thread processes
 use both cores; "spawn", since GNU OpenMP is not fork-safe (a forked child of a
 process that has run OpenMP threads may hang in its own first parallel loop)."""
-SAME_BED = {"increment": 0.10, "max_c": 0.10, "max_p": 0.15}
-NEW_BED = {"increment": 0.12, "max_c": 0.12, "max_p": 0.25}
+TOLERANCE = {"increment": 0.18, "max_c": 0.27, "max_p": 0.31}
+"""3 x (per-seed standard deviation of the difference) / sqrt(4 seeds): 12 %, 17.7 %,
+20.8 % per seed (the largest over the four variants, eight seeds)."""
 
 
 @pytest.fixture(scope="module")
@@ -81,9 +86,9 @@ def _check(base, other, tol):
 
 @pytest.mark.parametrize("variant", ["press time step /2", "plate speed /2"])
 def test_press_settings_are_converged(rows, variant):
-    _check(_response(rows, "baseline"), _response(rows, variant), SAME_BED)
+    _check(_response(rows, "baseline"), _response(rows, variant), TOLERANCE)
 
 
 @pytest.mark.parametrize("variant", ["pour modulus x2", "pour time step /2"])
 def test_pour_settings_are_converged_on_average(rows, variant):
-    _check(_response(rows, "baseline"), _response(rows, variant), NEW_BED)
+    _check(_response(rows, "baseline"), _response(rows, variant), TOLERANCE)

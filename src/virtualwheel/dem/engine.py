@@ -85,8 +85,6 @@ class EngineSettings:
     """Worker threads; also the number of force chunks (results depend on it)."""
     max_neighbours: int = 64
     """Partners per particle above which the packing is taken as collapsed."""
-    sort_every: int = 25
-    """Neighbour-list rebuilds between spatial re-sorts of the particle arrays."""
     gravity: float = STANDARD_GRAVITY
     """Downward gravitational acceleration (m/s²)."""
     fire_time_step_fraction: float = DEFAULT_FIRE_TIME_STEP_FRACTION
@@ -505,6 +503,13 @@ class Simulation(SimulationMeasures):
         self._prm[K.P_PLATE_SLACK] = slack
 
     def _sort_spatially(self) -> None:
+        """Particles sorted by cell, then a new list. Done at every rebuild and at a
+        restore (not an exact one): a pair's partners then lie close in memory.
+        Against a list built on the order a bed was restored in, measured side by
+        side: x1.16 on 1 thread, x1.20 on 2 (benchmarks/RESULTS.md, 2026-12-14
+        midday); the sort adds ~3 ms to a ~8 ms rebuild. Sorting every time, not
+        every so many rebuilds, also keeps an exactly restored run bit for bit on
+        the course it would have taken."""
         order = cell_order(self.x, self.radius, self.settings.skin)
         self._permute(order)
 
@@ -552,10 +557,7 @@ class Simulation(SimulationMeasures):
             if status == K.NEED_REBUILD:
                 remaining -= done
                 rebuilds += 1
-                if rebuilds % self.settings.sort_every == 0:
-                    self._sort_spatially()
-                else:
-                    self._rebuild()
+                self._sort_spatially()
                 resume = True
                 continue
             if status == K.ESCAPED and np.all(np.isfinite(self.x[int(stats[K.S_BAD])])) \
@@ -668,7 +670,7 @@ class Simulation(SimulationMeasures):
             self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True
             return
-        self._rebuild()
+        self._sort_spatially()
         # the saved forces belong to the saved state: valid if the law is the one they
         # were computed with (a checkpoint is restored into a like simulation)
         self._forces_valid = bool(np.any(self.force))
