@@ -474,8 +474,14 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
     gz = prm[P_GZ]
     for c in prange(nchunks):
         bad = -1
-        for d in range(5):
-            power[c, d] = 0.0
+        # the chunk's sums in registers, stored once: the chunks' rows of ``power``
+        # share a cache line, which two threads adding to it per particle would
+        # pass back and forth
+        s_p = 0.0
+        s_v2 = 0.0
+        s_f2 = 0.0
+        s_w2 = 0.0
+        s_t2 = 0.0
         for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
             _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
             fz = force[i, 2] + gz / inv_mass[i]
@@ -491,15 +497,20 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
                 f2 += fi[d] * fi[d]
                 w2 += w[i, d] * w[i, d]
                 t2 += torque[i, d] * torque[i, d]
-            power[c, 0] += p_
-            power[c, 1] += v2
-            power[c, 2] += f2
-            power[c, 3] += w2
-            power[c, 4] += t2
+            s_p += p_
+            s_v2 += v2
+            s_f2 += f2
+            s_w2 += w2
+            s_t2 += t2
             if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1]) and math.isfinite(v[i, 2])
                     and math.isfinite(w[i, 0]) and math.isfinite(w[i, 1])
                     and math.isfinite(w[i, 2])):
                 bad = np.int64(i)
+        power[c, 0] = s_p
+        power[c, 1] = s_v2
+        power[c, 2] = s_f2
+        power[c, 3] = s_w2
+        power[c, 4] = s_t2
         flags[c, 1] = bad
 
 
