@@ -132,7 +132,12 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
         rj = b[B_RJ * BLOCK + q]
         rsum = ri + rj
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        mi = b[B_MI * BLOCK + q]
+        mj = b[B_MJ * BLOCK + q]
+        msum = mi + mj
         inv_r = 1.0 / r
+        # one division for 1/(Ri + Rj) and 1/(mi + mj), independent of r's square root
+        inv = 1.0 / (rsum * msum)
         nx = dx * inv_r
         ny = dy * inv_r
         nz = dz * inv_r
@@ -144,10 +149,8 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
         vrx = b[B_VX * BLOCK + q] - (wy * nz - wz * ny)
         vry = b[B_VY * BLOCK + q] - (wz * nx - wx * nz)
         vrz = b[B_VZ * BLOCK + q] - (wx * ny - wy * nx)
-        mi = b[B_MI * BLOCK + q]
-        mj = b[B_MJ * BLOCK + q]
-        r_eff = ri * rj / rsum
-        m_eff = mi * mj / (mi + mj)
+        r_eff = ri * rj * (msum * inv)
+        m_eff = mi * mj * (rsum * inv)
         fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
             delta, nx, ny, nz, vrx, vry, vrz,
             b[B_SX * BLOCK + q], b[B_SY * BLOCK + q], b[B_SZ * BLOCK + q],
