@@ -24,7 +24,7 @@ from ..units import STANDARD_GRAVITY
 from . import kernels as K
 from .contact import ContactLaw, effective_moduli, rayleigh_time
 from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
-from .neighbours import build_half_list, cell_order, transfer_history
+from .neighbours import build_half_list, cell_order, take_rows, transfer_history
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
            "ParticleState", "RunStats", "Simulation", "SimulationMeasures", "stable_time_step"]
@@ -417,7 +417,7 @@ class Simulation(SimulationMeasures):
     def _permute(self, old_of_new: np.ndarray) -> None:
         for name in ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
                      "wall_shear"):
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[old_of_new]))
+            setattr(self, name, take_rows(getattr(self, name), old_of_new))
         self._rebuild(old_of_new)
 
     def _rebuild(self, old_of_new: np.ndarray | None = None) -> None:

@@ -17,7 +17,7 @@ from numba import prange
 
 from .errors import NeighbourBufferFullError
 
-__all__ = ["build_half_list", "transfer_history", "cell_order"]
+__all__ = ["build_half_list", "transfer_history", "cell_order", "take_rows"]
 
 ROW_SLOTS = 16
 """Room for partners per particle in the list build's single scan: a pressed bed has
@@ -99,10 +99,27 @@ def _compact(rows, slots, counts, start, nbr):
             nbr[start[i] + m] = rows[i * slots + m]
 
 
+@numba.njit(cache=True)
+def _bounds(x, radius):
+    """Lowest and highest coordinate along each axis, and the largest radius, in one
+    pass (numpy's reductions along the first axis of an (N, 3) array took ~1 ms for
+    17 000 particles)."""
+    lo = x[0].copy()
+    hi = x[0].copy()
+    rmax = radius[0]
+    for i in range(1, x.shape[0]):
+        for d in range(3):
+            lo[d] = min(lo[d], x[i, d])
+            hi[d] = max(hi[d], x[i, d])
+        rmax = max(rmax, radius[i])
+    return lo, hi, rmax
+
+
 def _grid(x: np.ndarray, radius: np.ndarray, skin: float):
-    lo = x.min(axis=0) - 1e-12
-    hi = x.max(axis=0) + 1e-12
-    cell = 2.0 * float(radius.max()) + skin
+    lo, hi, rmax = _bounds(x, radius)
+    lo -= 1e-12
+    hi += 1e-12
+    cell = 2.0 * float(rmax) + skin
     dims = np.maximum(((hi - lo) / cell).astype(np.int64), 1)
     # cap the cell count: far-flung particles (e.g. a pour) must not explode memory
     while int(np.prod(dims)) > 8 * max(len(x), 1) + 1000:
@@ -149,8 +166,27 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     return start, nbr
 
 
+@numba.njit(cache=True, parallel=True)
+def _take_rows(src, order, dst):
+    """dst[i] = src[order[i]] for 2-D arrays (rows of any width)."""
+    for i in prange(order.shape[0]):
+        for d in range(src.shape[1]):
+            dst[i, d] = src[order[i], d]
+
+
+def take_rows(a: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """``a[order]`` along the first axis, a new C-contiguous array (numpy's fancy
+    indexing of the engine's nine per-particle arrays took ~2 ms for 17 000)."""
+    src = np.ascontiguousarray(a).reshape(len(a), -1)
+    out = np.empty((len(order), src.shape[1]), a.dtype)
+    _take_rows(src, np.ascontiguousarray(order, dtype=np.int64), out)
+    return out.reshape((len(order),) + a.shape[1:])
+
+
 def cell_order(x: np.ndarray, radius: np.ndarray, skin: float) -> np.ndarray:
     """A permutation that sorts particles by cell, for memory locality."""
+    if len(x) == 0:
+        return np.zeros(0, np.int64)
     lo, cell, dims = _grid(x, radius, skin)
     _, _, order = _bin(x, lo, cell, dims)
     return order
