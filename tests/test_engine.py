@@ -7,7 +7,7 @@ from virtualwheel.dem.contact import effective_moduli
 from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings
 from virtualwheel.dem.errors import (NeighbourBufferFullError, ParticleEscapedError,
                                      UnsafeTimeStepError)
-from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, transfer_history
+from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
 from conftest import RHO, R, lattice, make_law, make_sim
 
@@ -63,13 +63,20 @@ def test_momentum_is_conserved_in_free_space(rng):
     assert np.all(np.abs(p1 - p0) < 1e-12 * scale)
 
 
+@pytest.mark.parametrize("in_cell_order", [False, True])
 @pytest.mark.parametrize("side", [20, 8])
-def test_neighbour_list_matches_brute_force(rng, side):
+def test_neighbour_list_matches_brute_force(rng, side, in_cell_order):
     """A loose cloud, and one so dense that some rows outgrow the build's single
-    scan (more than ROW_SLOTS partners) and take its second."""
+    scan (more than ROW_SLOTS partners) and take its second; each in random order
+    (every cell around a particle scanned) and sorted by cell as the engine keeps
+    it (only the cells after the particle's)."""
     x = rng.random((400, 3)) * side * R
     r = R * (0.8 + 0.4 * rng.random(400))
     skin = 0.2 * R
+    if in_cell_order:
+        order = cell_order(x, r, skin)
+        assert not np.array_equal(order, np.arange(400))
+        x, r = x[order], r[order]
     start, nbr = build_half_list(x, r, skin, max_neighbours=400)
     got = {(i, int(j)) for i in range(400) for j in nbr[start[i]:start[i + 1]]}
     d = np.linalg.norm(x[:, None] - x[None], axis=2)

@@ -19,6 +19,8 @@ from .errors import NeighbourBufferFullError
 
 __all__ = ["build_half_list", "transfer_history", "cell_order", "take_rows"]
 
+U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
+
 ROW_SLOTS = 16
 """Room for partners per particle in the list build's single scan: a pressed bed has
 at most 11 partners j > i within the cut-off (16 801 particles, mean 3.2)."""
@@ -50,9 +52,14 @@ def _bin(x, lo, cell, dims):
 
 
 @numba.njit(cache=True)
-def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, cap):
+def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, cap, in_order):
     """Partners j > i of particle i within its cut-off; the first ``cap`` of them
-    written from ``nbr[pos]``. Returns their count."""
+    written from ``nbr[pos]``. Returns their count.
+
+    ``in_order``: the particles are sorted by cell (``order[q] == q``), so every
+    particle of a cell before i's, and of i's own cell before i, has j < i: only the
+    half of the 27 cells after i's are scanned, from i on, and the row comes out as
+    the full scan would give it (the same pairs in the same order)."""
     c = cid[i]
     ix = c % dims[0]
     iy = (c // dims[0]) % dims[1]
@@ -65,11 +72,15 @@ def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, cap):
     m = 0
     jx0 = max(ix - 1, 0)
     jx1 = min(ix + 1, dims[0] - 1)
-    for jz in range(max(iz - 1, 0), min(iz + 2, dims[2])):
-        for jy in range(max(iy - 1, 0), min(iy + 2, dims[1])):
+    for jz in range(iz if in_order else max(iz - 1, 0), min(iz + 2, dims[2])):
+        jy0 = iy if (in_order and jz == iz) else max(iy - 1, 0)
+        for jy in range(jy0, min(iy + 2, dims[1])):
             # the three cells along x are consecutive: their particles too
             row = (jz * dims[1] + jy) * dims[0]
-            for q in range(cstart[row + jx0], cstart[row + jx1 + 1]):
+            q0 = cstart[row + jx0]
+            if in_order and jz == iz and jy == iy:
+                q0 = iu + U1
+            for q in range(q0, cstart[row + jx1 + 1]):
                 j = order[q]
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1]
@@ -83,12 +94,14 @@ def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, cap):
 
 
 @numba.njit(cache=True, parallel=True)
-def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, pos, nbr, cap, counts):
+def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, pos, nbr, cap, counts,
+          in_order):
     """The half list row of every particle i: its partners' count in ``counts[i]``,
     the first ``cap`` of them in ``nbr`` from ``pos[i]``."""
     n = x.shape[0]
     for i in prange(n):
-        counts[i] = _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos[i], cap)
+        counts[i] = _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos[i], cap,
+                              in_order)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -142,6 +155,9 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
         return start, np.zeros(0, np.int64)
     lo, cell, dims = _grid(x, radius, skin)
     cid, cstart, order = _bin(x, lo, cell, dims)
+    # the engine sorts the particles by cell before it builds a list: then half the
+    # cells need scanning (_scan_row)
+    in_order = bool(np.array_equal(order, np.arange(n)))
     # unsigned, so that numba indexes through them without a negative-index fix-up
     cstart, order = cstart.view(np.uint64), order.view(np.uint64)
     # one scan into rows of ROW_SLOTS partners, packed afterwards; a second, full
@@ -149,7 +165,7 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     rows = np.empty(n * ROW_SLOTS, np.int64)
     counts = np.empty(n, np.int64)
     _scan(x, radius, skin, lo, cell, dims, cid, cstart, order,
-          np.arange(n, dtype=np.int64) * ROW_SLOTS, rows, ROW_SLOTS, counts)
+          np.arange(n, dtype=np.int64) * ROW_SLOTS, rows, ROW_SLOTS, counts, in_order)
     worst = int(counts.max())
     if worst > max_neighbours:
         i = int(counts.argmax())
@@ -162,7 +178,8 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     if worst <= ROW_SLOTS:
         _compact(rows, ROW_SLOTS, counts, start, nbr)
     else:
-        _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, worst, counts)
+        _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, worst, counts,
+              in_order)
     return start, nbr
 
 
