@@ -24,7 +24,7 @@ from ..units import STANDARD_GRAVITY
 from . import kernels as K
 from .contact import ContactLaw, effective_moduli, rayleigh_time
 from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
-from .neighbours import build_half_list, cell_order, take_rows, transfer_history
+from .neighbours import build_half_list, cell_order, pair_rows, take_rows, transfer_history
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
            "ParticleState", "RunStats", "Simulation", "SimulationMeasures", "stable_time_step"]
@@ -444,24 +444,18 @@ class Simulation(SimulationMeasures):
         self._nbr_start, self._nbr, self._shear, self._touched = start, nbr, shear, touched
         # the kernels' view of the list: (start, each pair's i, its j), unsigned (see
         # kernels.py)
-        self._pairs = (start.view(np.uint64),
-                       np.repeat(np.arange(n, dtype=np.uint64), np.diff(start)),
-                       nbr.view(np.uint64))
+        self._pairs = (start.view(np.uint64), pair_rows(start), nbr.view(np.uint64))
         self._x_ref = x_ref
         self._refresh_mass()
         c = self.settings.threads
         # balance chunks by work: listed pairs plus a share for integration and walls
-        work = np.diff(start).astype(float) + 2.0
-        cum = np.concatenate([[0.0], np.cumsum(work)])
+        cum = start + 2.0 * np.arange(n + 1)  # the cumulated work, row by row
         targets = cum[-1] * np.arange(1, c) / c
         inner = np.searchsorted(cum, targets)
         self._chunks = np.concatenate([[0], np.clip(inner, 0, n), [n]]).astype(np.int64)
         # room for the reactions each chunk defers to later chunks
-        owner = np.searchsorted(self._chunks, np.arange(n), side="right") - 1
-        row_owner = np.repeat(owner, np.diff(start))
-        crossing = np.bincount(row_owner[nbr >= self._chunks[row_owner + 1]], minlength=c) \
-            if len(nbr) else np.zeros(c, np.int64)
-        room = int(crossing.max()) if len(crossing) else 0
+        room = max(int(np.count_nonzero(nbr[start[lo]:start[hi]] >= hi))
+                   for lo, hi in zip(self._chunks[:-1], self._chunks[1:]))
         if getattr(self, "_defer_j", None) is None or self._defer_j.shape[1] < room \
                 or self._defer_j.shape[0] != c:
             self._defer_j = np.zeros((c, room + 16), np.uint64)

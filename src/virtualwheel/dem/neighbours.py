@@ -17,7 +17,7 @@ from numba import prange
 
 from .errors import NeighbourBufferFullError
 
-__all__ = ["build_half_list", "transfer_history", "cell_order", "take_rows"]
+__all__ = ["build_half_list", "transfer_history", "cell_order", "pair_rows", "take_rows"]
 
 U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
 
@@ -181,6 +181,21 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
         _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, worst, counts,
               in_order)
     return start, nbr
+
+
+@numba.njit(cache=True, parallel=True)
+def _pair_rows(start, rows):
+    for i in prange(start.shape[0] - 1):
+        for k in range(start[i], start[i + 1]):
+            rows[k] = i
+
+
+def pair_rows(start: np.ndarray) -> np.ndarray:
+    """Each listed pair's i (uint64): ``np.repeat(arange(n), diff(start))``, compiled
+    (numpy's took 0.3 ms for the 54 000 pairs of 17 000 particles)."""
+    rows = np.empty(int(start[-1]), np.uint64)
+    _pair_rows(start, rows)
+    return rows
 
 
 @numba.njit(cache=True, parallel=True)
