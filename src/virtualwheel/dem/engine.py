@@ -24,7 +24,8 @@ from ..units import STANDARD_GRAVITY
 from . import kernels as K
 from .contact import ContactLaw, effective_moduli, rayleigh_time
 from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
-from .neighbours import build_half_list, cell_order, pair_rows, take_rows, transfer_history
+from .neighbours import (build_half_list, cell_order, pair_rows, take_rows, touching_pairs,
+                         transfer_history)
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
            "ParticleState", "RunStats", "Simulation", "SimulationMeasures", "stable_time_step"]
@@ -688,12 +689,7 @@ class Simulation(SimulationMeasures):
 
     def contact_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Touching pairs (i, j, centre distance) in the engine's current order."""
-        counts = np.diff(self._nbr_start)
-        i = np.repeat(np.arange(self.count), counts)
-        j = self._nbr
-        d = np.linalg.norm(self.x[i] - self.x[j], axis=1)
-        touch = d < self.radius[i] + self.radius[j]
-        return i[touch], j[touch], d[touch]
+        return touching_pairs(self.x, self.radius, self._nbr_start, self._nbr)
 
     def elastic_energy(self) -> float:
         """Hertz normal elastic energy of all contacts, 8/15 E* sqrt(R*) delta^2.5 (J)."""

@@ -11,13 +11,15 @@ Compiled kernels are private; :func:`build_half_list` and
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 from numba import prange
 
 from .errors import NeighbourBufferFullError
 
-__all__ = ["build_half_list", "transfer_history", "cell_order", "pair_rows", "take_rows"]
+__all__ = ["build_half_list", "transfer_history", "cell_order", "pair_rows", "take_rows", "touching_pairs"]
 
 U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
 
@@ -196,6 +198,35 @@ def pair_rows(start: np.ndarray) -> np.ndarray:
     rows = np.empty(int(start[-1]), np.uint64)
     _pair_rows(start, rows)
     return rows
+
+
+@numba.njit(cache=True)
+def _touching(x, radius, start, nbr, i_out, j_out, d_out):
+    m = 0
+    for i in range(start.shape[0] - 1):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            # written whether it touches or not, kept if it does: no branch to miss
+            i_out[m] = i
+            j_out[m] = j
+            d_out[m] = d
+            m += d < radius[i] + radius[j]
+    return m
+
+
+def touching_pairs(x: np.ndarray, radius: np.ndarray, start: np.ndarray,
+                   nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The listed pairs that touch: (i, j, centre distance), in list order (compiled:
+    numpy's version took ~7 ms for the 54 000 pairs of 17 000 particles, and the
+    press asks at every record)."""
+    k = len(nbr)
+    i_out, j_out, d_out = np.empty(k, np.int64), np.empty(k, np.int64), np.empty(k)
+    m = _touching(x, radius, start, nbr, i_out, j_out, d_out)
+    return i_out[:m].copy(), j_out[:m].copy(), d_out[:m].copy()
 
 
 @numba.njit(cache=True, parallel=True)
