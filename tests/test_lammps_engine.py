@@ -31,14 +31,18 @@ RESTITUTION_TOLERANCE = 0.01
 handed the e' that gives the exact alpha (lammps_restitution); what is left is the
 time step's error on the rebound speed, ~0.2 % at 0.2 T_R: allow 1 %."""
 PRESS_TOLERANCE = 0.10
-"""Mean over three seeds of the relative difference of the compression reached at
-0.25, 0.5, 1 and 2 N/mm². At this size (n_edge 7, ~320 particles) a paired run is
+"""Median over three seeds of the relative difference of the compression reached at
+0.25, 0.5, 1 and 2 N/mm² (the median, not the mean: some beds give way or hold at
+~50 kPa by chance; seed 3's bed of 2026-12-14 midday, 317 particles, reached
+0.25 N/mm² at 3.26 % on the embedded engine's 1 thread, 3.99 % on 2, 5.56 % at half
+the plate speed and 5.81 % on LAMMPS: +56 % in one seed, which a three-seed mean
+cannot absorb). At this size (n_edge 7, ~320 particles) a paired run is
 chaotic: the same bed pressed by the embedded engine on 1 and on 2 threads differs
 by 3.0 % (SD over six seeds), LAMMPS from it by -3.0 % +- 1.5 % (mean +- SE, SD
 3.6 %, six seeds, single seeds -7.8 ... +0.5 %; benchmarks/RESULTS.md); halving the
 time step or the plate speed moves the embedded curve by up to 9 % at this size.
-10 % is more than three standard errors of a three-seed mean beyond the measured
-offset. What it catches is a wrong stiffness, wall or plate: Hertz contacts
+10 % is more than three standard errors of a three-seed median (1.16 x the
+mean's) beyond the measured offset. What it catches is a wrong stiffness, wall or plate: Hertz contacts
 compress as (p / E)^(2/3), so a modulus off by 2x would move the compression above
 the loose top by ~37 %. It does not see the damping: LAMMPS' own Tsuji fit (a
 restitution of 0.65 for 0.5) moved the mean by -3.0 %, within chaos; the pair test
@@ -118,7 +122,7 @@ def test_both_engines_press_a_bed_alike():
             curves.append(np.interp(PRESSURES, np.maximum.accumulate(rec.pressure),
                                     rec.compression_percent))
         rel.append(np.mean(curves[1] / curves[0] - 1.0))
-    assert abs(float(np.mean(rel))) < PRESS_TOLERANCE, rel
+    assert abs(float(np.median(rel))) < PRESS_TOLERANCE, rel
 
 
 @needs_lammps

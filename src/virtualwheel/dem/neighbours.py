@@ -19,7 +19,8 @@ from numba import prange
 
 from .errors import NeighbourBufferFullError
 
-__all__ = ["build_half_list", "transfer_history", "cell_order", "pair_rows", "take_rows", "touching_pairs"]
+__all__ = ["build_half_list", "transfer_history", "cell_order", "pair_rows", "take_rows",
+           "touching_pairs"]
 
 U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
 
@@ -221,8 +222,8 @@ def _touching(x, radius, start, nbr, i_out, j_out, d_out):
 def touching_pairs(x: np.ndarray, radius: np.ndarray, start: np.ndarray,
                    nbr: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The listed pairs that touch: (i, j, centre distance), in list order (compiled:
-    numpy's version took ~7 ms for the 54 000 pairs of 17 000 particles, and the
-    press asks at every record)."""
+    numpy's version took 4-6 ms for the 54 000 pairs of 17 000 particles, and the
+    press asks twice at every record)."""
     k = len(nbr)
     i_out, j_out, d_out = np.empty(k, np.int64), np.empty(k, np.int64), np.empty(k)
     m = _touching(x, radius, start, nbr, i_out, j_out, d_out)
