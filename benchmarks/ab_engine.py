@@ -13,12 +13,7 @@ run, and the rates are force computations of all particles per second.
 """
 
 import argparse
-import importlib
-import io
-import subprocess
 import sys
-import tarfile
-import tempfile
 import time
 from pathlib import Path
 
@@ -28,6 +23,8 @@ import virtualwheel.dem.engine as new_engine
 from virtualwheel.checkpoints import unpack
 from virtualwheel.mix import mix_of
 from virtualwheel.spec import parse_marking
+
+from _commit import module_of_commit
 
 ap = argparse.ArgumentParser()
 ap.add_argument("commit")
@@ -42,14 +39,7 @@ root = Path(__file__).resolve().parent.parent
 bed = root / "benchmarks" / "out" / "bed-25.npz"
 if not bed.exists():
     sys.exit(f"{bed} is missing: run benchmarks/throughput.py once to pour it")
-tmp = Path(tempfile.mkdtemp(prefix="vw-ab-"))
-blob = subprocess.run(["git", "-C", str(root), "archive", a.commit, "src/virtualwheel"],
-                      check=True, capture_output=True).stdout
-with tarfile.open(fileobj=io.BytesIO(blob)) as tar:
-    tar.extractall(tmp, filter="data")
-(tmp / "src" / "virtualwheel").rename(tmp / "vw_old")
-sys.path.insert(0, str(tmp))
-old_engine = importlib.import_module("vw_old.dem.engine")
+old_engine = module_of_commit(a.commit, "dem.engine")
 
 mix = mix_of(parse_marking("A46K5V"))
 z = np.load(bed)

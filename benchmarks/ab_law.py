@@ -12,19 +12,14 @@ engine.
 """
 
 import argparse
-import importlib
-import io
-import subprocess
-import sys
-import tarfile
-import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 import virtualwheel.dem.kernels as new
+
+from _commit import module_of_commit
 
 ap = argparse.ArgumentParser()
 ap.add_argument("commit")
@@ -32,15 +27,7 @@ ap.add_argument("--rounds", type=int, default=15)
 ap.add_argument("--calls", type=int, default=2000)
 a = ap.parse_args()
 
-root = Path(__file__).resolve().parent.parent
-tmp = Path(tempfile.mkdtemp(prefix="vw-ab-law-"))
-blob = subprocess.run(["git", "-C", str(root), "archive", a.commit, "src/virtualwheel"],
-                      check=True, capture_output=True).stdout
-with tarfile.open(fileobj=io.BytesIO(blob)) as tar:
-    tar.extractall(tmp, filter="data")
-(tmp / "src" / "virtualwheel").rename(tmp / "vw_old")
-sys.path.insert(0, str(tmp))
-old = importlib.import_module("vw_old.dem.kernels")
+old = module_of_commit(a.commit, "dem.kernels")
 
 K = new
 B = K.BLOCK

@@ -502,9 +502,11 @@ class Simulation(SimulationMeasures):
         restore (not an exact one): a pair's partners then lie close in memory.
         Against a list built on the order a bed was restored in, measured side by
         side: x1.16 on 1 thread, x1.20 on 2 (benchmarks/RESULTS.md, 2026-12-14
-        midday); the sort adds ~3 ms to a ~8 ms rebuild. Sorting every time, not
-        every so many rebuilds, also keeps an exactly restored run bit for bit on
-        the course it would have taken."""
+        midday). The sort itself (cell order and permutation) takes ~1 ms of the
+        ~7 ms sort and rebuild of the 16 801-particle benchmark bed on 1 thread, and
+        on sorted particles the list build scans only half the cells. Sorting every
+        time, not every so many rebuilds, also keeps an exactly restored run bit for
+        bit on the course it would have taken."""
         order = cell_order(self.x, self.radius, self.settings.skin)
         self._permute(order)
 
