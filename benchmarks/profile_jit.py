@@ -1,6 +1,6 @@
 """Where the engine's compiled code spends its time, instruction by instruction.
 
-    python benchmarks/profile_jit.py [--steps 4000] [--threads 1] [--top 12]
+    python benchmarks/profile_jit.py [--steps 4000] [--threads 1] [--top 12] [--listing 0]
 
 This VM has no hardware counters, but ``perf record -e cpu-clock`` samples the
 instruction pointer on a timer. The script runs itself under perf on the standard
@@ -8,7 +8,8 @@ bed of throughput.py (benchmarks/out/bed-25.npz), pressing it for ``--steps`` st
 at the end the child dumps the process's anonymous executable memory (numba's
 compiled code) from /proc/self/maps. The parent then disassembles the dumps with
 objdump and prints the loops (backward jumps) with the most samples, and the
-hottest instructions in them. Needs perf and objdump (binutils) on the PATH.
+hottest instructions in them (every instruction of a loop up to ``--listing``
+instructions long). Needs perf and objdump (binutils) on the PATH.
 """
 
 import argparse

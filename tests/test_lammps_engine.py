@@ -41,12 +41,12 @@ chaotic: the same bed pressed by the embedded engine on 1 and on 2 threads diffe
 by 3.0 % (SD over six seeds), LAMMPS from it by -3.0 % +- 1.5 % (mean +- SE, SD
 3.6 %, six seeds, single seeds -7.8 ... +0.5 %; benchmarks/RESULTS.md); halving the
 time step or the plate speed moves the embedded curve by up to 9 % at this size.
-10 % is more than three standard errors of a three-seed median (1.16 x the
-mean's) beyond the measured offset. What it catches is a wrong stiffness, wall or plate: Hertz contacts
-compress as (p / E)^(2/3), so a modulus off by 2x would move the compression above
-the loose top by ~37 %. It does not see the damping: LAMMPS' own Tsuji fit (a
-restitution of 0.65 for 0.5) moved the mean by -3.0 %, within chaos; the pair test
-above is the one that catches that."""
+10 % is the measured offset (-3.0 %) plus about three standard errors of a
+three-seed median (1.16 x the mean's: 2.4 %). What it catches is a wrong stiffness,
+wall or plate: Hertz contacts compress as (p / E)^(2/3), so a modulus off by 2x
+would move the compression above the loose top by ~37 %. It does not see the
+damping: LAMMPS' own Tsuji fit (a restitution of 0.65 for 0.5) moved the mean by
+-3.0 %, within chaos; the pair test above is the one that catches that."""
 PRESSURES = (0.25e6, 0.5e6, 1e6, 2e6)
 WEIGHT_TOL = 0.02
 """As tests/test_packing.py: a drained bed rests, up to the last particles' creep."""

@@ -44,8 +44,8 @@ PLATE_SLACK_SKINS = 2.0
 for one itself: the force loop looks for wall contacts only among particles chosen
 at the rebuild, and those for the plate lie within that much more of it. The press
 moves the plate ~0.2 skins between the rebuilds that the particles ask for, so it
-never asks; a fast approach asks about every 2 skins (a rebuild takes ~15 ms for the
-16 801-particle benchmark bed)."""
+never asks; a fast approach asks about every 2 skins (a sort and rebuild takes ~7 ms
+on 1 thread for the 16 801-particle benchmark bed, ~5.5 ms on 2)."""
 FIRE_STIFFNESS_LIMIT = 0.5
 """FIRE's step also keeps omega_max dt below this, omega_max = max_i sqrt(sum k_n / m_i)
 over the Hertz tangent stiffnesses k_n = 2 E* sqrt(R* delta) of particle i's contacts

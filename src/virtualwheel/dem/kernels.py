@@ -301,7 +301,8 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_fo
     still cleared as its contact ends, and a wall farther away has none to read.
     Only the chunk's candidates ``near[near_start[c]:near_start[c+1]]`` are looked
     at: the particles that can come that close before the list is rebuilt (the
-    engine chooses them; scanning every particle cost 0.12 ms a step)."""
+    engine chooses them; with every particle scanned the walls took 0.29 ms a step,
+    with the candidates 0.12 ms)."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     e_star_w = prm[P_ESTAR_W]

@@ -3,10 +3,12 @@
 A pair (i, j > i) is listed when |x_i - x_j| < R_i + R_j + skin. The list stays
 valid until some particle has moved more than skin / 2 since it was built
 (the engine checks that every step). Cells are cubes of side >= 2 R_max + skin,
-so the 27 cells around a particle hold all its candidates.
+so the 27 cells around a particle hold all its candidates (on particles sorted by
+cell, the 13 after its own and its own).
 
-Compiled kernels are private; :func:`build_half_list` and
-:func:`transfer_history` are the checked entry points.
+Compiled kernels are private; :func:`build_half_list`, :func:`transfer_history`,
+:func:`cell_order` and the helpers :func:`pair_rows`, :func:`take_rows` and
+:func:`touching_pairs` are the entry points.
 """
 
 from __future__ import annotations
