@@ -467,8 +467,8 @@ class Simulation(SimulationMeasures):
             self._power = np.zeros((c, 5))
         self._choose_wall_candidates()
         if getattr(self, "_blk", None) is None or self._blk.shape[0] != c:
-            self._blk_k = np.zeros((c, 3 * K.BLOCK), np.uint64)  # pair k, its i, its j
-            self._blk = np.zeros((c, K.BLOCK_FIELDS * K.BLOCK))
+            self._blk_k = np.zeros((c, 3 * K.STRIDE), np.uint64)  # pair k, its i, its j
+            self._blk = np.zeros((c, K.BLOCK_FIELDS * K.STRIDE))
 
     def _choose_wall_candidates(self, plate: float | None = None) -> None:
         """The particles the force loop looks at for wall contacts: those that can

@@ -75,16 +75,22 @@ BLOCK = 256
 """Touching pairs per block of the force loop: the block (25 fields) stays in the
 first-level cache (measured: 128 and 256 alike, 512 1.8x slower)."""
 # fields of a block: the law's inputs, then its results; beside it (``blk_k``) each
-# pair's list index k, its i and its j, written by the touch test so that the gather
-# and the sums read neither the list nor the radii again
+# pair's list index k (written by the touch test), its i and its j (by the gather,
+# so that the sums read neither the list nor the radii again)
 (B_DX, B_DY, B_DZ, B_RI, B_RJ, B_MI, B_MJ, B_VX, B_VY, B_VZ, B_WX, B_WY, B_WZ,
  B_SX, B_SY, B_SZ, B_FX, B_FY, B_FZ, B_CX, B_CY, B_CZ, B_NSX, B_NSY, B_NSZ) = range(25)
 BLOCK_FIELDS = 25
+STRIDE = BLOCK + 8
+"""Distance between a block's fields (values): BLOCK padded by one cache line, so
+that the same pair's fields do not lie a multiple of 4 KiB apart (a load then
+waits, falsely, for a store to another field whose address has the same low 12
+bits: "4K aliasing")."""
 # unsigned constants for unsigned indices (see the module docstring)
 U0 = np.uint64(0)
 U1 = np.uint64(1)
 U_BLOCK = np.uint64(BLOCK)
-U_BLOCK2 = np.uint64(2 * BLOCK)
+U_STRIDE = np.uint64(STRIDE)
+U_STRIDE2 = np.uint64(2 * STRIDE)
 
 # status codes returned by run_steps
 DONE = 0
@@ -121,19 +127,19 @@ def _wall_geometry(w, x, y, z, lx, ly, hz):
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
     """The contact law on the ``nt`` pairs of one block ``b``: field f of pair q at
-    ``b[f * BLOCK + q]``, inputs B_DX ... B_SZ, results B_FX ... B_NSZ. The loop reads
+    ``b[f * STRIDE + q]``, inputs B_DX ... B_SZ, results B_FX ... B_NSZ. The loop reads
     and writes one array at fixed distances, so the compiler vectorises it (4 pairs
     per instruction with AVX2)."""
     for q in range(nt):
-        dx = b[B_DX * BLOCK + q]
-        dy = b[B_DY * BLOCK + q]
-        dz = b[B_DZ * BLOCK + q]
-        ri = b[B_RI * BLOCK + q]
-        rj = b[B_RJ * BLOCK + q]
+        dx = b[B_DX * STRIDE + q]
+        dy = b[B_DY * STRIDE + q]
+        dz = b[B_DZ * STRIDE + q]
+        ri = b[B_RI * STRIDE + q]
+        rj = b[B_RJ * STRIDE + q]
         rsum = ri + rj
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
-        mi = b[B_MI * BLOCK + q]
-        mj = b[B_MJ * BLOCK + q]
+        mi = b[B_MI * STRIDE + q]
+        mj = b[B_MJ * STRIDE + q]
         msum = mi + mj
         inv_r = 1.0 / r
         # one division for 1/(Ri + Rj) and 1/(mi + mj), independent of r's square root
@@ -143,28 +149,28 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
         nz = dz * inv_r
         delta = rsum - r
         # contact-point velocity of i relative to j: v_i - v_j - (R_i w_i + R_j w_j) x n
-        wx = b[B_WX * BLOCK + q]
-        wy = b[B_WY * BLOCK + q]
-        wz = b[B_WZ * BLOCK + q]
-        vrx = b[B_VX * BLOCK + q] - (wy * nz - wz * ny)
-        vry = b[B_VY * BLOCK + q] - (wz * nx - wx * nz)
-        vrz = b[B_VZ * BLOCK + q] - (wx * ny - wy * nx)
+        wx = b[B_WX * STRIDE + q]
+        wy = b[B_WY * STRIDE + q]
+        wz = b[B_WZ * STRIDE + q]
+        vrx = b[B_VX * STRIDE + q] - (wy * nz - wz * ny)
+        vry = b[B_VY * STRIDE + q] - (wz * nx - wx * nz)
+        vrz = b[B_VZ * STRIDE + q] - (wx * ny - wy * nx)
         r_eff = ri * rj * (msum * inv)
         m_eff = mi * mj * (rsum * inv)
         fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
             delta, nx, ny, nz, vrx, vry, vrz,
-            b[B_SX * BLOCK + q], b[B_SY * BLOCK + q], b[B_SZ * BLOCK + q],
+            b[B_SX * STRIDE + q], b[B_SY * STRIDE + q], b[B_SZ * STRIDE + q],
             r_eff, m_eff, e_star, g_star, alpha, mu, dt)
-        b[B_FX * BLOCK + q] = fx
-        b[B_FY * BLOCK + q] = fy
-        b[B_FZ * BLOCK + q] = fz
+        b[B_FX * STRIDE + q] = fx
+        b[B_FY * STRIDE + q] = fy
+        b[B_FZ * STRIDE + q] = fz
         # n x F_t: the torque on i is -R_i n x F_t, on j -R_j n x F_t
-        b[B_CX * BLOCK + q] = ny * ftz - nz * fty
-        b[B_CY * BLOCK + q] = nz * ftx - nx * ftz
-        b[B_CZ * BLOCK + q] = nx * fty - ny * ftx
-        b[B_NSX * BLOCK + q] = sx
-        b[B_NSY * BLOCK + q] = sy
-        b[B_NSZ * BLOCK + q] = sz
+        b[B_CX * STRIDE + q] = ny * ftz - nz * fty
+        b[B_CY * STRIDE + q] = nz * ftx - nx * ftz
+        b[B_CZ * STRIDE + q] = nx * fty - ny * ftx
+        b[B_NSX * STRIDE + q] = sx
+        b[B_NSY * STRIDE + q] = sy
+        b[B_NSZ * STRIDE + q] = sz
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -180,11 +186,6 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     mu = prm[P_MU]
     b = blk[c]
     bk = blk_k[c]
-    b_dx = b[B_DX * BLOCK:(B_DX + 1) * BLOCK]
-    b_dy = b[B_DY * BLOCK:(B_DY + 1) * BLOCK]
-    b_dz = b[B_DZ * BLOCK:(B_DZ + 1) * BLOCK]
-    b_ri = b[B_RI * BLOCK:(B_RI + 1) * BLOCK]
-    b_rj = b[B_RJ * BLOCK:(B_RJ + 1) * BLOCK]
     lo = chunks[c]
     hi = chunks[c + 1]
     hi_u = np.uint64(hi)
@@ -199,9 +200,12 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     k = np.uint64(nbr_start[lo])
     ke = np.uint64(nbr_start[hi])
     while k < ke:
-        # (1) the next touching pairs (at most BLOCK) of the chunk's listed pairs,
-        # gathered without a branch on contact (a mispredicted branch per pair stalls
-        # the pipeline: measured 3x slower); the distance vector is kept
+        # (1) the list indices of the next touching pairs (at most BLOCK) of the
+        # chunk's listed pairs, found without a branch on contact (a mispredicted
+        # branch per pair stalls the pipeline: measured 3x slower). Only k is kept:
+        # storing the distance vector and the radii too, for every listed pair,
+        # cost more than finding them again for the touching ones (measured x1.03-
+        # 1.08 on the force loop)
         nt = U0
         while k < ke and nt < U_BLOCK:
             i = nbr_i[k]
@@ -209,18 +213,9 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
-            ri = radius[i]
-            rj = radius[j]
-            rsum = ri + rj
+            rsum = radius[i] + radius[j]
             touch = dx * dx + dy * dy + dz * dz < rsum * rsum
             bk[nt] = k
-            bk[U_BLOCK + nt] = i
-            bk[U_BLOCK2 + nt] = j
-            b_dx[nt] = dx
-            b_dy[nt] = dy
-            b_dz[nt] = dz
-            b_ri[nt] = ri
-            b_rj[nt] = rj
             nt += np.uint64(touch)
             # a pair that stops touching loses its history (a branch almost never
             # taken costs nothing)
@@ -230,42 +225,49 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 shear[k, 2] = 0.0
             touched[k] = touch
             k += U1
-        # (2) the rest of what the law needs, contiguous
+        # (2) what the law needs, contiguous; each pair's i and j beside it for (4)
         for q in range(nt):
             kk = bk[q]
-            i = bk[BLOCK + q]
-            j = bk[2 * BLOCK + q]
-            ri = b[B_RI * BLOCK + q]
-            rj = b[B_RJ * BLOCK + q]
-            b[B_MI * BLOCK + q] = mass[i]
-            b[B_MJ * BLOCK + q] = mass[j]
-            b[B_VX * BLOCK + q] = v[i, 0] - v[j, 0]
-            b[B_VY * BLOCK + q] = v[i, 1] - v[j, 1]
-            b[B_VZ * BLOCK + q] = v[i, 2] - v[j, 2]
-            b[B_WX * BLOCK + q] = ri * w[i, 0] + rj * w[j, 0]
-            b[B_WY * BLOCK + q] = ri * w[i, 1] + rj * w[j, 1]
-            b[B_WZ * BLOCK + q] = ri * w[i, 2] + rj * w[j, 2]
-            b[B_SX * BLOCK + q] = shear[kk, 0]
-            b[B_SY * BLOCK + q] = shear[kk, 1]
-            b[B_SZ * BLOCK + q] = shear[kk, 2]
+            i = nbr_i[kk]
+            j = nbr_j[kk]
+            bk[STRIDE + q] = i
+            bk[2 * STRIDE + q] = j
+            ri = radius[i]
+            rj = radius[j]
+            b[B_DX * STRIDE + q] = x[i, 0] - x[j, 0]
+            b[B_DY * STRIDE + q] = x[i, 1] - x[j, 1]
+            b[B_DZ * STRIDE + q] = x[i, 2] - x[j, 2]
+            b[B_RI * STRIDE + q] = ri
+            b[B_RJ * STRIDE + q] = rj
+            b[B_MI * STRIDE + q] = mass[i]
+            b[B_MJ * STRIDE + q] = mass[j]
+            b[B_VX * STRIDE + q] = v[i, 0] - v[j, 0]
+            b[B_VY * STRIDE + q] = v[i, 1] - v[j, 1]
+            b[B_VZ * STRIDE + q] = v[i, 2] - v[j, 2]
+            b[B_WX * STRIDE + q] = ri * w[i, 0] + rj * w[j, 0]
+            b[B_WY * STRIDE + q] = ri * w[i, 1] + rj * w[j, 1]
+            b[B_WZ * STRIDE + q] = ri * w[i, 2] + rj * w[j, 2]
+            b[B_SX * STRIDE + q] = shear[kk, 0]
+            b[B_SY * STRIDE + q] = shear[kk, 1]
+            b[B_SZ * STRIDE + q] = shear[kk, 2]
         # (3) the law
         _law_block(b, nt, e_star, g_star, alpha, mu, dt)
         # (4) the forces on i, the reactions on j (deferred beyond the chunk)
         for q in range(nt):
             kk = bk[q]
-            i = bk[BLOCK + q]
-            j = bk[2 * BLOCK + q]
-            ri = b[B_RI * BLOCK + q]
-            rj = b[B_RJ * BLOCK + q]
-            shear[kk, 0] = b[B_NSX * BLOCK + q]
-            shear[kk, 1] = b[B_NSY * BLOCK + q]
-            shear[kk, 2] = b[B_NSZ * BLOCK + q]
-            fx = b[B_FX * BLOCK + q]
-            fy = b[B_FY * BLOCK + q]
-            fz = b[B_FZ * BLOCK + q]
-            cx = b[B_CX * BLOCK + q]
-            cy = b[B_CY * BLOCK + q]
-            cz = b[B_CZ * BLOCK + q]
+            i = bk[STRIDE + q]
+            j = bk[2 * STRIDE + q]
+            ri = b[B_RI * STRIDE + q]
+            rj = b[B_RJ * STRIDE + q]
+            shear[kk, 0] = b[B_NSX * STRIDE + q]
+            shear[kk, 1] = b[B_NSY * STRIDE + q]
+            shear[kk, 2] = b[B_NSZ * STRIDE + q]
+            fx = b[B_FX * STRIDE + q]
+            fy = b[B_FY * STRIDE + q]
+            fz = b[B_FZ * STRIDE + q]
+            cx = b[B_CX * STRIDE + q]
+            cy = b[B_CY * STRIDE + q]
+            cz = b[B_CZ * STRIDE + q]
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] += fz
