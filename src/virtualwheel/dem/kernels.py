@@ -17,6 +17,11 @@ non-negative (measured side by side: x1.14 on the whole engine for the pair loop
 x1.07 more for the integrator's). Mixing them with signed integers would make numba
 compute in floating point, so the constants they meet are unsigned too (U1 ...).
 
+The kernels take the (N, 3) arrays but index flat views of them (``flat``),
+component d of row i at 3 i + d: through a 2-D index numba multiplies i by the row
+length it reads from memory, at every access (an ``imul`` and often a reload of
+the spilled length; measured side by side: x1.05 on the pair loop).
+
 Every parallel loop runs over a fixed list of chunks of particles (contiguous
 index ranges; the engine sorts particles by cell, so most pairs fall inside one
 chunk). A chunk writes the forces of its own particles; reactions on particles of
@@ -88,6 +93,8 @@ bits: "4K aliasing")."""
 # unsigned constants for unsigned indices (see the module docstring)
 U0 = np.uint64(0)
 U1 = np.uint64(1)
+U2 = np.uint64(2)
+U3 = np.uint64(3)
 U_BLOCK = np.uint64(BLOCK)
 U_STRIDE = np.uint64(STRIDE)
 U_STRIDE2 = np.uint64(2 * STRIDE)
@@ -106,6 +113,12 @@ S_SIDES_FZ = 3  # summed over steps: vertical force of the particles on the side
 S_BAD = 4  # index of the offending particle for ESCAPED / NON_FINITE
 S_TIME = 5  # simulated time of the steps (s): FIRE changes the time step
 N_STATS = 6
+
+
+@numba.njit(cache=True, inline="always")
+def flat(a):
+    """A flat view of a C-contiguous array (see the module docstring)."""
+    return a.reshape(a.size)
 
 
 @numba.njit(cache=True, inline="always")
@@ -179,6 +192,12 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                   wall_force, force, torque, prm):
     """The forces of chunk c (see compute_forces); returns its count of deferred
     reactions."""
+    x = flat(x)
+    v = flat(v)
+    w = flat(w)
+    shear = flat(shear)
+    force = flat(force)
+    torque = flat(torque)
     dt = prm[P_DT]
     e_star = prm[P_ESTAR]
     g_star = prm[P_GSTAR]
@@ -193,10 +212,9 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     for k in range(N_WALLS):
         for d in range(3):
             wall_force[c, k, d] = 0.0
-    for i in range(np.uint64(lo), hi_u):
-        for d in range(3):
-            force[i, d] = 0.0
-            torque[i, d] = 0.0
+    for i in range(U3 * np.uint64(lo), U3 * hi_u):
+        force[i] = 0.0
+        torque[i] = 0.0
     k = np.uint64(nbr_start[lo])
     ke = np.uint64(nbr_start[hi])
     while k < ke:
@@ -210,9 +228,11 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
         while k < ke and nt < U_BLOCK:
             i = nbr_i[k]
             j = nbr_j[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            dz = x[i, 2] - x[j, 2]
+            i3 = U3 * i
+            j3 = U3 * j
+            dx = x[i3] - x[j3]
+            dy = x[i3 + U1] - x[j3 + U1]
+            dz = x[i3 + U2] - x[j3 + U2]
             rsum = radius[i] + radius[j]
             touch = dx * dx + dy * dy + dz * dz < rsum * rsum
             bk[nt] = k
@@ -220,9 +240,10 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             # a pair that stops touching loses its history (a branch almost never
             # taken costs nothing)
             if touched[k] > touch:
-                shear[k, 0] = 0.0
-                shear[k, 1] = 0.0
-                shear[k, 2] = 0.0
+                k3 = U3 * k
+                shear[k3] = 0.0
+                shear[k3 + U1] = 0.0
+                shear[k3 + U2] = 0.0
             touched[k] = touch
             k += U1
         # (2) what the law needs, contiguous; each pair's i and j beside it for (4)
@@ -232,24 +253,27 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             j = nbr_j[kk]
             bk[STRIDE + q] = i
             bk[2 * STRIDE + q] = j
+            i3 = U3 * i
+            j3 = U3 * j
+            k3 = U3 * kk
             ri = radius[i]
             rj = radius[j]
-            b[B_DX * STRIDE + q] = x[i, 0] - x[j, 0]
-            b[B_DY * STRIDE + q] = x[i, 1] - x[j, 1]
-            b[B_DZ * STRIDE + q] = x[i, 2] - x[j, 2]
+            b[B_DX * STRIDE + q] = x[i3] - x[j3]
+            b[B_DY * STRIDE + q] = x[i3 + U1] - x[j3 + U1]
+            b[B_DZ * STRIDE + q] = x[i3 + U2] - x[j3 + U2]
             b[B_RI * STRIDE + q] = ri
             b[B_RJ * STRIDE + q] = rj
             b[B_MI * STRIDE + q] = mass[i]
             b[B_MJ * STRIDE + q] = mass[j]
-            b[B_VX * STRIDE + q] = v[i, 0] - v[j, 0]
-            b[B_VY * STRIDE + q] = v[i, 1] - v[j, 1]
-            b[B_VZ * STRIDE + q] = v[i, 2] - v[j, 2]
-            b[B_WX * STRIDE + q] = ri * w[i, 0] + rj * w[j, 0]
-            b[B_WY * STRIDE + q] = ri * w[i, 1] + rj * w[j, 1]
-            b[B_WZ * STRIDE + q] = ri * w[i, 2] + rj * w[j, 2]
-            b[B_SX * STRIDE + q] = shear[kk, 0]
-            b[B_SY * STRIDE + q] = shear[kk, 1]
-            b[B_SZ * STRIDE + q] = shear[kk, 2]
+            b[B_VX * STRIDE + q] = v[i3] - v[j3]
+            b[B_VY * STRIDE + q] = v[i3 + U1] - v[j3 + U1]
+            b[B_VZ * STRIDE + q] = v[i3 + U2] - v[j3 + U2]
+            b[B_WX * STRIDE + q] = ri * w[i3] + rj * w[j3]
+            b[B_WY * STRIDE + q] = ri * w[i3 + U1] + rj * w[j3 + U1]
+            b[B_WZ * STRIDE + q] = ri * w[i3 + U2] + rj * w[j3 + U2]
+            b[B_SX * STRIDE + q] = shear[k3]
+            b[B_SY * STRIDE + q] = shear[k3 + U1]
+            b[B_SZ * STRIDE + q] = shear[k3 + U2]
         # (3) the law
         _law_block(b, nt, e_star, g_star, alpha, mu, dt)
         # (4) the forces on i, the reactions on j (deferred beyond the chunk)
@@ -257,30 +281,33 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             kk = bk[q]
             i = bk[STRIDE + q]
             j = bk[2 * STRIDE + q]
+            i3 = U3 * i
+            j3 = U3 * j
+            k3 = U3 * kk
             ri = b[B_RI * STRIDE + q]
             rj = b[B_RJ * STRIDE + q]
-            shear[kk, 0] = b[B_NSX * STRIDE + q]
-            shear[kk, 1] = b[B_NSY * STRIDE + q]
-            shear[kk, 2] = b[B_NSZ * STRIDE + q]
+            shear[k3] = b[B_NSX * STRIDE + q]
+            shear[k3 + U1] = b[B_NSY * STRIDE + q]
+            shear[k3 + U2] = b[B_NSZ * STRIDE + q]
             fx = b[B_FX * STRIDE + q]
             fy = b[B_FY * STRIDE + q]
             fz = b[B_FZ * STRIDE + q]
             cx = b[B_CX * STRIDE + q]
             cy = b[B_CY * STRIDE + q]
             cz = b[B_CZ * STRIDE + q]
-            force[i, 0] += fx
-            force[i, 1] += fy
-            force[i, 2] += fz
-            torque[i, 0] -= ri * cx
-            torque[i, 1] -= ri * cy
-            torque[i, 2] -= ri * cz
+            force[i3] += fx
+            force[i3 + U1] += fy
+            force[i3 + U2] += fz
+            torque[i3] -= ri * cx
+            torque[i3 + U1] -= ri * cy
+            torque[i3 + U2] -= ri * cz
             if j < hi_u:
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                force[j, 2] -= fz
-                torque[j, 0] -= rj * cx
-                torque[j, 1] -= rj * cy
-                torque[j, 2] -= rj * cz
+                force[j3] -= fx
+                force[j3 + U1] -= fy
+                force[j3 + U2] -= fz
+                torque[j3] -= rj * cx
+                torque[j3 + U1] -= rj * cy
+                torque[j3 + U2] -= rj * cz
             else:
                 defer_j[c, nd] = j
                 defer_f[c, nd, 0] = -fx
@@ -304,7 +331,7 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_fo
     Only the chunk's candidates ``near[near_start[c]:near_start[c+1]]`` are looked
     at: the particles that can come that close before the list is rebuilt (the
     engine chooses them; with every particle scanned the walls took 0.29 ms a step,
-    with the candidates 0.12 ms)."""
+    with the candidates 0.12 ms). ``x, v, w, force, torque`` are flat views."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     e_star_w = prm[P_ESTAR_W]
@@ -319,10 +346,11 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_fo
     skin = 2.0 * prm[P_HALF_SKIN]
     for q in range(near_start[c], near_start[c + 1]):
         i = near[q]
+        i3 = U3 * i
         ri = radius[i]
-        xi = x[i, 0]
-        yi = x[i, 1]
-        zi = x[i, 2]
+        xi = x[i3]
+        yi = x[i3 + U1]
+        zi = x[i3 + U2]
         reach = ri + skin
         close = zi < reach or (plate_on and hz - zi < reach)
         if sides_on:
@@ -330,12 +358,12 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_fo
         if not close:
             continue
         mi = mass[i]
-        vxi = v[i, 0]
-        vyi = v[i, 1]
-        vzi = v[i, 2]
-        wxi = ri * w[i, 0]
-        wyi = ri * w[i, 1]
-        wzi = ri * w[i, 2]
+        vxi = v[i3]
+        vyi = v[i3 + U1]
+        vzi = v[i3 + U2]
+        wxi = ri * w[i3]
+        wyi = ri * w[i3 + U1]
+        wzi = ri * w[i3 + U2]
         for wl in range(N_WALLS):
             if wl == 1 and not plate_on:
                 continue
@@ -363,15 +391,15 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_fo
             wall_shear[i, wl, 0] = sx
             wall_shear[i, wl, 1] = sy
             wall_shear[i, wl, 2] = sz
-            force[i, 0] += fx
-            force[i, 1] += fy
-            force[i, 2] += fz
+            force[i3] += fx
+            force[i3 + U1] += fy
+            force[i3 + U2] += fz
             wall_force[c, wl, 0] -= fx
             wall_force[c, wl, 1] -= fy
             wall_force[c, wl, 2] -= fz
-            torque[i, 0] -= ri * (ny * ftz - nz * fty)
-            torque[i, 1] -= ri * (nz * ftx - nx * ftz)
-            torque[i, 2] -= ri * (nx * fty - ny * ftx)
+            torque[i3] -= ri * (ny * ftz - nz * fty)
+            torque[i3 + U1] -= ri * (nz * ftx - nx * ftz)
+            torque[i3 + U2] -= ri * (nx * fty - ny * ftx)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -401,15 +429,17 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
                                    shear, touched, wall_shear, near, near_start, chunks,
                                    defer_j, defer_f, blk_k, blk, wall_force, force, torque,
                                    prm)
+    force = flat(force)
+    torque = flat(torque)
     for c in range(nchunks):
         for q in range(defer_n[c]):
-            j = defer_j[c, q]
-            force[j, 0] += defer_f[c, q, 0]
-            force[j, 1] += defer_f[c, q, 1]
-            force[j, 2] += defer_f[c, q, 2]
-            torque[j, 0] += defer_f[c, q, 3]
-            torque[j, 1] += defer_f[c, q, 4]
-            torque[j, 2] += defer_f[c, q, 5]
+            j3 = U3 * defer_j[c, q]
+            force[j3] += defer_f[c, q, 0]
+            force[j3 + U1] += defer_f[c, q, 1]
+            force[j3 + U2] += defer_f[c, q, 2]
+            torque[j3] += defer_f[c, q, 3]
+            torque[j3 + U1] += defer_f[c, q, 4]
+            torque[j3 + U2] += defer_f[c, q, 5]
 
 
 @numba.njit(cache=True)
@@ -420,14 +450,15 @@ def has_history(shear, out):
 
 
 @numba.njit(cache=True, inline="always")
-def _half_kick(i, v, w, force, torque, im, ii, half, gz):
-    """v += h (F/m + g), w += h T/I for particle i, with h the kick's time."""
-    v[i, 0] += half * force[i, 0] * im
-    v[i, 1] += half * force[i, 1] * im
-    v[i, 2] += half * (force[i, 2] * im + gz)
-    w[i, 0] += half * torque[i, 0] * ii
-    w[i, 1] += half * torque[i, 1] * ii
-    w[i, 2] += half * torque[i, 2] * ii
+def _half_kick(i3, v, w, force, torque, im, ii, half, gz):
+    """v += h (F/m + g), w += h T/I for the particle at i3 = 3 i of the flat views,
+    with h the kick's time."""
+    v[i3] += half * force[i3] * im
+    v[i3 + U1] += half * force[i3 + U1] * im
+    v[i3 + U2] += half * (force[i3 + U2] * im + gz)
+    w[i3] += half * torque[i3] * ii
+    w[i3 + U1] += half * torque[i3 + U1] * ii
+    w[i3 + U2] += half * torque[i3 + U2] * ii
 
 
 @numba.njit(cache=True, parallel=True)
@@ -437,6 +468,12 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
     the same forces) and a drift; per chunk, flag a list rebuild or a particle
     that escaped or went non-finite."""
     nchunks = chunks.shape[0] - 1
+    x = flat(x)
+    v = flat(v)
+    w = flat(w)
+    force = flat(force)
+    torque = flat(torque)
+    x_ref = flat(x_ref)
     dt = prm[P_DT]
     half = 0.5 * dt * kicks
     gz = prm[P_GZ]
@@ -449,22 +486,23 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
         rebuild = False
         bad = -1
         for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
-            _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
-            x[i, 0] += dt * v[i, 0]
-            x[i, 1] += dt * v[i, 1]
-            x[i, 2] += dt * v[i, 2]
-            ddx = x[i, 0] - x_ref[i, 0]
-            ddy = x[i, 1] - x_ref[i, 1]
-            ddz = x[i, 2] - x_ref[i, 2]
+            i3 = U3 * i
+            _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
+            x[i3] += dt * v[i3]
+            x[i3 + U1] += dt * v[i3 + U1]
+            x[i3 + U2] += dt * v[i3 + U2]
+            ddx = x[i3] - x_ref[i3]
+            ddy = x[i3 + U1] - x_ref[i3 + U1]
+            ddz = x[i3 + U2] - x_ref[i3 + U2]
             rebuild |= ddx * ddx + ddy * ddy + ddz * ddz > half_skin2
             # escaped or non-finite, tested without branches (NaN fails every
             # comparison; s - s is NaN for an infinite s)
             r = radius[i]
-            inside = (x[i, 2] >= -r) & (x[i, 2] <= zmax)
+            inside = (x[i3 + U2] >= -r) & (x[i3 + U2] <= zmax)
             if sides_on:
-                inside &= (x[i, 0] >= -r) & (x[i, 0] <= lx + r) \
-                    & (x[i, 1] >= -r) & (x[i, 1] <= ly + r)
-            sw = w[i, 0] + w[i, 1] + w[i, 2]
+                inside &= (x[i3] >= -r) & (x[i3] <= lx + r) \
+                    & (x[i3 + U1] >= -r) & (x[i3 + U1] <= ly + r)
+            sw = w[i3] + w[i3 + U1] + w[i3 + U2]
             if not (inside & (sw - sw == 0.0)):
                 bad = np.int64(i)
         flags[c, 0] = rebuild
@@ -476,6 +514,10 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
     """Second half kick; flags non-finite values. Returns the chunk sums of the power
     F.v + T.w and of |v|², |F|², |w|², |T|² in ``power`` (C, 5) for FIRE."""
     nchunks = chunks.shape[0] - 1
+    v = flat(v)
+    w = flat(w)
+    force = flat(force)
+    torque = flat(torque)
     half = 0.5 * prm[P_DT]
     gz = prm[P_GZ]
     for c in prange(nchunks):
@@ -489,28 +531,32 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
         s_w2 = 0.0
         s_t2 = 0.0
         for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
-            _half_kick(i, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
-            fz = force[i, 2] + gz / inv_mass[i]
+            i3 = U3 * i
+            _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
+            fz = force[i3 + U2] + gz / inv_mass[i]
             p_ = 0.0
             v2 = 0.0
             f2 = 0.0
             w2 = 0.0
             t2 = 0.0
-            fi = (force[i, 0], force[i, 1], fz)
+            fi = (force[i3], force[i3 + U1], fz)
+            vi = (v[i3], v[i3 + U1], v[i3 + U2])
+            wi = (w[i3], w[i3 + U1], w[i3 + U2])
+            ti = (torque[i3], torque[i3 + U1], torque[i3 + U2])
             for d in range(3):
-                p_ += v[i, d] * fi[d] + w[i, d] * torque[i, d]
-                v2 += v[i, d] * v[i, d]
+                p_ += vi[d] * fi[d] + wi[d] * ti[d]
+                v2 += vi[d] * vi[d]
                 f2 += fi[d] * fi[d]
-                w2 += w[i, d] * w[i, d]
-                t2 += torque[i, d] * torque[i, d]
+                w2 += wi[d] * wi[d]
+                t2 += ti[d] * ti[d]
             s_p += p_
             s_v2 += v2
             s_f2 += f2
             s_w2 += w2
             s_t2 += t2
-            if not (math.isfinite(v[i, 0]) and math.isfinite(v[i, 1]) and math.isfinite(v[i, 2])
-                    and math.isfinite(w[i, 0]) and math.isfinite(w[i, 1])
-                    and math.isfinite(w[i, 2])):
+            if not (math.isfinite(vi[0]) and math.isfinite(vi[1]) and math.isfinite(vi[2])
+                    and math.isfinite(wi[0]) and math.isfinite(wi[1])
+                    and math.isfinite(wi[2])):
                 bad = np.int64(i)
         power[c, 0] = s_p
         power[c, 1] = s_v2
@@ -526,6 +572,10 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
     while the power stays positive; where it turns negative, stop all motion and
     shorten the time step."""
     nchunks = chunks.shape[0] - 1
+    v = flat(v)
+    w = flat(w)
+    force = flat(force)
+    torque = flat(torque)
     p_ = 0.0
     v2 = 0.0
     f2 = 0.0
@@ -543,10 +593,9 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
         prm[P_FIRE_POSITIVE] = 0.0
         prm[P_DT] = max(prm[P_DT] * FIRE_F_DEC, prm[P_FIRE_DT_MIN])
         for c in prange(nchunks):
-            for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
-                for d in range(3):
-                    v[i, d] = 0.0
-                    w[i, d] = 0.0
+            for k in range(U3 * np.uint64(chunks[c]), U3 * np.uint64(chunks[c + 1])):
+                v[k] = 0.0
+                w[k] = 0.0
         return
     a = prm[P_FIRE_ALPHA]
     sv = a * math.sqrt(v2 / f2) if f2 > 0.0 else 0.0
@@ -555,9 +604,10 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
         for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
             gzm = gz / inv_mass[i]
             for d in range(3):
-                f = force[i, d] + (gzm if d == 2 else 0.0)
-                v[i, d] = (1.0 - a) * v[i, d] + sv * f
-                w[i, d] = (1.0 - a) * w[i, d] + sw * torque[i, d]
+                k = U3 * i + np.uint64(d)
+                f = force[k] + (gzm if d == 2 else 0.0)
+                v[k] = (1.0 - a) * v[k] + sv * f
+                w[k] = (1.0 - a) * w[k] + sw * torque[k]
     prm[P_FIRE_POSITIVE] += 1.0
     if prm[P_FIRE_POSITIVE] > FIRE_N_MIN:
         prm[P_FIRE_ALPHA] = a * FIRE_F_ALPHA
