@@ -5,8 +5,8 @@ import pytest
 
 from virtualwheel.dem.contact import effective_moduli
 from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings
-from virtualwheel.dem.errors import (NeighbourBufferFullError, ParticleEscapedError,
-                                     UnsafeTimeStepError)
+from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateError,
+                                     ParticleEscapedError, UnsafeTimeStepError)
 from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
 from conftest import RHO, R, lattice, make_law, make_sim
@@ -128,6 +128,19 @@ def test_escape_is_a_typed_error():
     sim.add([[20 * R, 20 * R, 20 * R]], [R], [R / 1.06], [[0, 0, -1e4]])
     with pytest.raises(ParticleEscapedError, match="left the mould"):
         sim.run(100)
+
+
+@pytest.mark.parametrize("field", ["v", "w"])
+def test_non_finite_state_is_a_typed_error(field):
+    """A non-finite velocity makes the position non-finite, which asks for a list
+    rebuild, before which the engine checks the particles; a non-finite angular
+    velocity of a particle without contacts is found by the run's last half kick."""
+    sim = make_sim(make_law(), side_walls=True)
+    sim.add([[20 * R, 20 * R, 20 * R], [30 * R, 20 * R, 20 * R]], [R, R], [R / 1.06] * 2)
+    sim.run(1)
+    getattr(sim, field)[1, 0] = np.nan
+    with pytest.raises(NonFiniteStateError, match="non-finite"):
+        sim.run(10)
 
 
 def test_unsafe_time_step_is_refused():

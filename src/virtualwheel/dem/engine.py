@@ -554,19 +554,11 @@ class Simulation(SimulationMeasures):
             if status == K.NEED_REBUILD:
                 remaining -= done
                 rebuilds += 1
+                self._check_particles(self.time + float(stats[K.S_TIME]))
                 self._sort_spatially()
                 resume = True
                 continue
-            if status == K.ESCAPED and np.all(np.isfinite(self.x[int(stats[K.S_BAD])])) \
-                    and np.all(np.isfinite(self.v[int(stats[K.S_BAD])])):
-                self._sync_plate()
-                i = int(stats[K.S_BAD])
-                raise ParticleEscapedError(
-                    f"particle {int(self.ids[i])} left the mould at "
-                    f"({', '.join(f'{c * 1e3:.3f}' for c in self.x[i])}) mm after "
-                    f"{self.time + done * self._dt:.4g} s: the time step or the plate "
-                    "speed is too large, or particles were inserted overlapping")
-            if status in (K.NON_FINITE, K.ESCAPED):
+            if status == K.NON_FINITE:
                 self._sync_plate()
                 raise NonFiniteStateError(
                     f"particle {int(self.ids[int(stats[K.S_BAD])])} got a non-finite "
@@ -584,6 +576,33 @@ class Simulation(SimulationMeasures):
             side_wall_vertical_force=-float(stats[K.S_SIDES_FZ]) / steps,
             rebuilds=rebuilds,
         )
+
+    def _check_particles(self, time: float) -> None:
+        """Raise if a particle has left the box or gone non-finite. The kernels ask
+        for a list rebuild whenever a particle has moved more than skin / 2 (or by a
+        non-finite distance), which neither can happen without, so the engine looks
+        here, before each rebuild, instead of at every step."""
+        r = self.radius
+        finite = np.isfinite(self.x).all(axis=1) & np.isfinite(self.v).all(axis=1) \
+            & np.isfinite(self.w).all(axis=1)
+        inside = (self.x[:, 2] >= -r) & (self.x[:, 2] <= self.box.ceiling)
+        if self.box.side_walls:
+            inside &= (self.x[:, 0] >= -r) & (self.x[:, 0] <= self.box.lx + r) \
+                & (self.x[:, 1] >= -r) & (self.x[:, 1] <= self.box.ly + r)
+        if finite.all() and inside.all():
+            return
+        self._sync_plate()
+        if not finite.all():
+            i = int(np.flatnonzero(~finite)[0])
+            raise NonFiniteStateError(
+                f"particle {int(self.ids[i])} got a non-finite velocity: the time step "
+                "is too large for the contact stiffness")
+        i = int(np.flatnonzero(~inside)[0])
+        raise ParticleEscapedError(
+            f"particle {int(self.ids[i])} left the mould at "
+            f"({', '.join(f'{c * 1e3:.3f}' for c in self.x[i])}) mm after {time:.4g} s: "
+            "the time step or the plate speed is too large, or particles were inserted "
+            "overlapping")
 
     def _refresh_mass(self) -> None:
         """Masses and inverse inertias of the current particle arrays."""

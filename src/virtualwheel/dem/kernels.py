@@ -57,7 +57,7 @@ P_PLATE_V = 12
 P_PLATE_ON = 13
 P_SIDES_ON = 14
 P_HALF_SKIN = 15
-P_ZMAX = 16
+P_ZMAX = 16  # the box's ceiling; read by no kernel now, kept for the checkpoints' layout
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
@@ -102,15 +102,14 @@ U_STRIDE2 = np.uint64(2 * STRIDE)
 # status codes returned by run_steps
 DONE = 0
 NEED_REBUILD = 1
-ESCAPED = 2
-NON_FINITE = 3
+NON_FINITE = 2
 
 # indices into the statistics vector returned by run_steps
 S_STEPS = 0
 S_PLATE_FZ = 1  # summed over steps: vertical force of the particles on the plate (N)
 S_FLOOR_FZ = 2  # summed over steps: vertical force of the particles on the floor (N)
 S_SIDES_FZ = 3  # summed over steps: vertical force of the particles on the side walls
-S_BAD = 4  # index of the offending particle for ESCAPED / NON_FINITE
+S_BAD = 4  # index of the offending particle for NON_FINITE
 S_TIME = 5  # simulated time of the steps (s): FIRE changes the time step
 N_STATS = 6
 
@@ -462,11 +461,16 @@ def _half_kick(i3, v, w, force, torque, im, ii, half, gz):
 
 
 @numba.njit(cache=True, parallel=True)
-def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
-                chunks, flags, prm, kicks):
+def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks, flags,
+                prm, kicks):
     """``kicks`` half kicks (2: the previous step's second and this step's first, on
-    the same forces) and a drift; per chunk, flag a list rebuild or a particle
-    that escaped or went non-finite."""
+    the same forces) and a drift; per chunk, flag a list rebuild.
+
+    A non-finite displacement asks for one too (NaN fails every comparison), and the
+    engine checks the particles before it rebuilds: a particle cannot leave the box,
+    nor blow up, without moving more than skin / 2, so testing that here, every
+    step, is not needed (it had cost a third of this loop: 9.2 against 6.3 ns per
+    particle)."""
     nchunks = chunks.shape[0] - 1
     x = flat(x)
     v = flat(v)
@@ -478,13 +482,8 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
     half = 0.5 * dt * kicks
     gz = prm[P_GZ]
     half_skin2 = prm[P_HALF_SKIN] ** 2
-    lx = prm[P_LX]
-    ly = prm[P_LY]
-    zmax = prm[P_ZMAX]
-    sides_on = prm[P_SIDES_ON] != 0.0
     for c in prange(nchunks):
         rebuild = False
-        bad = -1
         for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
             i3 = U3 * i
             _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
@@ -494,19 +493,8 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
             ddx = x[i3] - x_ref[i3]
             ddy = x[i3 + U1] - x_ref[i3 + U1]
             ddz = x[i3 + U2] - x_ref[i3 + U2]
-            rebuild |= ddx * ddx + ddy * ddy + ddz * ddz > half_skin2
-            # escaped or non-finite, tested without branches (NaN fails every
-            # comparison; s - s is NaN for an infinite s)
-            r = radius[i]
-            inside = (x[i3 + U2] >= -r) & (x[i3 + U2] <= zmax)
-            if sides_on:
-                inside &= (x[i3] >= -r) & (x[i3] <= lx + r) \
-                    & (x[i3 + U1] >= -r) & (x[i3 + U1] <= ly + r)
-            sw = w[i3] + w[i3 + U1] + w[i3 + U2]
-            if not (inside & (sw - sw == 0.0)):
-                bad = np.int64(i)
+            rebuild |= not (ddx * ddx + ddy * ddy + ddz * ddz <= half_skin2)
         flags[c, 0] = rebuild
-        flags[c, 1] = bad
 
 
 @numba.njit(cache=True, parallel=True)
@@ -622,7 +610,8 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
     """Advance up to ``nsteps`` velocity-Verlet steps.
 
     Returns (status, steps done). On NEED_REBUILD the particles have drifted but
-    no force has been computed: rebuild the list and call again with
+    no force has been computed: check them (one may have left the box or gone
+    non-finite; see _kick_drift), rebuild the list and call again with
     ``resume_force`` true. ``prm[P_PLATE_Z]`` moves with the plate; a plate that
     moved more than ``prm[P_PLATE_SLACK]`` from ``prm[P_PLATE_REF]`` needs a rebuild
     too (the walls' candidates were chosen for a plate within that distance).
@@ -632,17 +621,14 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
     pending = False  # the previous step's second half kick, fused into the next drift
     for s in range(nsteps):
         if not (s == 0 and resume_force):
-            _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, radius,
-                        chunks, flags, prm, 2.0 if pending else 1.0)
+            _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks, flags,
+                        prm, 2.0 if pending else 1.0)
             pending = False
             need = 0
             if prm[P_PLATE_ON] != 0.0:
                 prm[P_PLATE_Z] += prm[P_DT] * prm[P_PLATE_V]
                 need = int(abs(prm[P_PLATE_Z] - prm[P_PLATE_REF]) > prm[P_PLATE_SLACK])
             for c in range(nchunks):
-                if flags[c, 1] >= 0:
-                    stats[S_BAD] = flags[c, 1]
-                    return ESCAPED, s
                 need |= flags[c, 0]
             if need:
                 return NEED_REBUILD, s
