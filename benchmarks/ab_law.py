@@ -46,9 +46,16 @@ fields = {K.B_DX: n[:, 0] * dist, K.B_DY: n[:, 1] * dist, K.B_DZ: n[:, 2] * dist
 fields.update({f: 1e-3 * rng.normal(size=B) for f in (K.B_VX, K.B_VY, K.B_VZ, K.B_WX, K.B_WY,
                                                         K.B_WZ)})
 fields.update({f: 1e-8 * rng.normal(size=B) for f in (K.B_SX, K.B_SY, K.B_SZ)})
-b0 = np.zeros(K.BLOCK_FIELDS * B)
-for f, v in fields.items():
-    b0[f * B:(f + 1) * B] = v
+
+
+def block_of(mod):
+    """The block laid out for ``mod``'s kernels: fields BLOCK apart, or STRIDE where
+    the fields are padded."""
+    stride = getattr(mod, "STRIDE", mod.BLOCK)
+    b = np.zeros(K.BLOCK_FIELDS * stride)
+    for f, v in fields.items():
+        b[f * stride:f * stride + B] = v
+    return b, stride
 
 
 def make_loop(law):
@@ -59,12 +66,14 @@ def make_loop(law):
     return loop
 
 
-loops = {"old": make_loop(old._law_block), "new": make_loop(new._law_block)}
+mods = {"old": old, "new": new}
+loops = {name: make_loop(mod._law_block) for name, mod in mods.items()}
 res = {}
 for name, loop in loops.items():
-    b = b0.copy()
+    b, stride = block_of(mods[name])
     loop(b, 1)
-    res[name] = b[K.B_FX * B:]
+    res[name] = np.concatenate([b[f * stride:f * stride + B]
+                                for f in range(K.B_FX, K.BLOCK_FIELDS)])
 diff = np.max(np.abs(res["old"] - res["new"]) / (np.abs(res["old"]) + 1e-30))
 print(f"largest relative difference of the results {diff:.2e}")
 ratios = []
@@ -72,7 +81,7 @@ best = dict.fromkeys(loops, np.inf)
 for _ in range(a.rounds):
     t = {}
     for name, loop in loops.items():
-        b = b0.copy()
+        b = block_of(mods[name])[0]
         t0 = time.perf_counter()
         loop(b, a.calls)
         t[name] = (time.perf_counter() - t0) / a.calls / B * 1e9
