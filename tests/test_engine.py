@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from virtualwheel.dem.contact import effective_moduli
-from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings
+from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings, wall_candidates
 from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateError,
                                      ParticleEscapedError, UnsafeTimeStepError)
+from virtualwheel.dem.kernels import N_WALLS
 from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
 from conftest import RHO, R, lattice, make_law, make_sim
@@ -247,8 +248,7 @@ def test_wall_candidates_miss_no_wall_contact(threads):
 
     def every_particle(self=b, plate=None):
         type(self)._choose_wall_candidates(self, plate)
-        n = np.arange(self.count, dtype=np.uint64)
-        self._near = (n, np.searchsorted(n, self._chunks).astype(np.uint64))
+        self._near = wall_candidates([np.ones(self.count, bool)] * N_WALLS, self._chunks)
 
     b._choose_wall_candidates = every_particle
     b._rebuild()
@@ -259,4 +259,4 @@ def test_wall_candidates_miss_no_wall_contact(threads):
         assert np.array_equal(a.x, b.x) and np.array_equal(a.wall_shear, b.wall_shear)
         assert ra == rb
     assert seen == {0, 1, 2, 3, 4, 5}
-    assert len(a._near[0]) < a.count  # the choice left some particles out
+    assert len(np.unique(a._near[0])) < a.count  # the choice left some particles out

@@ -184,6 +184,17 @@ class RunStats:
     rebuilds: int
 
 
+def wall_candidates(near: list[np.ndarray], chunks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The kernels' wall candidates from one mask per wall (kernels.py's order):
+    chunk c's candidates for wall w are ``candidates[starts[c * N_WALLS + w]:
+    starts[c * N_WALLS + w + 1]]``, in particle order. Returns (candidates, starts),
+    unsigned."""
+    parts = [lo + np.flatnonzero(mask[lo:hi])
+             for lo, hi in zip(chunks[:-1], chunks[1:]) for mask in near]
+    starts = np.concatenate([[0], np.cumsum([len(p) for p in parts])])
+    return np.concatenate(parts).astype(np.uint64), starts.astype(np.uint64)
+
+
 class SimulationMeasures:
     """What every engine's simulation measures the same way from its arrays (SI).
 
@@ -471,29 +482,30 @@ class Simulation(SimulationMeasures):
             self._blk = np.zeros((c, K.BLOCK_FIELDS * K.STRIDE))
 
     def _choose_wall_candidates(self, plate: float | None = None) -> None:
-        """The particles the force loop looks at for wall contacts: those that can
-        come within R + skin of a wall (where it reads a wall) before the list is
+        """The particles the force loop looks at for contacts with each wall: those
+        that can come within R + skin of it (where it reads a wall) before the list is
         rebuilt. Until then a particle stays within skin / 2 of ``x_ref``, so one
-        farther than R + 3/2 skin from every wall there is never looked at; the plate
+        farther than R + 3/2 skin from a wall is never looked at for it; the plate
         may move by ``PLATE_SLACK_SKINS`` skins more before the kernels ask for a
         rebuild. ``plate``: the plate's height to choose them for (default: where it
         is now, within a run too; a resumed run passes the one it had chosen for)."""
         skin = self.settings.skin
         xr = self._x_ref
-        gap = xr[:, 2].copy()  # the floor
-        if self.box.side_walls:
-            gap = np.minimum.reduce([gap, xr[:, 0], self.box.lx - xr[:, 0],
-                                     xr[:, 1], self.box.ly - xr[:, 1]])
         reach = self.radius + 1.5 * skin
-        near = gap < reach
         slack = PLATE_SLACK_SKINS * skin
         if plate is None:
             plate = float(self._prm[K.P_PLATE_Z])
-        if self._prm[K.P_PLATE_ON] != 0.0:
-            near |= plate - xr[:, 2] < reach + slack
-        idx = np.flatnonzero(near)
-        self._near = (idx.astype(np.uint64),
-                      np.searchsorted(idx, self._chunks).astype(np.uint64))
+        none = np.zeros(self.count, bool)
+        sides = self.box.side_walls
+        plate_on = self._prm[K.P_PLATE_ON] != 0.0
+        # in the kernels' order of the walls (kernels.py)
+        near = [xr[:, 2] < reach,
+                plate - xr[:, 2] < reach + slack if plate_on else none,
+                xr[:, 0] < reach if sides else none,
+                self.box.lx - xr[:, 0] < reach if sides else none,
+                xr[:, 1] < reach if sides else none,
+                self.box.ly - xr[:, 1] < reach if sides else none]
+        self._near = wall_candidates(near, self._chunks)
         self._prm[K.P_PLATE_REF] = plate
         self._prm[K.P_PLATE_SLACK] = slack
 

@@ -90,11 +90,17 @@ STRIDE = BLOCK + 8
 that the same pair's fields do not lie a multiple of 4 KiB apart (a load then
 waits, falsely, for a store to another field whose address has the same low 12
 bits: "4K aliasing")."""
+# fields of a block of wall contacts (the same array): the law's inputs (overlap,
+# the velocity of the contact point, the history, the particle's radius and mass),
+# then its results
+(W_DELTA, W_VX, W_VY, W_VZ, W_SX, W_SY, W_SZ, W_R, W_M, W_FX, W_FY, W_FZ, W_CX, W_CY, W_CZ,
+ W_NSX, W_NSY, W_NSZ) = range(18)
 # unsigned constants for unsigned indices (see the module docstring)
 U0 = np.uint64(0)
 U1 = np.uint64(1)
 U2 = np.uint64(2)
 U3 = np.uint64(3)
+U18 = np.uint64(3 * N_WALLS)
 U_BLOCK = np.uint64(BLOCK)
 U_STRIDE = np.uint64(STRIDE)
 U_STRIDE2 = np.uint64(2 * STRIDE)
@@ -121,19 +127,20 @@ def flat(a):
 
 
 @numba.njit(cache=True, inline="always")
-def _wall_geometry(w, x, y, z, lx, ly, hz):
-    """Distance of a point from wall w and the wall's inward normal."""
-    if w == 0:
-        return z, 0.0, 0.0, 1.0
-    if w == 1:
-        return hz - z, 0.0, 0.0, -1.0
-    if w == 2:
-        return x, 1.0, 0.0, 0.0
-    if w == 3:
-        return lx - x, -1.0, 0.0, 0.0
-    if w == 4:
-        return y, 0.0, 1.0, 0.0
-    return ly - y, 0.0, -1.0, 0.0
+def _wall_frame(wl, lx, ly, hz):
+    """Wall wl as (axis, sign, offset): a point p lies sign p[axis] + offset from it,
+    and its inward normal is sign e_axis."""
+    if wl == 0:
+        return 2, 1.0, 0.0
+    if wl == 1:
+        return 2, -1.0, hz
+    if wl == 2:
+        return 0, 1.0, 0.0
+    if wl == 3:
+        return 0, -1.0, lx
+    if wl == 4:
+        return 1, 1.0, 0.0
+    return 1, -1.0, ly
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -316,89 +323,131 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 defer_f[c, nd, 4] = -rj * cy
                 defer_f[c, nd, 5] = -rj * cz
                 nd += U1
-    _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_force, force,
-                 torque, prm)
+    _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, wall_force,
+                 force, torque, prm)
     return nd
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, wall_force, force,
-                 torque, prm):
-    """The walls within R + skin of each particle of chunk c: their forces on it and
-    its on them. A particle cannot cross that zone in one step, so a history is
-    still cleared as its contact ends, and a wall farther away has none to read.
-    Only the chunk's candidates ``near[near_start[c]:near_start[c+1]]`` are looked
-    at: the particles that can come that close before the list is rebuilt (the
-    engine chooses them; with every particle scanned the walls took 0.29 ms a step,
-    with the candidates 0.12 ms). ``x, v, w, force, torque`` are flat views."""
+def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt):
+    """The contact law on the ``nt`` contacts with one wall (inward normal n) of
+    block ``b``: fields W_DELTA ... W_M in, W_FX ... W_NSZ out; vectorised as
+    _law_block is. A wall is a body of infinite radius and mass: R* and m* are the
+    particle's."""
+    for q in range(nt):
+        fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
+            b[W_DELTA * STRIDE + q], nx, ny, nz,
+            b[W_VX * STRIDE + q], b[W_VY * STRIDE + q], b[W_VZ * STRIDE + q],
+            b[W_SX * STRIDE + q], b[W_SY * STRIDE + q], b[W_SZ * STRIDE + q],
+            b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt)
+        b[W_FX * STRIDE + q] = fx
+        b[W_FY * STRIDE + q] = fy
+        b[W_FZ * STRIDE + q] = fz
+        # n x F_t: the torque on the particle is -R n x F_t
+        b[W_CX * STRIDE + q] = ny * ftz - nz * fty
+        b[W_CY * STRIDE + q] = nz * ftx - nx * ftz
+        b[W_CZ * STRIDE + q] = nx * fty - ny * ftx
+        b[W_NSX * STRIDE + q] = sx
+        b[W_NSY * STRIDE + q] = sy
+        b[W_NSZ * STRIDE + q] = sz
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque):
+    """The results of a block of contacts with wall wl (particle ``bk[q]``) added to
+    the particles and the wall, in block order."""
+    wl3 = U3 * np.uint64(wl)
+    for q in range(nt):
+        i = bk[q]
+        i3 = U3 * i
+        h = U18 * i + wl3
+        ri = b[W_R * STRIDE + q]
+        fx = b[W_FX * STRIDE + q]
+        fy = b[W_FY * STRIDE + q]
+        fz = b[W_FZ * STRIDE + q]
+        wall_shear[h] = b[W_NSX * STRIDE + q]
+        wall_shear[h + U1] = b[W_NSY * STRIDE + q]
+        wall_shear[h + U2] = b[W_NSZ * STRIDE + q]
+        force[i3] += fx
+        force[i3 + U1] += fy
+        force[i3 + U2] += fz
+        wall_force[c, wl, 0] -= fx
+        wall_force[c, wl, 1] -= fy
+        wall_force[c, wl, 2] -= fz
+        torque[i3] -= ri * b[W_CX * STRIDE + q]
+        torque[i3 + U1] -= ri * b[W_CY * STRIDE + q]
+        torque[i3 + U2] -= ri * b[W_CZ * STRIDE + q]
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, wall_force,
+                 force, torque, prm):
+    """The forces between chunk c's particles and the walls. Wall wl looks only at
+    its candidates ``near[near_start[c * N_WALLS + wl]:near_start[c * N_WALLS + wl +
+    1]]``, the particles that can come within R + skin of it before the list is
+    rebuilt (the engine chooses them); a particle cannot cross that zone in one
+    step, so a history is still cleared as its contact ends. As the pairs, without a
+    branch on contact: a candidate that does not touch loses its history (zero
+    unless its contact has just ended) and its record is written but not counted;
+    the law runs on the block (``b``, particles in ``bk``) vectorised. Particle by
+    particle, with a branch per wall and the law on scalars, the benchmark bed's
+    2 500 candidates took 0.14 ms a step; this way 0.05-0.08 ms (measured in turns,
+    2026-12-14). ``x, v, w, force, torque`` are flat views."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     e_star_w = prm[P_ESTAR_W]
     g_star_w = prm[P_GSTAR_W]
     mu_w = prm[P_MU_W]
-    lx = prm[P_LX]
-    ly = prm[P_LY]
-    hz = prm[P_PLATE_Z]
     plate_v = prm[P_PLATE_V]
-    plate_on = prm[P_PLATE_ON] != 0.0
-    sides_on = prm[P_SIDES_ON] != 0.0
-    skin = 2.0 * prm[P_HALF_SKIN]
-    for q in range(near_start[c], near_start[c + 1]):
-        i = near[q]
-        i3 = U3 * i
-        ri = radius[i]
-        xi = x[i3]
-        yi = x[i3 + U1]
-        zi = x[i3 + U2]
-        reach = ri + skin
-        close = zi < reach or (plate_on and hz - zi < reach)
-        if sides_on:
-            close = close or xi < reach or lx - xi < reach or yi < reach or ly - yi < reach
-        if not close:
+    wall_shear = flat(wall_shear)
+    for wl in range(N_WALLS):
+        q0 = near_start[c * N_WALLS + wl]
+        q1 = near_start[c * N_WALLS + wl + 1]
+        if q1 == q0:
             continue
-        mi = mass[i]
-        vxi = v[i3]
-        vyi = v[i3 + U1]
-        vzi = v[i3 + U2]
-        wxi = ri * w[i3]
-        wyi = ri * w[i3 + U1]
-        wzi = ri * w[i3 + U2]
-        for wl in range(N_WALLS):
-            if wl == 1 and not plate_on:
-                continue
-            if wl >= 2 and not sides_on:
-                continue
-            dist, nx, ny, nz = _wall_geometry(wl, xi, yi, zi, lx, ly, hz)
-            if dist >= reach:
-                continue
-            delta = ri - dist
-            if delta <= 0.0:
-                if wall_shear[i, wl, 0] != 0.0 or wall_shear[i, wl, 1] != 0.0 \
-                        or wall_shear[i, wl, 2] != 0.0:
-                    wall_shear[i, wl, 0] = 0.0
-                    wall_shear[i, wl, 1] = 0.0
-                    wall_shear[i, wl, 2] = 0.0
-                continue
-            wvz = plate_v if wl == 1 else 0.0
-            vrx = vxi - (wyi * nz - wzi * ny)
-            vry = vyi - (wzi * nx - wxi * nz)
-            vrz = vzi - wvz - (wxi * ny - wyi * nx)
-            fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
-                delta, nx, ny, nz, vrx, vry, vrz,
-                wall_shear[i, wl, 0], wall_shear[i, wl, 1], wall_shear[i, wl, 2],
-                ri, mi, e_star_w, g_star_w, alpha, mu_w, dt)
-            wall_shear[i, wl, 0] = sx
-            wall_shear[i, wl, 1] = sy
-            wall_shear[i, wl, 2] = sz
-            force[i3] += fx
-            force[i3 + U1] += fy
-            force[i3 + U2] += fz
-            wall_force[c, wl, 0] -= fx
-            wall_force[c, wl, 1] -= fy
-            wall_force[c, wl, 2] -= fz
-            torque[i3] -= ri * (ny * ftz - nz * fty)
-            torque[i3 + U1] -= ri * (nz * ftx - nx * ftz)
-            torque[i3 + U2] -= ri * (nx * fty - ny * ftx)
+        # the distance of x from the wall is sign x[axis] + offset; n = sign e_axis
+        axis, sign, offset = _wall_frame(wl, prm[P_LX], prm[P_LY], prm[P_PLATE_Z])
+        ax = np.uint64(axis)
+        nx = sign if axis == 0 else 0.0
+        ny = sign if axis == 1 else 0.0
+        nz = sign if axis == 2 else 0.0
+        wvz = plate_v if wl == 1 else 0.0
+        wl3 = U3 * np.uint64(wl)
+        nt = U0
+        for q in range(q0, q1):
+            i = near[q]
+            i3 = U3 * i
+            h = U18 * i + wl3
+            ri = radius[i]
+            delta = ri - (sign * x[i3 + ax] + offset)
+            touch = delta > 0.0
+            keep = 1.0 if touch else 0.0
+            sx = wall_shear[h] * keep
+            sy = wall_shear[h + U1] * keep
+            sz = wall_shear[h + U2] * keep
+            wall_shear[h] = sx
+            wall_shear[h + U1] = sy
+            wall_shear[h + U2] = sz
+            wxi = ri * w[i3]
+            wyi = ri * w[i3 + U1]
+            wzi = ri * w[i3 + U2]
+            bk[nt] = i
+            b[W_DELTA * STRIDE + nt] = delta
+            b[W_VX * STRIDE + nt] = v[i3] - (wyi * nz - wzi * ny)
+            b[W_VY * STRIDE + nt] = v[i3 + U1] - (wzi * nx - wxi * nz)
+            b[W_VZ * STRIDE + nt] = v[i3 + U2] - wvz - (wxi * ny - wyi * nx)
+            b[W_SX * STRIDE + nt] = sx
+            b[W_SY * STRIDE + nt] = sy
+            b[W_SZ * STRIDE + nt] = sz
+            b[W_R * STRIDE + nt] = ri
+            b[W_M * STRIDE + nt] = mass[i]
+            nt += np.uint64(touch)
+            if nt == U_BLOCK:
+                _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt)
+                _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque)
+                nt = U0
+        _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt)
+        _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -413,8 +462,8 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
     chunk order. ``wall_force`` (C, 6, 3) receives the force of the particles on
     each wall, per chunk. ``touched[k]`` is 1 where listed pair k touched at the
     last force computation (or may have a history); ``nbr_i[k]`` is pair k's i.
-    ``near`` (uint64) lists the particles that may be near a wall, chunk c's from
-    ``near_start[c]``.
+    ``near`` (uint64) lists the particles that may come near each wall, chunk c's
+    for wall w from ``near_start[c * N_WALLS + w]`` (engine.wall_candidates).
 
     A chunk goes through its listed pairs as one flat run, in blocks of at most
     BLOCK touching pairs: (1) find the touching pairs, (2) gather what the law
