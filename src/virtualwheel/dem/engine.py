@@ -531,6 +531,7 @@ class Simulation(SimulationMeasures):
             self.time += nsteps * self._dt
             return RunStats(nsteps, 0.0, 0.0, 0.0, 0)
         self._check_time_step()
+        self._check_particles(self.time)  # added or restored ones too
         numba.set_num_threads(self.settings.threads)
         if self.quench:
             if self._prm[K.P_QUENCH] == 0.0:  # a relaxation begins at the run's time step
@@ -577,6 +578,7 @@ class Simulation(SimulationMeasures):
                     "velocity: the time step is too large for the contact stiffness")
             remaining -= done
             resume = False
+        self._check_particles(self.time + float(stats[K.S_TIME]))
         self._sync_plate()
         # FIRE's steps vary; the dynamics keep nsteps * dt (bitwise as before)
         self.time += float(stats[K.S_TIME]) if self.quench else nsteps * self._dt
@@ -593,23 +595,18 @@ class Simulation(SimulationMeasures):
         """Raise if a particle has left the box or gone non-finite. The kernels ask
         for a list rebuild whenever a particle has moved more than skin / 2 (or by a
         non-finite distance), which neither can happen without, so the engine looks
-        here, before each rebuild, instead of at every step."""
-        r = self.radius
-        finite = np.isfinite(self.x).all(axis=1) & np.isfinite(self.v).all(axis=1) \
-            & np.isfinite(self.w).all(axis=1)
-        inside = (self.x[:, 2] >= -r) & (self.x[:, 2] <= self.box.ceiling)
-        if self.box.side_walls:
-            inside &= (self.x[:, 0] >= -r) & (self.x[:, 0] <= self.box.lx + r) \
-                & (self.x[:, 1] >= -r) & (self.x[:, 1] <= self.box.ly + r)
-        if finite.all() and inside.all():
+        here, at the start and end of a run and before each rebuild, instead of at
+        every step (a compiled pass, ~0.02 ms for 17 000 particles)."""
+        i = K.first_lost(self.x, self.v, self.w, self.radius, self.box.lx, self.box.ly,
+                         self.box.ceiling, self.box.side_walls)
+        if i < 0:
             return
         self._sync_plate()
-        if not finite.all():
-            i = int(np.flatnonzero(~finite)[0])
+        if not (np.all(np.isfinite(self.x[i])) and np.all(np.isfinite(self.v[i]))
+                and np.all(np.isfinite(self.w[i]))):
             raise NonFiniteStateError(
                 f"particle {int(self.ids[i])} got a non-finite velocity: the time step "
                 "is too large for the contact stiffness")
-        i = int(np.flatnonzero(~inside)[0])
         raise ParticleEscapedError(
             f"particle {int(self.ids[i])} left the mould at "
             f"({', '.join(f'{c * 1e3:.3f}' for c in self.x[i])}) mm after {time:.4g} s: "

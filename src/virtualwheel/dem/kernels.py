@@ -77,8 +77,9 @@ FIRE_F_DEC = 0.5
 N_WALLS = 6
 
 BLOCK = 256
-"""Touching pairs per block of the force loop: the block (25 fields) stays in the
-first-level cache (measured: 128 and 256 alike, 512 1.8x slower)."""
+"""Touching pairs per block of the force loop: the block (25 fields, 53 kB) about
+fills the first-level cache (48 kB here; measured: 128 and 256 alike, again on
+2026-12-14 with 128 x0.98; 512 1.8x slower)."""
 # fields of a block: the law's inputs, then its results; beside it (``blk_k``) each
 # pair's list index k (written by the touch test), its i and its j (by the gather,
 # so that the sums read neither the list nor the radii again)
@@ -497,6 +498,24 @@ def has_history(shear, out):
         out[k] = (shear[k, 0] != 0.0) | (shear[k, 1] != 0.0) | (shear[k, 2] != 0.0)
 
 
+@numba.njit(cache=True)
+def first_lost(x, v, w, radius, lx, ly, zmax, sides_on):
+    """The first particle that has left the box (beyond a radius past a wall, or
+    above ``zmax``) or has a non-finite position or velocity; -1 if none. Tested
+    without branches: NaN fails every comparison, and s - s is NaN for an infinite
+    s."""
+    for i in range(x.shape[0]):
+        r = radius[i]
+        inside = (x[i, 2] >= -r) & (x[i, 2] <= zmax)
+        if sides_on:
+            inside &= (x[i, 0] >= -r) & (x[i, 0] <= lx + r) \
+                & (x[i, 1] >= -r) & (x[i, 1] <= ly + r)
+        s = v[i, 0] + v[i, 1] + v[i, 2] + w[i, 0] + w[i, 1] + w[i, 2]
+        if not (inside & (s - s == 0.0)):
+            return i
+    return -1
+
+
 @numba.njit(cache=True, inline="always")
 def _half_kick(i3, v, w, force, torque, im, ii, half, gz):
     """v += h (F/m + g), w += h T/I for the particle at i3 = 3 i of the flat views,
@@ -516,10 +535,10 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks, fl
     the same forces) and a drift; per chunk, flag a list rebuild.
 
     A non-finite displacement asks for one too (NaN fails every comparison), and the
-    engine checks the particles before it rebuilds: a particle cannot leave the box,
-    nor blow up, without moving more than skin / 2, so testing that here, every
-    step, is not needed (it had cost a third of this loop: 9.2 against 6.3 ns per
-    particle)."""
+    engine checks the particles (first_lost) before it rebuilds and at a run's start
+    and end: a particle cannot leave the box, nor blow up, without moving more than
+    skin / 2, so testing that here, every step, is not needed (it had cost a third
+    of this loop: 9.2 against 6.3 ns per particle)."""
     nchunks = chunks.shape[0] - 1
     x = flat(x)
     v = flat(v)
