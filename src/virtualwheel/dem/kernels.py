@@ -144,6 +144,21 @@ def _wall_frame(wl, lx, ly, hz):
     return 1, -1.0, ly
 
 
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _store_results(b, q, f0, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz):
+    """The law's results for contact q into block b, from field f0 on: the force,
+    n x F_t, the new history (the order of B_FX ... B_NSZ and of W_FX ... W_NSZ)."""
+    b[f0 * STRIDE + q] = fx
+    b[(f0 + 1) * STRIDE + q] = fy
+    b[(f0 + 2) * STRIDE + q] = fz
+    b[(f0 + 3) * STRIDE + q] = ny * ftz - nz * fty
+    b[(f0 + 4) * STRIDE + q] = nz * ftx - nx * ftz
+    b[(f0 + 5) * STRIDE + q] = nx * fty - ny * ftx
+    b[(f0 + 6) * STRIDE + q] = sx
+    b[(f0 + 7) * STRIDE + q] = sy
+    b[(f0 + 8) * STRIDE + q] = sz
+
+
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
     """The contact law on the ``nt`` pairs of one block ``b``: field f of pair q at
@@ -181,16 +196,8 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
             delta, nx, ny, nz, vrx, vry, vrz,
             b[B_SX * STRIDE + q], b[B_SY * STRIDE + q], b[B_SZ * STRIDE + q],
             r_eff, m_eff, e_star, g_star, alpha, mu, dt)
-        b[B_FX * STRIDE + q] = fx
-        b[B_FY * STRIDE + q] = fy
-        b[B_FZ * STRIDE + q] = fz
         # n x F_t: the torque on i is -R_i n x F_t, on j -R_j n x F_t
-        b[B_CX * STRIDE + q] = ny * ftz - nz * fty
-        b[B_CY * STRIDE + q] = nz * ftx - nx * ftz
-        b[B_CZ * STRIDE + q] = nx * fty - ny * ftx
-        b[B_NSX * STRIDE + q] = sx
-        b[B_NSY * STRIDE + q] = sy
-        b[B_NSZ * STRIDE + q] = sz
+        _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -341,16 +348,8 @@ def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt):
             b[W_VX * STRIDE + q], b[W_VY * STRIDE + q], b[W_VZ * STRIDE + q],
             b[W_SX * STRIDE + q], b[W_SY * STRIDE + q], b[W_SZ * STRIDE + q],
             b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt)
-        b[W_FX * STRIDE + q] = fx
-        b[W_FY * STRIDE + q] = fy
-        b[W_FZ * STRIDE + q] = fz
         # n x F_t: the torque on the particle is -R n x F_t
-        b[W_CX * STRIDE + q] = ny * ftz - nz * fty
-        b[W_CY * STRIDE + q] = nz * ftx - nx * ftz
-        b[W_CZ * STRIDE + q] = nx * fty - ny * ftx
-        b[W_NSX * STRIDE + q] = sx
-        b[W_NSY * STRIDE + q] = sy
-        b[W_NSZ * STRIDE + q] = sz
+        _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
