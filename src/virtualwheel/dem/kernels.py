@@ -206,12 +206,8 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                   wall_force, force, torque, prm):
     """The forces of chunk c (see compute_forces); returns its count of deferred
     reactions."""
-    x = flat(x)
-    v = flat(v)
-    w = flat(w)
-    shear = flat(shear)
-    force = flat(force)
-    torque = flat(torque)
+    x, v, w, shear = flat(x), flat(v), flat(w), flat(shear)
+    force, torque = flat(force), flat(torque)
     dt = prm[P_DT]
     e_star = prm[P_ESTAR]
     g_star = prm[P_GSTAR]
@@ -477,8 +473,7 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
                                    shear, touched, wall_shear, near, near_start, chunks,
                                    defer_j, defer_f, blk_k, blk, wall_force, force, torque,
                                    prm)
-    force = flat(force)
-    torque = flat(torque)
+    force, torque = flat(force), flat(torque)
     for c in range(nchunks):
         for q in range(defer_n[c]):
             j3 = U3 * defer_j[c, q]
@@ -539,12 +534,8 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks, fl
     skin / 2, so testing that here, every step, is not needed (it had cost a third
     of this loop: 9.2 against 6.3 ns per particle)."""
     nchunks = chunks.shape[0] - 1
-    x = flat(x)
-    v = flat(v)
-    w = flat(w)
-    force = flat(force)
-    torque = flat(torque)
-    x_ref = flat(x_ref)
+    x, v, w, x_ref = flat(x), flat(v), flat(w), flat(x_ref)
+    force, torque = flat(force), flat(torque)
     dt = prm[P_DT]
     half = 0.5 * dt * kicks
     gz = prm[P_GZ]
@@ -569,10 +560,7 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
     """Second half kick; flags non-finite values. Returns the chunk sums of the power
     F.v + T.w and of |v|², |F|², |w|², |T|² in ``power`` (C, 5) for FIRE."""
     nchunks = chunks.shape[0] - 1
-    v = flat(v)
-    w = flat(w)
-    force = flat(force)
-    torque = flat(torque)
+    v, w, force, torque = flat(v), flat(w), flat(force), flat(torque)
     half = 0.5 * prm[P_DT]
     gz = prm[P_GZ]
     for c in prange(nchunks):
@@ -627,10 +615,7 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
     while the power stays positive; where it turns negative, stop all motion and
     shorten the time step."""
     nchunks = chunks.shape[0] - 1
-    v = flat(v)
-    w = flat(w)
-    force = flat(force)
-    torque = flat(torque)
+    v, w, force, torque = flat(v), flat(w), flat(force), flat(torque)
     p_ = 0.0
     v2 = 0.0
     f2 = 0.0
