@@ -7,6 +7,7 @@ from virtualwheel.dem.contact import effective_moduli
 from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings, wall_candidates
 from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateError,
                                      ParticleEscapedError, UnsafeTimeStepError)
+from virtualwheel.dem import kernels as K
 from virtualwheel.dem.kernels import N_WALLS
 from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
@@ -131,17 +132,37 @@ def test_escape_is_a_typed_error():
         sim.run(100)
 
 
-@pytest.mark.parametrize("field", ["v", "w"])
-def test_non_finite_state_is_a_typed_error(field):
-    """A non-finite velocity makes the position non-finite, which asks for a list
-    rebuild, before which the engine checks the particles; a non-finite angular
-    velocity of a particle without contacts is found by the run's last half kick."""
+def _two_particles():
     sim = make_sim(make_law(), side_walls=True)
     sim.add([[20 * R, 20 * R, 20 * R], [30 * R, 20 * R, 20 * R]], [R, R], [R / 1.06] * 2)
     sim.run(1)
+    return sim
+
+
+@pytest.mark.parametrize("field", ["v", "w"])
+def test_non_finite_state_is_a_typed_error(field):
+    """The engine checks the particles at a run's start and end and before each list
+    rebuild, not at every step."""
+    sim = _two_particles()
     getattr(sim, field)[1, 0] = np.nan
     with pytest.raises(NonFiniteStateError, match="non-finite"):
         sim.run(10)
+
+
+def test_a_nan_displacement_asks_for_a_rebuild():
+    """Within a run, a non-finite position is caught through the rebuild it asks for
+    (a NaN displacement fails the comparison with the half skin)."""
+    sim = _two_particles()
+    flags = np.zeros_like(sim._flags)
+
+    def drift():
+        K._kick_drift(sim.x, sim.v, sim.w, sim.force, sim.torque, sim._inv_mass,
+                      sim._inv_inertia, sim._x_ref, sim._chunks, flags, sim._prm, 1.0)
+        return bool(flags[:, 0].any())
+
+    assert not drift()  # at rest, nothing has moved
+    sim.v[1, 0] = np.nan
+    assert drift()
 
 
 def test_unsafe_time_step_is_refused():

@@ -596,7 +596,7 @@ class Simulation(SimulationMeasures):
         for a list rebuild whenever a particle has moved more than skin / 2 (or by a
         non-finite distance), which neither can happen without, so the engine looks
         here, at the start and end of a run and before each rebuild, instead of at
-        every step (a compiled pass, ~0.02 ms for 17 000 particles)."""
+        every step (a compiled pass, ~0.05 ms for 17 000 particles)."""
         i = K.first_lost(self.x, self.v, self.w, self.radius, self.box.lx, self.box.ly,
                          self.box.ceiling, self.box.side_walls)
         if i < 0:
