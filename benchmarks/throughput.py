@@ -6,7 +6,7 @@ the real modulus (n_edge 25), in particle-steps per second.
 The bed is poured once and kept in benchmarks/out/bed-<n_edge>.npz. Thread counts
 are measured in turns, several times, on the same bed from the same state; the
 best of the repeats is reported with the ratio between thread counts, since this
-machine is shared and noisy.
+machine is shared and noisy, and the median beside it.
 """
 
 import argparse
@@ -65,19 +65,21 @@ def measure(threads: int) -> tuple[float, int, int]:
     return sim.count * a.steps / el, st.rebuilds, len(sim.contact_pairs()[0])
 
 
-best = {th: 0.0 for th in a.threads}
+rates = {th: [] for th in a.threads}
 info = {}
 for _ in range(a.repeats):
     for th in a.threads:
         rate, rebuilds, contacts = measure(th)
-        best[th] = max(best[th], rate)
+        rates[th].append(rate)
         info[th] = (rebuilds, contacts)
+best = {th: max(r) for th, r in rates.items()}
 print(f"{time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
       f"{os.cpu_count()} CPUs, numba {numba.__version__}, threading layer "
       f"{numba.threading_layer()}")
 print(f"{len(cp.ids)} particles, {a.steps} steps x {a.repeats} repeats, dt {dt:.3g} s, "
       f"skin {skin * 1e3:.4f} mm, plate {a.plate_speed} m/s")
 for th in a.threads:
-    print(f"threads {th}: {best[th]:.3e} particle-steps/s (best of {a.repeats}); "
-          f"{info[th][0]} list rebuilds in the last run, {info[th][1]} contacts; "
-          f"x{best[th] / best[a.threads[0]]:.2f} vs {a.threads[0]} thread(s)")
+    print(f"threads {th}: {best[th]:.3e} particle-steps/s (best of {a.repeats}; median "
+          f"{float(np.median(rates[th])):.3e}); {info[th][0]} list rebuilds in the last run, "
+          f"{info[th][1]} contacts; x{best[th] / best[a.threads[0]]:.2f} vs "
+          f"{a.threads[0]} thread(s)")
