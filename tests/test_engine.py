@@ -8,7 +8,6 @@ from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings, wall_c
 from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateError,
                                      ParticleEscapedError, UnsafeTimeStepError)
 from virtualwheel.dem import kernels as K
-from virtualwheel.dem.kernels import N_WALLS
 from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
 from conftest import RHO, R, lattice, make_law, make_sim
@@ -269,7 +268,7 @@ def test_wall_candidates_miss_no_wall_contact(threads):
 
     def every_particle(self=b, plate=None):
         type(self)._choose_wall_candidates(self, plate)
-        self._near = wall_candidates([np.ones(self.count, bool)] * N_WALLS, self._chunks)
+        self._near = wall_candidates([np.ones(self.count, bool)] * K.N_WALLS, self._chunks)
 
     b._choose_wall_candidates = every_particle
     b._rebuild()

@@ -573,9 +573,7 @@ class Simulation(SimulationMeasures):
                 continue
             if status == K.NON_FINITE:
                 self._sync_plate()
-                raise NonFiniteStateError(
-                    f"particle {int(self.ids[int(stats[K.S_BAD])])} got a non-finite "
-                    "velocity: the time step is too large for the contact stiffness")
+                raise self._non_finite(int(stats[K.S_BAD]))
             remaining -= done
             resume = False
         self._check_particles(self.time + float(stats[K.S_TIME]))
@@ -604,14 +602,17 @@ class Simulation(SimulationMeasures):
         self._sync_plate()
         if not (np.all(np.isfinite(self.x[i])) and np.all(np.isfinite(self.v[i]))
                 and np.all(np.isfinite(self.w[i]))):
-            raise NonFiniteStateError(
-                f"particle {int(self.ids[i])} got a non-finite velocity: the time step "
-                "is too large for the contact stiffness")
+            raise self._non_finite(i)
         raise ParticleEscapedError(
             f"particle {int(self.ids[i])} left the mould at "
             f"({', '.join(f'{c * 1e3:.3f}' for c in self.x[i])}) mm after {time:.4g} s: "
             "the time step or the plate speed is too large, or particles were inserted "
             "overlapping")
+
+    def _non_finite(self, i: int) -> NonFiniteStateError:
+        return NonFiniteStateError(
+            f"particle {int(self.ids[i])} got a non-finite velocity: the time step is too "
+            "large for the contact stiffness")
 
     def _refresh_mass(self) -> None:
         """Masses and inverse inertias of the current particle arrays."""

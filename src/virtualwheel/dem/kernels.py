@@ -103,8 +103,6 @@ U2 = np.uint64(2)
 U3 = np.uint64(3)
 U18 = np.uint64(3 * N_WALLS)
 U_BLOCK = np.uint64(BLOCK)
-U_STRIDE = np.uint64(STRIDE)
-U_STRIDE2 = np.uint64(2 * STRIDE)
 
 # status codes returned by run_steps
 DONE = 0
