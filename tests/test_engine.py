@@ -7,7 +7,7 @@ from virtualwheel.dem.contact import effective_moduli
 from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings, wall_candidates
 from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateError,
                                      ParticleEscapedError, UnsafeTimeStepError)
-from virtualwheel.dem import kernels as K
+from virtualwheel.dem import hugepages, kernels as K
 from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
 from conftest import RHO, R, lattice, make_law, make_sim
@@ -280,3 +280,44 @@ def test_wall_candidates_miss_no_wall_contact(threads):
         assert ra == rb
     assert seen == {0, 1, 2, 3, 4, 5}
     assert len(np.unique(a._near[0])) < a.count  # the choice left some particles out
+
+
+def test_pooled_arrays_are_aligned_and_apart():
+    """Arrays carved from one block: the asked shapes and dtypes, C-contiguous, each on
+    a cache line, none overlapping another, the first on a huge page; below the
+    pooling size each is its own allocation (and none overlaps another either)."""
+    specs = [((1000, 3), np.float64), ((1001,), np.uint8), ((500, 6, 3), np.float64),
+             ((7,), np.int64)]
+    big = hugepages.pooled([((shape[0] * 100,) + shape[1:], dtype) for shape, dtype in specs])
+    small = hugepages.pooled(specs)
+    for arrays, scale in ((big, 100), (small, 1)):
+        spans = []
+        for a, (shape, dtype) in zip(arrays, specs):
+            assert a.shape == (shape[0] * scale,) + shape[1:] and a.dtype == dtype
+            assert a.flags.c_contiguous
+            assert scale == 1 or a.ctypes.data % hugepages.ALIGN == 0
+            spans.append((a.ctypes.data, a.ctypes.data + a.nbytes))
+        spans.sort()
+        assert all(end <= start for (_, end), (start, _) in zip(spans, spans[1:]))
+    assert big[0].ctypes.data % hugepages.HUGE_PAGE == 0
+    assert all(a.base is big[0].base for a in big[1:])
+    assert all(a.base is None for a in small)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_pooled_arrays_give_the_same_run(threads, monkeypatch):
+    """The engine's arrays carved from blocks (as a big bed's are) or allocated one by
+    one (as this small one's): the same run, bit for bit, through rebuilds."""
+    a, b = _walled_pile(threads), _walled_pile(threads)
+
+    def pooled_run(sim, steps):
+        with monkeypatch.context() as m:
+            m.setattr(hugepages, "POOL_MIN_BYTES", 0)
+            return sim.run(steps)
+
+    for _ in range(10):
+        ra, rb = a.run(25), pooled_run(b, 25)
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w) and ra == rb
+    assert a.rebuild_count == b.rebuild_count > 2
+    assert b.x.base is not None and b._mass.base is not None and b._shear.base is not None
+    assert a.x.base is None and a._mass.base is None

@@ -24,6 +24,7 @@ from ..units import STANDARD_GRAVITY
 from . import kernels as K
 from .contact import ContactLaw, effective_moduli, rayleigh_time
 from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
+from .hugepages import pooled
 from .neighbours import (build_half_list, cell_order, pair_rows, take_rows, touching_pairs,
                          transfer_history)
 
@@ -427,9 +428,12 @@ class Simulation(SimulationMeasures):
         self.w[:] = 0.0
 
     def _permute(self, old_of_new: np.ndarray) -> None:
-        for name in ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
-                     "wall_shear"):
-            setattr(self, name, take_rows(getattr(self, name), old_of_new))
+        names = ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
+                 "wall_shear")
+        old = [getattr(self, name) for name in names]
+        new = pooled([((len(old_of_new),) + a.shape[1:], a.dtype) for a in old])
+        for name, a, out in zip(names, old, new):
+            setattr(self, name, take_rows(a, old_of_new, out))
         self._rebuild(old_of_new)
 
     def _rebuild(self, old_of_new: np.ndarray | None = None) -> None:
@@ -445,20 +449,31 @@ class Simulation(SimulationMeasures):
         # needs no clearing when it parts; the force loop sets the flags again)
         touched = np.empty(len(nbr), np.uint8)
         K.has_history(shear, touched)
-        self._install_list(start, nbr, shear, touched, self.x.copy())
+        self._install_list(start, nbr, shear, touched, self.x)
         self.rebuild_count += 1
 
     def _install_list(self, start: np.ndarray, nbr: np.ndarray, shear: np.ndarray,
                       touched: np.ndarray, x_ref: np.ndarray) -> None:
         """Make ``start, nbr`` (histories ``shear``, flags ``touched``, built at the
-        positions ``x_ref``) the neighbour list, with the chunks and buffers it needs."""
+        positions ``x_ref``) the neighbour list, with the chunks and buffers it needs.
+        The arrays are copied, with the masses beside them, into one block
+        (hugepages.py)."""
         n = self.count
+        given = (start, nbr, pair_rows(start), shear, touched, x_ref)
+        *arrays, mass, inv_mass, inv_inertia = pooled(
+            [(a.shape, a.dtype) for a in given] + [((n,), np.float64)] * 3)
+        for a, out in zip(given, arrays):
+            out[...] = a
+        start, nbr, nbr_i, shear, touched, x_ref = arrays
+        mass[:] = self.mass
+        np.divide(1.0, mass, out=inv_mass)
+        np.divide(1.0, 0.4 * mass * self.radius ** 2, out=inv_inertia)
+        self._mass, self._inv_mass, self._inv_inertia = mass, inv_mass, inv_inertia
         self._nbr_start, self._nbr, self._shear, self._touched = start, nbr, shear, touched
         # the kernels' view of the list: (start, each pair's i, its j), unsigned (see
         # kernels.py)
-        self._pairs = (start.view(np.uint64), pair_rows(start), nbr.view(np.uint64))
+        self._pairs = (start.view(np.uint64), nbr_i.view(np.uint64), nbr.view(np.uint64))
         self._x_ref = x_ref
-        self._refresh_mass()
         c = self.settings.threads
         # balance chunks by work: listed pairs plus a share for integration and walls
         cum = start + 2.0 * np.arange(n + 1)  # the cumulated work, row by row
@@ -614,12 +629,6 @@ class Simulation(SimulationMeasures):
             f"particle {int(self.ids[i])} got a non-finite velocity: the time step is too "
             "large for the contact stiffness")
 
-    def _refresh_mass(self) -> None:
-        """Masses and inverse inertias of the current particle arrays."""
-        self._mass = self.mass
-        self._inv_mass = 1.0 / self._mass
-        self._inv_inertia = 1.0 / (0.4 * self._mass * self.radius ** 2)
-
     def _sync_plate(self) -> None:
         if self.plate_height is not None:
             self.plate_height = float(self._prm[K.P_PLATE_Z])
@@ -687,8 +696,8 @@ class Simulation(SimulationMeasures):
         self.time = cp.time
         self._next_id = cp.next_id
         if exact:
-            self._install_list(self._nbr_start, self._nbr, self._shear, cp.touched.copy(),
-                               cp.list_reference.copy())
+            self._install_list(self._nbr_start, self._nbr, self._shear, cp.touched,
+                               cp.list_reference)
             self.plate_height = cp.plate_height
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench

@@ -240,13 +240,18 @@ def _take_rows(src, order, dst):
             dst[i, d] = src[order[i], d]
 
 
-def take_rows(a: np.ndarray, order: np.ndarray) -> np.ndarray:
-    """``a[order]`` along the first axis, a new C-contiguous array (numpy's fancy
-    indexing of the engine's nine per-particle arrays took ~2 ms for 17 000)."""
+def take_rows(a: np.ndarray, order: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``a[order]`` along the first axis, a new C-contiguous array or ``out`` (numpy's
+    fancy indexing of the engine's nine per-particle arrays took ~2 ms for 17 000)."""
     src = np.ascontiguousarray(a).reshape(len(a), -1)
-    out = np.empty((len(order), src.shape[1]), a.dtype)
-    _take_rows(src, np.ascontiguousarray(order, dtype=np.int64), out)
-    return out.reshape((len(order),) + a.shape[1:])
+    shape = (len(order),) + a.shape[1:]
+    if out is None:
+        out = np.empty(shape, a.dtype)
+    elif out.shape != shape or out.dtype != a.dtype or not out.flags.c_contiguous:
+        raise ValueError(f"take_rows: out must be a C-contiguous {a.dtype} array of shape "
+                         f"{shape}")
+    _take_rows(src, np.ascontiguousarray(order, dtype=np.int64), out.reshape(len(order), -1))
+    return out
 
 
 def cell_order(x: np.ndarray, radius: np.ndarray, skin: float) -> np.ndarray:
