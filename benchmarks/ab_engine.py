@@ -9,7 +9,10 @@ of ``--steps`` steps. Printed: the best rate of each, the median and range of th
 per-round ratios (this machine's speed drifts, so only ratios measured in the same
 minute count) and the largest position difference at the end. With ``--forces``
 only the force computation is timed, ``--steps`` calls of it on the same state per
-run, and the rates are force computations of all particles per second.
+run, and the rates are force computations of all particles per second. It is timed
+through ``Simulation._compute_forces``, which also copies the tangential histories
+at each call (~0.5 ms on the benchmark bed, about a third of the call): a ratio of
+the kernels themselves is larger than the one printed.
 """
 
 import argparse

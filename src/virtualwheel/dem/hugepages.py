@@ -1,13 +1,15 @@
 """The engine's big work arrays, carved from blocks that may lie on huge pages.
 
 The force loop reads each pair's partner j from seven arrays (x, v, w, radius,
-mass, force, torque) at ~800 particles ahead of i, so a step touches several
-hundred 4 KiB pages at once: more than the first-level TLB holds. On a 2 MiB page
-an array of the benchmark bed lies on one or two. numpy asks the kernel for
-transparent huge pages (``madvise``) for allocations of 4 MiB or more, which is how
-Linux's default THP setting (``madvise``) gives them; the engine's arrays are
-smaller, so :func:`pooled` allocates several at once in such a block, aligned to
-2 MiB. Measured side by side on the 16 793-particle benchmark bed (benchmarks/
+mass, force, torque) ~800 particles ahead of i, and i's own values and the list
+besides: about a hundred 4 KiB pages in use at once, as many as the first-level
+TLB holds, and a step sweeps some two thousand. On 2 MiB pages an array of the
+benchmark bed lies on one or two. numpy asks the kernel for transparent huge pages
+(``madvise``) for allocations of 4 MiB or more, which is what the THP setting
+``madvise`` (this machine's, and Debian's and Ubuntu's default) needs to give them
+(``always`` gives them to any big enough region, ``never`` to none). The engine's
+arrays are smaller, so :func:`pooled` allocates several at once in such a block,
+aligned to 2 MiB. Measured side by side on the 16 793-particle benchmark bed (benchmarks/
 RESULTS.md, 2026-12-14 evening), results bitwise the same: the force computation
 alone x1.03-1.05, the whole engine x1.03-1.04 on 1 thread and x0.98-1.04 on 2.
 
