@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from virtualwheel.dem.contact import effective_moduli
-from virtualwheel.dem.engine import FIRE_STIFFNESS_LIMIT, EngineSettings, wall_candidates
+from virtualwheel.dem.engine import (FIRE_STIFFNESS_LIMIT, MAX_NEIGHBOURS_LIMIT, EngineSettings,
+                                      wall_candidates)
 from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateError,
                                      ParticleEscapedError, UnsafeTimeStepError)
 from virtualwheel.dem import hugepages, kernels as K
@@ -184,6 +185,10 @@ def test_settings_are_checked():
         EngineSettings(skin=-1.0)
     with pytest.raises(ValueError, match="threads"):
         EngineSettings(skin=1e-5, threads=0)
+    # no longer bound to the force loop's block: a block ends anywhere in a row
+    assert EngineSettings(skin=1e-5, max_neighbours=4 * K.BLOCK).max_neighbours > K.BLOCK
+    with pytest.raises(ValueError, match="max_neighbours"):
+        EngineSettings(skin=1e-5, max_neighbours=MAX_NEIGHBOURS_LIMIT + 1)
 
 
 def test_contact_frequency_by_hand():

@@ -40,6 +40,12 @@ DEFAULT_FIRE_TIME_STEP_FRACTION = MAX_TIME_STEP_FRACTION
 time: the engine's limit (and see FIRE_STIFFNESS_LIMIT). FIRE lengthens its step while
 the power stays positive and halves it (down to the run's own) where it turns
 negative; a relaxation is a search for rest, not a trajectory."""
+MAX_NEIGHBOURS_LIMIT = 1024
+"""The largest ``EngineSettings.max_neighbours`` accepted: far above any packing (a
+pressed bed has at most 11 partners j > i within the cut-off); a higher limit would
+only let a collapsed run go on. (It was the force loop's block size while a
+particle's partners had to fit in one block; the blocks now end anywhere in a
+particle's row.)"""
 PLATE_SLACK_SKINS = 2.0
 """How far (in Verlet skins) the plate may move between list rebuilds before it asks
 for one itself: the force loop looks for wall contacts only among particles chosen
@@ -99,9 +105,10 @@ class EngineSettings:
         if not 0 < self.fire_time_step_fraction <= MAX_TIME_STEP_FRACTION:
             raise ValueError(f"fire_time_step_fraction {self.fire_time_step_fraction!r} must "
                              f"lie in (0, {MAX_TIME_STEP_FRACTION}]")
-        if not (isinstance(self.max_neighbours, int) and 1 <= self.max_neighbours <= K.BLOCK):
+        if not (isinstance(self.max_neighbours, int)
+                and 1 <= self.max_neighbours <= MAX_NEIGHBOURS_LIMIT):
             raise ValueError(f"max_neighbours {self.max_neighbours!r}: expected an integer "
-                             f"1-{K.BLOCK} (the force loop's block of pairs)")
+                             f"1-{MAX_NEIGHBOURS_LIMIT}")
         if not (isinstance(self.threads, int) and 1 <= self.threads <= 256):
             raise ValueError(f"threads {self.threads!r}: expected an integer 1-256")
         if self.threads > numba.config.NUMBA_NUM_THREADS:

@@ -76,10 +76,13 @@ FIRE_F_DEC = 0.5
 
 N_WALLS = 6
 
-BLOCK = 256
-"""Touching pairs per block of the force loop: the block (25 fields, 53 kB) about
-fills the first-level cache (48 kB here; measured: 128 and 256 alike, again on
-2026-12-14 with 128 x0.98; 512 1.8x slower)."""
+BLOCK = 64
+"""Touching pairs per block of the force loop: the block (25 fields, 14 kB) leaves
+most of the first-level cache (48 kB here) to the particles' values. Measured side
+by side on 2026-12-14 evening, with the arrays on huge pages: 64 against 256 x1.13,
+1.05, 1.10 on 1 thread and x1.02, 0.95, 1.06 on 2 (results bitwise the same); 32
+like 64 (x1.02 / x0.99). Before the huge pages, 128 and 256 had measured alike
+(128 x0.98), and 512 1.8x slower."""
 # fields of a block: the law's inputs, then its results; beside it (``blk_k``) each
 # pair's list index k (written by the touch test), its i and its j (by the gather,
 # so that the sums read neither the list nor the radii again)
