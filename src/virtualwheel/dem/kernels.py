@@ -81,8 +81,8 @@ BLOCK = 64
 most of the first-level cache (48 kB here) to the particles' values. Measured side
 by side on 2026-12-14 evening, with the arrays on huge pages: 64 against 256 x1.13,
 1.05, 1.10 on 1 thread and x1.02, 0.95, 1.06 on 2 (results bitwise the same); 32
-like 64 (x1.02 / x0.99). Before the huge pages, 128 and 256 had measured alike
-(128 x0.98), and 512 1.8x slower."""
+like 64 (x1.02 / x0.99), 128 against 64 x1.00 / x0.89. Before the huge pages, 128
+and 256 had measured alike (128 x0.98), and 512 1.8x slower."""
 # fields of a block: the law's inputs, then its results; beside it (``blk_k``) each
 # pair's list index k (written by the touch test), its i and its j (by the gather,
 # so that the sums read neither the list nor the radii again)
