@@ -697,9 +697,9 @@ class Simulation(SimulationMeasures):
         self.wall_shear = cp.wall_shear.copy()
         self.force = cp.forces.copy()
         self.torque = cp.torques.copy()
-        self._nbr_start = cp.nbr_start.copy()
-        self._nbr = cp.nbr.copy()
-        self._shear = cp.shear.copy()
+        # the saved list is only read: _install_list copies it (exact), or the new
+        # list takes its histories from it (transfer_history)
+        self._nbr_start, self._nbr, self._shear = cp.nbr_start, cp.nbr, cp.shear
         self.time = cp.time
         self._next_id = cp.next_id
         if exact:

@@ -389,7 +389,7 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, 
     the law runs on the block (``b``, particles in ``bk``) vectorised. Particle by
     particle, with a branch per wall and the law on scalars, the benchmark bed's
     2 500 candidates took 0.14 ms a step; this way 0.05-0.08 ms (measured in turns,
-    2026-12-14). ``x, v, w, force, torque`` are flat views."""
+    2026-12-14, with blocks of 256). ``x, v, w, force, torque`` are flat views."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     e_star_w = prm[P_ESTAR_W]
