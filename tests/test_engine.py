@@ -84,7 +84,35 @@ def test_neighbour_list_matches_brute_force(rng, side, in_cell_order):
     d = np.linalg.norm(x[:, None] - x[None], axis=2)
     want = {(i, j) for i in range(400) for j in range(i + 1, 400) if d[i, j] < r[i] + r[j] + skin}
     assert got == want
-    assert (np.diff(start).max() > ROW_SLOTS) == (side == 8)
+    assert (np.diff(start).max() >= ROW_SLOTS) == (side == 8)
+
+
+@pytest.mark.parametrize("in_cell_order", [False, True])
+@pytest.mark.parametrize("k", [ROW_SLOTS - 2, ROW_SLOTS - 1, ROW_SLOTS, ROW_SLOTS + 1])
+def test_neighbour_rows_at_the_single_scans_room(k, in_cell_order):
+    """A particle with k partners at the edge of the single scan's room (ROW_SLOTS - 1
+    partners fit; the last slot takes the branchless writes of the non-partners):
+    the row holds exactly its k partners on either side of it."""
+    # a big particle (6 R) with k small ones (R) in a ring touching it, far enough
+    # apart not to be one another's partners; 40 more small ones far away
+    big = 6 * R
+    a = 2 * np.pi * np.arange(k) / k
+    ring = (big + R) * np.stack([np.cos(a), np.sin(a), np.zeros(k)], 1)
+    far = np.stack(np.meshgrid(*[np.arange(4) * 6 * R] * 3), -1).reshape(-1, 3)[:40]
+    x = np.concatenate([[[0.0, 0.0, 0.0]], ring, far + 10 * R]) + 10 * R
+    r = np.concatenate([[big], np.full(k + 40, R)])
+    skin = 0.05 * R
+    assert 2 * (big + R) * np.sin(np.pi / k) > 2 * R + skin  # ring neighbours: no partners
+    if in_cell_order:
+        order = cell_order(x, r, skin)
+        x, r = x[order], r[order]
+    start, nbr = build_half_list(x, r, skin, max_neighbours=64)
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    cut = r[:, None] + r[None] + skin
+    want = {(i, j) for i in range(len(x)) for j in range(i + 1, len(x)) if d[i, j] < cut[i, j]}
+    got = {(i, int(j)) for i in range(len(x)) for j in nbr[start[i]:start[i + 1]]}
+    assert got == want and len(want) == k
+    assert np.diff(start).max() == k  # all in one row (the big one is first in cell order)
 
 
 def test_history_follows_a_permutation(rng):

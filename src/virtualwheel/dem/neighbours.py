@@ -27,8 +27,9 @@ __all__ = ["build_half_list", "transfer_history", "cell_order", "pair_rows", "ta
 U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
 
 ROW_SLOTS = 16
-"""Room for partners per particle in the list build's single scan: a pressed bed has
-at most 11 partners j > i within the cut-off (16 801 particles, mean 3.2)."""
+"""Slots per particle in the list build's single scan, one of them the scratch slot of
+the branchless writes (_scan_row): room for 15 partners. A pressed bed has at most 11
+partners j > i within the cut-off (16 801 particles, mean 3.2)."""
 
 
 @numba.njit(cache=True)
@@ -56,57 +57,90 @@ def _bin(x, lo, cell, dims):
     return cid, counts, order
 
 
-@numba.njit(cache=True)
-def _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos, cap, in_order):
-    """Partners j > i of particle i within its cut-off; the first ``cap`` of them
-    written from ``nbr[pos]``. Returns their count.
+@numba.njit(cache=True, inline="always")
+def _cell_of(c, dims):
+    """(ix, iy, iz) of cell c."""
+    return c % dims[0], (c // dims[0]) % dims[1], c // (dims[0] * dims[1])
 
-    ``in_order``: the particles are sorted by cell (``order[q] == q``), so every
-    particle of a cell before i's, and of i's own cell before i, has j < i: only the
-    half of the 27 cells after i's are scanned, from i on, and the row comes out as
-    the full scan would give it (the same pairs in the same order)."""
-    c = cid[i]
-    ix = c % dims[0]
-    iy = (c // dims[0]) % dims[1]
-    iz = c // (dims[0] * dims[1])
+
+@numba.njit(cache=True)
+def _scan_row(i, x, radius, skin, dims, cid, cstart, order, rows, pos, slots):
+    """Partners j > i of particle i within its cut-off, in the 27 cells around it,
+    written from ``rows[pos]``; returns their count. Every candidate is written where
+    the next partner goes (slot ``min(m, slots - 1)``) and counted if it is one: no
+    branch to miss. The row is complete when the count is below ``slots``."""
+    ix, iy, iz = _cell_of(cid[i], dims)
     xi = x[i, 0]
     yi = x[i, 1]
     zi = x[i, 2]
     ri = radius[i]
     iu = np.uint64(i)
+    last = slots - 1
     m = 0
     jx0 = max(ix - 1, 0)
     jx1 = min(ix + 1, dims[0] - 1)
-    for jz in range(iz if in_order else max(iz - 1, 0), min(iz + 2, dims[2])):
-        jy0 = iy if (in_order and jz == iz) else max(iy - 1, 0)
-        for jy in range(jy0, min(iy + 2, dims[1])):
+    for jz in range(max(iz - 1, 0), min(iz + 2, dims[2])):
+        for jy in range(max(iy - 1, 0), min(iy + 2, dims[1])):
             # the three cells along x are consecutive: their particles too
             row = (jz * dims[1] + jy) * dims[0]
-            q0 = cstart[row + jx0]
-            if in_order and jz == iz and jy == iy:
-                q0 = iu + U1
-            for q in range(q0, cstart[row + jx1 + 1]):
+            for q in range(cstart[row + jx0], cstart[row + jx1 + 1]):
                 j = order[q]
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1]
                 dz = zi - x[j, 2]
                 rc = ri + radius[j] + skin
-                if (j > iu) & (dx * dx + dy * dy + dz * dz < rc * rc):
-                    if m < cap:
-                        nbr[pos + m] = j
-                    m += 1
+                rows[pos + min(m, last)] = j
+                m += (j > iu) & (dx * dx + dy * dy + dz * dz < rc * rc)
+    return m
+
+
+@numba.njit(cache=True)
+def _scan_row_sorted(i, x, radius, skin, dims, cid, cstart, rows, pos, slots):
+    """_scan_row for particles sorted by cell (``order[q] == q``): every particle of
+    a cell before i's, and of i's own cell before i, has j < i, so only the half of
+    the 27 cells after i's are scanned, from i + 1 on, and a candidate is its own
+    place in the order (no look-up). The row comes out as the full scan would give
+    it (the same pairs in the same order). With the branchless writes, the list
+    build of the benchmark bed took 3.0-3.3 ms instead of 4.2-4.7 (1 thread,
+    2026-12-14 evening), the same list."""
+    ix, iy, iz = _cell_of(cid[i], dims)
+    xi = x[i, 0]
+    yi = x[i, 1]
+    zi = x[i, 2]
+    ri = radius[i] + skin
+    last = slots - 1
+    m = 0
+    jx0 = max(ix - 1, 0)
+    jx1 = min(ix + 1, dims[0] - 1)
+    for jz in range(iz, min(iz + 2, dims[2])):
+        for jy in range(iy if jz == iz else max(iy - 1, 0), min(iy + 2, dims[1])):
+            row = (jz * dims[1] + jy) * dims[0]
+            q0 = cstart[row + jx0]
+            if jz == iz and jy == iy:
+                q0 = np.uint64(i) + U1
+            for j in range(q0, cstart[row + jx1 + 1]):
+                dx = xi - x[j, 0]
+                dy = yi - x[j, 1]
+                dz = zi - x[j, 2]
+                rc = ri + radius[j]
+                rows[pos + min(m, last)] = j
+                m += dx * dx + dy * dy + dz * dz < rc * rc
     return m
 
 
 @numba.njit(cache=True, parallel=True)
-def _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, pos, nbr, cap, counts,
-          in_order):
+def _scan(x, radius, skin, cid, cstart, order, dims, rows, slots, counts, in_order):
     """The half list row of every particle i: its partners' count in ``counts[i]``,
-    the first ``cap`` of them in ``nbr`` from ``pos[i]``."""
+    the first ``slots - 1`` of them (all when the count is below ``slots``) in
+    ``rows[i * slots:]``."""
     n = x.shape[0]
     for i in prange(n):
-        counts[i] = _scan_row(i, x, radius, skin, dims, cid, cstart, order, nbr, pos[i], cap,
-                              in_order)
+        if in_order:
+            counts[i] = _scan_row_sorted(i, x, radius, skin, dims, cid, cstart, rows,
+                                         i * slots, slots)
+        else:
+            counts[i] = _scan_row(i, x, radius, skin, dims, cid, cstart, order, rows,
+                                  i * slots, slots)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -165,26 +199,26 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     in_order = bool(np.array_equal(order, np.arange(n)))
     # unsigned, so that numba indexes through them without a negative-index fix-up
     cstart, order = cstart.view(np.uint64), order.view(np.uint64)
-    # one scan into rows of ROW_SLOTS partners, packed afterwards; a second, full
-    # scan only when some row is longer (counting first, then filling, cost two)
-    rows = np.empty(n * ROW_SLOTS, np.int64)
+    # one scan into rows of ROW_SLOTS slots, packed afterwards; a second scan into
+    # wider rows only when some row is longer (counting first, then filling, cost two)
     counts = np.empty(n, np.int64)
-    _scan(x, radius, skin, lo, cell, dims, cid, cstart, order,
-          np.arange(n, dtype=np.int64) * ROW_SLOTS, rows, ROW_SLOTS, counts, in_order)
-    worst = int(counts.max())
-    if worst > max_neighbours:
-        i = int(counts.argmax())
-        raise NeighbourBufferFullError(
-            f"particle {i} has {worst} neighbours within its cut-off (limit "
-            f"{max_neighbours}): the packing has collapsed; reduce the time step or "
-            "the plate speed")
+    slots = ROW_SLOTS
+    while True:
+        rows = np.empty(n * slots, np.uint64)
+        _scan(x, radius, skin, cid, cstart, order, dims, rows, slots, counts, in_order)
+        worst = int(counts.max())
+        if worst > max_neighbours:
+            i = int(counts.argmax())
+            raise NeighbourBufferFullError(
+                f"particle {i} has {worst} neighbours within its cut-off (limit "
+                f"{max_neighbours}): the packing has collapsed; reduce the time step or "
+                "the plate speed")
+        if worst < slots:
+            break
+        slots = worst + 1
     np.cumsum(counts, out=start[1:])
     nbr = np.empty(int(start[-1]), np.int64)
-    if worst <= ROW_SLOTS:
-        _compact(rows, ROW_SLOTS, counts, start, nbr)
-    else:
-        _scan(x, radius, skin, lo, cell, dims, cid, cstart, order, start, nbr, worst, counts,
-              in_order)
+    _compact(rows, slots, counts, start, nbr)
     return start, nbr
 
 
