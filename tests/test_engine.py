@@ -92,7 +92,8 @@ def test_neighbour_list_matches_brute_force(rng, side, in_cell_order):
 def test_neighbour_rows_at_the_single_scans_room(k, in_cell_order):
     """A particle with k partners at the edge of the single scan's room (ROW_SLOTS - 1
     partners fit; the last slot takes the branchless writes of the non-partners):
-    the row holds exactly its k partners on either side of it."""
+    its row holds exactly its k partners, in the given order (every cell around it
+    scanned) and sorted by cell (the cells after its own)."""
     # a big particle (6 R) with k small ones (R) in a ring touching it, far enough
     # apart not to be one another's partners; 40 more small ones far away
     big = 6 * R

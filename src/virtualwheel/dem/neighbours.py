@@ -101,13 +101,13 @@ def _scan_row_sorted(i, x, radius, skin, dims, cid, cstart, rows, pos, slots):
     the 27 cells after i's are scanned, from i + 1 on, and a candidate is its own
     place in the order (no look-up). The row comes out as the full scan would give
     it (the same pairs in the same order). With the branchless writes, the list
-    build of the benchmark bed took 3.0-3.3 ms instead of 4.2-4.7 (1 thread,
-    2026-12-14 evening), the same list."""
+    build of the benchmark bed ran x1.37 faster on 1 thread and x1.22 on 2 (in
+    turns with the old build, 20 rounds, 2026-12-14 evening), the same list."""
     ix, iy, iz = _cell_of(cid[i], dims)
     xi = x[i, 0]
     yi = x[i, 1]
     zi = x[i, 2]
-    ri = radius[i] + skin
+    ri = radius[i]
     last = slots - 1
     m = 0
     jx0 = max(ix - 1, 0)
@@ -122,7 +122,7 @@ def _scan_row_sorted(i, x, radius, skin, dims, cid, cstart, rows, pos, slots):
                 dx = xi - x[j, 0]
                 dy = yi - x[j, 1]
                 dz = zi - x[j, 2]
-                rc = ri + radius[j]
+                rc = ri + radius[j] + skin  # as _scan_row sums it: the same list
                 rows[pos + min(m, last)] = j
                 m += dx * dx + dy * dy + dz * dz < rc * rc
     return m
