@@ -28,7 +28,7 @@ U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
 
 ROW_SLOTS = 16
 """Slots per particle in the list build's single scan, one of them the scratch slot of
-the branchless writes (_scan_row): room for 15 partners. A pressed bed has at most 11
+the branchless writes (_scan_row, _scan_cell_sorted): room for 15 partners. A pressed bed has at most 11
 partners j > i within the cut-off (16 801 particles, mean 3.2)."""
 
 
@@ -199,7 +199,7 @@ def build_half_list(x: np.ndarray, radius: np.ndarray, skin: float,
     lo, cell, dims = _grid(x, radius, skin)
     cid, cstart, order = _bin(x, lo, cell, dims)
     # the engine sorts the particles by cell before it builds a list: then half the
-    # cells need scanning (_scan_row)
+    # cells need scanning (_scan_cell_sorted)
     in_order = bool(np.array_equal(order, np.arange(n)))
     # unsigned, so that numba indexes through them without a negative-index fix-up
     cstart, order = cstart.view(np.uint64), order.view(np.uint64)
