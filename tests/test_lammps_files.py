@@ -73,6 +73,18 @@ def test_liggghts_layout_with_a_repeated_column():
     assert fr.radii.min() > 0 and fr.positions.shape == (318, 3)
 
 
+def test_a_dump_without_ids_counts_its_rows(tmp_path):
+    """Found by the fuzz test below (2026-12-14): with the ``id`` column renamed, the
+    frame said it had 0 rows while its columns held 31."""
+    text = (DATA / "liggghts_press.dump").read_text().replace(
+        "ITEM: ATOMS id type", "ITEM: ATOMS serial type", 1)
+    (tmp_path / "n.dump").write_text(text)
+    fr = read_dump(tmp_path / "n.dump")[0]
+    assert fr.count == 318 == len(fr.columns["serial"])
+    with pytest.raises(LammpsFileError, match="id"):
+        fr.ids  # noqa: B018 (the property raises)
+
+
 BAD_DUMPS = [
     # (text, the line named, words in the message)
     ("ITEM: TIMESTEP\nx\n", 2, "not an integer"),

@@ -90,7 +90,9 @@ class ParticleFrame:
 
     @property
     def count(self) -> int:
-        return len(self.columns["id"]) if "id" in self.columns else 0
+        """Rows of the frame (its columns are of one length; a dump need not have
+        an ``id`` column)."""
+        return len(next(iter(self.columns.values()))) if self.columns else 0
 
     @property
     def ids(self) -> np.ndarray:
