@@ -121,7 +121,13 @@ def rayleigh_time(radius: float, density: float, material: ContactMaterial) -> f
 def _rebound(alpha: float) -> tuple[float, float]:
     """Dimensionless head-on collision x'' = -x^1.5 - alpha x^0.25 x' (force >= 0).
 
-    Starts at x = 0 with x' = 1; returns (restitution, contact time).
+    Starts at x = 0 with x' = 1; returns (restitution, contact time). The solver
+    (RK45) chooses its own steps: capped at 0.01, as it was until 2026-12-14, it
+    took 40-94 ms a collision instead of 16-26, and every process that sets up a
+    contact law spent ~2 s in tsuji_alpha's 13 collisions. The two agree to 2e-9
+    in the restitution and 2e-8 in the contact time (alpha 0-4); DOP853 and tighter
+    tolerances move them by no more (the x^0.25 at the contact's ends limits every
+    solver alike).
     """
 
     def rhs(_t, y):
@@ -136,7 +142,7 @@ def _rebound(alpha: float) -> tuple[float, float]:
     separated.terminal = True
     separated.direction = -1
     sol = solve_ivp(rhs, (0.0, 50.0), [1e-12, 1.0], events=separated,
-                    rtol=1e-10, atol=1e-13, max_step=0.01)
+                    rtol=1e-10, atol=1e-13)
     if not sol.t_events[0].size:
         return 0.0, math.inf
     return float(-sol.y_events[0][0][1]), float(sol.t_events[0][0])
