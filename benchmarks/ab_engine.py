@@ -1,10 +1,12 @@
 """The engine of another commit against this one, side by side in one process.
 
     python benchmarks/ab_engine.py COMMIT [--threads 1 2] [--rounds 8] [--steps 500] [--forces]
+                                          [--n-edge 25]
 
 COMMIT's ``src/virtualwheel`` is extracted (git archive) into a temporary folder as
 the package ``vw_old``; both engines press the standard bed of throughput.py
-(benchmarks/out/bed-25.npz, made by it) from the same state, in alternating runs
+(benchmarks/out/bed-25.npz, made by it; ``--n-edge`` another size that
+``throughput.py --n-edge N`` has poured) from the same state, in alternating runs
 of ``--steps`` steps. Printed: the best rate of each, the median and range of the
 per-round ratios (this machine's speed drifts, so only ratios measured in the same
 minute count) and the largest position difference at the end. With ``--forces``
@@ -36,10 +38,11 @@ ap.add_argument("--rounds", type=int, default=8)
 ap.add_argument("--steps", type=int, default=500)
 ap.add_argument("--plate-speed", type=float, default=0.2, help="m/s")
 ap.add_argument("--forces", action="store_true", help="time the force computation alone")
+ap.add_argument("--n-edge", type=int, default=25, help="the bed of throughput.py --n-edge N")
 a = ap.parse_args()
 
 root = Path(__file__).resolve().parent.parent
-bed = root / "benchmarks" / "out" / "bed-25.npz"
+bed = root / "benchmarks" / "out" / f"bed-{a.n_edge}.npz"
 if not bed.exists():
     sys.exit(f"{bed} is missing: run benchmarks/throughput.py once to pour it")
 old_engine = module_of_commit(a.commit, "dem.engine")

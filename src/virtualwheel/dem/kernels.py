@@ -27,7 +27,16 @@ index ranges; the engine sorts particles by cell, so most pairs fall inside one
 chunk). A chunk writes the forces of its own particles; reactions on particles of
 later chunks are deferred and added afterwards in chunk order. The result is the
 same from run to run for a given chunk count (= thread count). One kernel serves
-serial (one chunk) and parallel runs.
+serial (one chunk) and parallel runs; with one chunk the per-step kernels call the
+chunk's work directly instead of through a parallel loop, whose launch costs
+~1.4 us even on one thread (2.7 us on two; measured 2026-12-14): two or more a
+step, which is ~0.2 % of a step of the benchmark bed but ~5-10 % of one of a
+bed of a few hundred particles (the tests', a small study's). Measured side by
+side (bitwise the same): a 488-particle bed x1.03 on 1 thread (medians of 20 and
+30 rounds), the benchmark bed x1.03 on 1 and x1.05 on 2 (16 rounds, the rounds on
+2 threads ranging 0.73-1.29: no more than "not slower"). A chunk's work is a called
+function, not inlined: inlined into the parallel loop, the kick-drift's made the
+benchmark bed x0.96-0.97 on 2 threads (20 rounds; a null test then gave 1.01).
 """
 
 from __future__ import annotations
@@ -469,11 +478,17 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
     so the result is the same from run to run for a given chunk count.
     """
     nchunks = chunks.shape[0] - 1
-    for c in prange(nchunks):
-        defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
+    if nchunks == 1:  # one thread: no parallel launch (module docstring)
+        defer_n[0] = _chunk_forces(0, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
                                    shear, touched, wall_shear, near, near_start, chunks,
                                    defer_j, defer_f, blk_k, blk, wall_force, force, torque,
                                    prm)
+    else:
+        for c in prange(nchunks):
+            defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
+                                       shear, touched, wall_shear, near, near_start, chunks,
+                                       defer_j, defer_f, blk_k, blk, wall_force, force,
+                                       torque, prm)
     force, torque = flat(force), flat(torque)
     for c in range(nchunks):
         for q in range(defer_n[c]):
@@ -541,19 +556,31 @@ def _kick_drift(x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks, fl
     half = 0.5 * dt * kicks
     gz = prm[P_GZ]
     half_skin2 = prm[P_HALF_SKIN] ** 2
+    if nchunks == 1:  # one thread: no parallel launch (module docstring)
+        _kick_drift_chunk(0, x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks,
+                          flags, dt, half, gz, half_skin2)
+        return
     for c in prange(nchunks):
-        rebuild = False
-        for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
-            i3 = U3 * i
-            _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
-            x[i3] += dt * v[i3]
-            x[i3 + U1] += dt * v[i3 + U1]
-            x[i3 + U2] += dt * v[i3 + U2]
-            ddx = x[i3] - x_ref[i3]
-            ddy = x[i3 + U1] - x_ref[i3 + U1]
-            ddz = x[i3 + U2] - x_ref[i3 + U2]
-            rebuild |= not (ddx * ddx + ddy * ddy + ddz * ddz <= half_skin2)
-        flags[c, 0] = rebuild
+        _kick_drift_chunk(c, x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks,
+                          flags, dt, half, gz, half_skin2)
+
+
+@numba.njit(cache=True)
+def _kick_drift_chunk(c, x, v, w, force, torque, inv_mass, inv_inertia, x_ref, chunks,
+                      flags, dt, half, gz, half_skin2):
+    """_kick_drift on chunk c (flat views)."""
+    rebuild = False
+    for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
+        i3 = U3 * i
+        _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
+        x[i3] += dt * v[i3]
+        x[i3 + U1] += dt * v[i3 + U1]
+        x[i3 + U2] += dt * v[i3 + U2]
+        ddx = x[i3] - x_ref[i3]
+        ddy = x[i3 + U1] - x_ref[i3 + U1]
+        ddz = x[i3 + U2] - x_ref[i3 + U2]
+        rebuild |= not (ddx * ddx + ddy * ddy + ddz * ddz <= half_skin2)
+    flags[c, 0] = rebuild
 
 
 @numba.njit(cache=True, parallel=True)
@@ -564,50 +591,62 @@ def _kick(v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, prm)
     v, w, force, torque = flat(v), flat(w), flat(force), flat(torque)
     half = 0.5 * prm[P_DT]
     gz = prm[P_GZ]
+    if nchunks == 1:  # one thread: no parallel launch (module docstring)
+        _kick_chunk(0, v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power,
+                    half, gz)
+        return
     for c in prange(nchunks):
-        bad = -1
-        # the chunk's sums in registers, stored once: the chunks' rows of ``power``
-        # share a cache line, which two threads adding to it per particle would
-        # pass back and forth
-        s_p = 0.0
-        s_v2 = 0.0
-        s_f2 = 0.0
-        s_w2 = 0.0
-        s_t2 = 0.0
-        for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
-            i3 = U3 * i
-            _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
-            fz = force[i3 + U2] + gz / inv_mass[i]
-            p_ = 0.0
-            v2 = 0.0
-            f2 = 0.0
-            w2 = 0.0
-            t2 = 0.0
-            fi = (force[i3], force[i3 + U1], fz)
-            vi = (v[i3], v[i3 + U1], v[i3 + U2])
-            wi = (w[i3], w[i3 + U1], w[i3 + U2])
-            ti = (torque[i3], torque[i3 + U1], torque[i3 + U2])
-            for d in range(3):
-                p_ += vi[d] * fi[d] + wi[d] * ti[d]
-                v2 += vi[d] * vi[d]
-                f2 += fi[d] * fi[d]
-                w2 += wi[d] * wi[d]
-                t2 += ti[d] * ti[d]
-            s_p += p_
-            s_v2 += v2
-            s_f2 += f2
-            s_w2 += w2
-            s_t2 += t2
-            if not (math.isfinite(vi[0]) and math.isfinite(vi[1]) and math.isfinite(vi[2])
-                    and math.isfinite(wi[0]) and math.isfinite(wi[1])
-                    and math.isfinite(wi[2])):
-                bad = np.int64(i)
-        power[c, 0] = s_p
-        power[c, 1] = s_v2
-        power[c, 2] = s_f2
-        power[c, 3] = s_w2
-        power[c, 4] = s_t2
-        flags[c, 1] = bad
+        _kick_chunk(c, v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power,
+                    half, gz)
+
+
+@numba.njit(cache=True)
+def _kick_chunk(c, v, w, force, torque, inv_mass, inv_inertia, chunks, flags, power, half,
+                gz):
+    """_kick on chunk c (flat views)."""
+    bad = -1
+    # the chunk's sums in registers, stored once: the chunks' rows of ``power``
+    # share a cache line, which two threads adding to it per particle would
+    # pass back and forth
+    s_p = 0.0
+    s_v2 = 0.0
+    s_f2 = 0.0
+    s_w2 = 0.0
+    s_t2 = 0.0
+    for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
+        i3 = U3 * i
+        _half_kick(i3, v, w, force, torque, inv_mass[i], inv_inertia[i], half, gz)
+        fz = force[i3 + U2] + gz / inv_mass[i]
+        p_ = 0.0
+        v2 = 0.0
+        f2 = 0.0
+        w2 = 0.0
+        t2 = 0.0
+        fi = (force[i3], force[i3 + U1], fz)
+        vi = (v[i3], v[i3 + U1], v[i3 + U2])
+        wi = (w[i3], w[i3 + U1], w[i3 + U2])
+        ti = (torque[i3], torque[i3 + U1], torque[i3 + U2])
+        for d in range(3):
+            p_ += vi[d] * fi[d] + wi[d] * ti[d]
+            v2 += vi[d] * vi[d]
+            f2 += fi[d] * fi[d]
+            w2 += wi[d] * wi[d]
+            t2 += ti[d] * ti[d]
+        s_p += p_
+        s_v2 += v2
+        s_f2 += f2
+        s_w2 += w2
+        s_t2 += t2
+        if not (math.isfinite(vi[0]) and math.isfinite(vi[1]) and math.isfinite(vi[2])
+                and math.isfinite(wi[0]) and math.isfinite(wi[1])
+                and math.isfinite(wi[2])):
+            bad = np.int64(i)
+    power[c, 0] = s_p
+    power[c, 1] = s_v2
+    power[c, 2] = s_f2
+    power[c, 3] = s_w2
+    power[c, 4] = s_t2
+    flags[c, 1] = bad
 
 
 @numba.njit(cache=True, parallel=True)
@@ -633,27 +672,45 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
         prm[P_FIRE_ALPHA] = FIRE_ALPHA_START
         prm[P_FIRE_POSITIVE] = 0.0
         prm[P_DT] = max(prm[P_DT] * FIRE_F_DEC, prm[P_FIRE_DT_MIN])
-        for c in prange(nchunks):
-            for k in range(U3 * np.uint64(chunks[c]), U3 * np.uint64(chunks[c + 1])):
-                v[k] = 0.0
-                w[k] = 0.0
+        if nchunks == 1:  # one thread: no parallel launch (module docstring)
+            _fire_stop_chunk(0, v, w, chunks)
+        else:
+            for c in prange(nchunks):
+                _fire_stop_chunk(c, v, w, chunks)
         return
     a = prm[P_FIRE_ALPHA]
     sv = a * math.sqrt(v2 / f2) if f2 > 0.0 else 0.0
     sw = a * math.sqrt(w2 / t2) if t2 > 0.0 else 0.0
-    for c in prange(nchunks):
-        for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
-            gzm = gz / inv_mass[i]
-            for d in range(3):
-                k = U3 * i + np.uint64(d)
-                f = force[k] + (gzm if d == 2 else 0.0)
-                v[k] = (1.0 - a) * v[k] + sv * f
-                w[k] = (1.0 - a) * w[k] + sw * torque[k]
+    if nchunks == 1:
+        _fire_mix_chunk(0, v, w, force, torque, inv_mass, chunks, gz, a, sv, sw)
+    else:
+        for c in prange(nchunks):
+            _fire_mix_chunk(c, v, w, force, torque, inv_mass, chunks, gz, a, sv, sw)
     prm[P_FIRE_POSITIVE] += 1.0
     if prm[P_FIRE_POSITIVE] > FIRE_N_MIN:
         prm[P_FIRE_ALPHA] = a * FIRE_F_ALPHA
         prm[P_DT] = min(prm[P_DT] * FIRE_F_INC, prm[P_FIRE_DT_MAX])
 
+
+
+@numba.njit(cache=True)
+def _fire_stop_chunk(c, v, w, chunks):
+    """FIRE's stop on chunk c (flat views)."""
+    for k in range(U3 * np.uint64(chunks[c]), U3 * np.uint64(chunks[c + 1])):
+        v[k] = 0.0
+        w[k] = 0.0
+
+
+@numba.njit(cache=True)
+def _fire_mix_chunk(c, v, w, force, torque, inv_mass, chunks, gz, a, sv, sw):
+    """FIRE's velocity mixing on chunk c (flat views)."""
+    for i in range(np.uint64(chunks[c]), np.uint64(chunks[c + 1])):
+        gzm = gz / inv_mass[i]
+        for d in range(3):
+            k = U3 * i + np.uint64(d)
+            f = force[k] + (gzm if d == 2 else 0.0)
+            v[k] = (1.0 - a) * v[k] + sv * f
+            w[k] = (1.0 - a) * w[k] + sw * torque[k]
 
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
