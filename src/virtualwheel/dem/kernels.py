@@ -692,7 +692,6 @@ def _fire_mix(v, w, force, torque, inv_mass, chunks, power, prm):
         prm[P_DT] = min(prm[P_DT] * FIRE_F_INC, prm[P_FIRE_DT_MAX])
 
 
-
 @numba.njit(cache=True)
 def _fire_stop_chunk(c, v, w, chunks):
     """FIRE's stop on chunk c (flat views)."""
