@@ -19,8 +19,8 @@ removed, so a removal weakens its neighbours; without it, every particle keeps
 its fired F_b (the paper's single pass). With ``remove_loose`` (Beyond),
 particles left with no neck path to the bottom layer of the body fall out when
 nothing lies above them: the exposed ones go, which may expose more, until none is
-left in view. Unbonded particles inside the body (rattlers, about 2 % of a pressed
-bed) stay caged where they are.
+left in view. Unbonded particles inside the body (rattlers: 1.5 % of the default
+A46K5V sample's fired body, 251 of 16 790) stay caged where they are.
 """
 
 from __future__ import annotations
