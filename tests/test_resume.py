@@ -176,9 +176,20 @@ def test_resume_errors_are_one_line(tmp_path):
         assert words in res.output and "Traceback" not in res.output
 
 
-def test_a_finished_run_leaves_no_checkpoint(tmp_path):
+def test_a_finished_run_leaves_no_checkpoint(tmp_path, monkeypatch):
+    """Checkpoints saved on the way (every 0.25 s: at every check, 0, the ~950 saves
+    of this run took 30 of its 34 s), none left at the end."""
+    saved = []
+    real_save = Checkpoints.save
+
+    def counted(self, stage, meta, arrays):
+        saved.append(stage)
+        real_save(self, stage, meta, arrays)
+
+    monkeypatch.setattr(Checkpoints, "save", counted)
     out = tmp_path / "run"
     res = CliRunner().invoke(main, ["run", "A46K5V", "--n-edge", "5", "--quiet",
-                                    "--checkpoint-every", "0", "--out", str(out)])
+                                    "--checkpoint-every", "0.25", "--out", str(out)])
     assert res.exit_code == 0, res.output
+    assert "press" in saved
     assert (out / "summary.json").exists() and not (out / "checkpoint").exists()
