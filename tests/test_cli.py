@@ -12,9 +12,11 @@ from virtualwheel.cli import EXIT_USAGE, main
 @pytest.fixture(scope="module")
 def press_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("press")
+    # one thread: on a bed of ~300 particles two are slower (12.2 against 8.6 s for
+    # this press, 2026-12-14); the run below keeps the command's two-thread path
     res = CliRunner().invoke(main, ["press", "C30L5V", "--n-edge", "7", "--levels", "1,2",
                                     "--levels-of-max", "0,50,100", "--seed", "4",
-                                    "--threads", "2", "--out", str(out), "--quiet"])
+                                    "--threads", "1", "--out", str(out), "--quiet"])
     assert res.exit_code == 0, res.output
     return out, res.output
 
