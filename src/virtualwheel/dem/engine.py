@@ -52,8 +52,8 @@ for one itself: the force loop looks for wall contacts only among particles chos
 at the rebuild, and those for the plate lie within that much more of it. The press
 moves the plate ~0.2 skins between the rebuilds that the particles ask for, so it
 never asks; a fast approach asks about every 2 skins (a sort and rebuild of the
-16 801-particle benchmark bed takes ~6 ms on 1 thread in a fast minute, 5.9-6.3 ms on
-2026-12-14 evening, and up to ~9 ms on either thread count in a slow one)."""
+~16 800-particle benchmark bed takes ~6 ms on 1 thread in a fast minute, 5.9-6.3 ms on
+2026-12-14 evening, and 9-9.5 ms in a slow one, that night)."""
 FIRE_STIFFNESS_LIMIT = 0.5
 """FIRE's step also keeps omega_max dt below this, omega_max = max_i sqrt(sum k_n / m_i)
 over the Hertz tangent stiffnesses k_n = 2 E* sqrt(R* delta) of particle i's contacts
@@ -538,7 +538,7 @@ class Simulation(SimulationMeasures):
         Against a list built on the order a bed was restored in, measured side by
         side: x1.16 on 1 thread, x1.20 on 2 (benchmarks/RESULTS.md, 2026-12-14
         midday). The sort itself (cell order and permutation) takes ~1 ms of the
-        ~6 ms sort and rebuild of the 16 801-particle benchmark bed on 1 thread, and
+        ~6 ms sort and rebuild of the ~16 800-particle benchmark bed on 1 thread, and
         on sorted particles the list build scans only half the cells. Sorting every
         time, not every so many rebuilds, also keeps an exactly restored run bit for
         bit on the course it would have taken."""

@@ -28,8 +28,9 @@ U1 = np.uint64(1)  # an unsigned one, for unsigned indices (see kernels.py)
 
 ROW_SLOTS = 16
 """Slots per particle in the list build's single scan, one of them the scratch slot of
-the branchless writes (_scan_row, _scan_cell_sorted): room for 15 partners. A pressed bed has at most 11
-partners j > i within the cut-off (16 801 particles, mean 3.2)."""
+the branchless writes (_scan_row, _scan_cell_sorted): room for 15 partners. A pressed
+bed has at most 11 partners j > i within the cut-off (the ~16 800-particle benchmark
+bed, mean 3.2)."""
 
 
 @numba.njit(cache=True)
