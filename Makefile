@@ -5,6 +5,8 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 THREADS ?= 2
+# pytest workers of `make test`, each test file whole on one worker (tests/conftest.py)
+TEST_WORKERS ?= 2
 
 .PHONY: install install-lammps run test validate bench bench-study bench-engines clean
 
@@ -27,7 +29,7 @@ run: install
 	$(VENV)/bin/virtualwheel run A46K5V --threads $(THREADS) --out out
 
 test: install-lammps
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 validate: install
 	$(PY) benchmarks/convergence.py --n-edge 25 --seeds 0 --threads $(THREADS)

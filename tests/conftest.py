@@ -38,6 +38,25 @@ def lattice(n_side: int, spacing: float, origin, rng: np.random.Generator, jitte
     return pts + jitter * spacing * (rng.random(pts.shape) - 0.5)
 
 
+LONGEST_FIRST = ("test_convergence.py", "test_study.py", "test_lammps_engine.py",
+                 "test_resume.py", "test_compression.py", "test_cli.py")
+"""Modules run first, longest first, so that the two workers of ``make test``
+(``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time (serial
+seconds, 2026-12-14: ~117, ~100, ~71, ~71, ~31, ~24; the others ~15 or less). Order
+only: no test depends on it.
+
+With two workers on two cores, an engine run on two threads shares its cores with the
+other worker, and each parallel loop's end waits for a thread that is not running:
+the suite took over 19 min that way (2026-12-14, benchmarks/RESULTS.md). So the tests
+run one engine thread wherever the thread count is not what they test; those that
+test it (tests/test_engine.py) run tiny piles for a few hundred steps."""
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -13,7 +13,7 @@ from virtualwheel.cli import EXIT_USAGE, main
 def press_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("press")
     # one thread: on a bed of ~300 particles two are slower (12.2 against 8.6 s for
-    # this press, 2026-12-14); the run below keeps the command's two-thread path
+    # this press, 2026-12-14); the engine's two threads are tested in test_engine.py
     res = CliRunner().invoke(main, ["press", "C30L5V", "--n-edge", "7", "--levels", "1,2",
                                     "--levels-of-max", "0,50,100", "--seed", "4",
                                     "--threads", "1", "--out", str(out), "--quiet"])
@@ -63,7 +63,7 @@ def test_bad_input_is_one_line(args, words, tmp_path):
 def run_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     res = CliRunner().invoke(main, ["run", "A60K5V", "--n-edge", "7", "--seed", "1",
-                                    "--threads", "2", "--dressing", "20%", "--out", str(out),
+                                    "--threads", "1", "--dressing", "20%", "--out", str(out),
                                     "--quiet"])
     assert res.exit_code == 0, res.output
     return out, res.output

@@ -13,17 +13,22 @@ from virtualwheel.packing import PackingSettings, pour
 from virtualwheel.spec import parse_marking
 from virtualwheel.units import N_PER_MM2, PSI
 
+THREADS = 1
+"""A bed of ~500 particles gains nothing from a second thread (tests/test_convergence.py),
+and ``make test`` runs two test files side by side on the two cores."""
+
 
 @pytest.fixture(scope="module")
 def bed():
     return pour(mix_of(parse_marking("A46K5V")), np.random.default_rng(3),
-                PackingSettings(n_edge=8, frames=2), threads=2)
+                PackingSettings(n_edge=8, frames=2), threads=THREADS)
 
 
 @pytest.fixture(scope="module")
 def pressed(bed):
     return press(bed, CompressionSettings(levels_percent=(1.0, 2.0, 99.0),
-                                          levels_of_max_percent=(0.0, 50.0, 100.0)), threads=2)
+                                          levels_of_max_percent=(0.0, 50.0, 100.0)),
+                 threads=THREADS)
 
 
 def test_press_reaches_the_maximum_feasible_compression(pressed):
@@ -67,7 +72,7 @@ def test_unsteady_snapshots_are_relaxed_at_the_held_plate(bed, pressed):
     assert by["c1"].relaxation_steps > 0 and by["m100"].relaxation_steps == 0
     moving = {s.label: s for s in press(bed, replace(pressed.settings,
                                                      relax_unsteady_snapshots=False),
-                                        threads=2).snapshots}
+                                        threads=THREADS).snapshots}
     for label in ("c1", "c2"):
         relaxed, unrelaxed = by[label], moving[label]
         assert relaxed.compression_percent == unrelaxed.compression_percent
@@ -142,7 +147,7 @@ def test_bad_settings_are_refused():
 
 def test_pressure_limit_stops_the_press(bed):
     r = press(bed, CompressionSettings(pressure_limit=0.5 * N_PER_MM2,
-                                       levels_of_max_percent=(50.0,)), threads=2)
+                                       levels_of_max_percent=(50.0,)), threads=THREADS)
     assert r.stop_reason == "pressure limit"
     assert r.record.pressure[-1] >= 0.5 * N_PER_MM2 > r.record.pressure[-2]
     assert r.max_feasible_percent is None
@@ -151,7 +156,8 @@ def test_pressure_limit_stops_the_press(bed):
 
 
 def test_target_compression_stops_the_press(bed):
-    r = press(bed, CompressionSettings(target_percent=1.5, levels_percent=(1.0,)), threads=2)
+    r = press(bed, CompressionSettings(target_percent=1.5, levels_percent=(1.0,)),
+              threads=THREADS)
     assert r.stop_reason == "target compression"
     assert 1.5 <= r.record.compression_percent[-1] < 1.5 + 0.1
     assert [s.label for s in r.snapshots] == ["c1", "final"]

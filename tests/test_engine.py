@@ -355,3 +355,22 @@ def test_pooled_arrays_give_the_same_run(threads, monkeypatch):
     assert a.rebuild_count == b.rebuild_count > 2
     assert b.x.base is not None and b._mass.base is not None and b._shear.base is not None
     assert a.x.base is None and a._mass.base is None
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_an_exact_restore_goes_on_bit_for_bit(threads):
+    """A resumed run (tests/test_resume.py, on one thread): restored exactly into a new
+    simulation, the pile under the moving plate goes on as the one never stopped, on
+    each thread count, through the contacts' histories and the rebuilds after it."""
+    a = _walled_pile(threads)
+    a.run(100)
+    cp = a.checkpoint()
+    b = make_sim(make_law(), box_side=8.2 * R, threads=threads)
+    b.restore(cp, exact=True)
+    rebuilds = a.rebuild_count
+    for _ in range(10):
+        ra, rb = a.run(25), b.run(25)
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w), "diverged"
+        assert np.array_equal(a.wall_shear, b.wall_shear) and ra == rb
+    assert a.rebuild_count > rebuilds  # the histories went through a rebuild
+    assert np.array_equal(a.checkpoint().shear, b.checkpoint().shear)

@@ -50,7 +50,7 @@ def _solid_fraction(x, r, lo, hi, spacing):
 @pytest.fixture(scope="module")
 def mono_bed():
     return pour(_mix(monodisperse=True), np.random.default_rng(0),
-                PackingSettings(n_edge=10, frames=2), threads=2)
+                PackingSettings(n_edge=10, frames=2), threads=1)
 
 
 def test_monodisperse_packing_fraction_is_random_packing(mono_bed):

@@ -20,9 +20,11 @@ from virtualwheel.cli import EXIT_USAGE, main
 from virtualwheel.packing import PackingSettings
 from virtualwheel.pipeline import PressJob, job_digest, run_press
 
-JOB = PressJob(marking="A46K5V", seed=1, threads=2,
+JOB = PressJob(marking="A46K5V", seed=1, threads=1,
                packing=replace(PackingSettings(), n_edge=6, frames=3))
-"""A small sample (~150 particles): the bookkeeping, not the physics, is under test."""
+"""A small sample (~150 particles): the bookkeeping, not the physics, is under test.
+One thread: this run takes 2.0-2.5 s on one and 4.6-6.1 s on two (2026-12-14); the
+engine's exact restore on two threads is tested in tests/test_engine.py."""
 WAIT_S = 300
 """How long a kill test waits for the checkpoint it kills after: a bound, not a timing."""
 
@@ -106,7 +108,7 @@ def _stage_of(path):
         return None  # not there yet
 
 
-PRESS_ARGS = ["A46K5V", "--n-edge", "6", "--seed", "1", "--threads", "2",
+PRESS_ARGS = ["A46K5V", "--n-edge", "6", "--seed", "1", "--threads", "1",
               "--levels-of-max", "0,50,100", "--quiet"]
 
 

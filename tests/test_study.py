@@ -14,22 +14,28 @@ import pytest
 
 from virtualwheel.config import RunConfig
 from virtualwheel.report.html import write_report
-from virtualwheel.study.runner import default_workers, run_study
+from virtualwheel.study.runner import default_workers, oversubscription_warning, run_study
 from virtualwheel.study.spec import StudySpec, load_study, preset
 
 N_EDGE = 5
-"""Tiny beds (~150 particles): the study machinery, not the physics, is under test."""
+"""Tiny beds (~110 particles): the study machinery, not the physics, is under test."""
+THREADS = 1
+"""Engine threads per press: two one-thread workers press the two grits side by side.
+On two threads (the default) one worker pressed them one after the other, and a
+~110-particle bed gains nothing from a second thread: the tiny study took 22 s that
+way (2026-12-14), most of it the two presses' 7 and 10 s."""
 WAIT_S = 600
 """How long a kill test waits for its first result: a bound, not a timing (a fresh
 clone compiles the kernels in new worker processes; on a slow day that took > 120 s)."""
 ARGS = ["--grits", "46,80", "--levels-of-max", "0,50,100", "--dressing", "10%,0.1mm",
-        "--n-edge", str(N_EDGE)]
+        "--n-edge", str(N_EDGE), "--threads", str(THREADS)]
 
 
 def tiny_spec(**kw) -> StudySpec:
     base = RunConfig()
     base = replace(base, packing=replace(base.packing, n_edge=N_EDGE))
     kw.setdefault("map_grits", (80,))
+    kw.setdefault("threads", THREADS)
     return StudySpec(grits=(46, 80), levels_of_max=(0.0, 50.0, 100.0),
                      dressings=("10 %", "0.1 mm"), base=base, **kw)
 
@@ -62,9 +68,18 @@ def test_a_rerun_hits_the_cache(tiny):
     lines = []
     again = run_study(tiny_spec(), out, workers=2, progress=lines.append)  # another cluster
     assert again.computed == 0 and again.cached == 6  # shape, the same cache
-    oversubscribed = 2 * tiny_spec().press_threads() > (os.cpu_count() or 1)
-    assert any(line.startswith("[warning] 2 workers x 2") for line in lines) == oversubscribed
+    oversubscribed = 2 * THREADS > (os.cpu_count() or 1)
+    assert any(line.startswith("[warning] 2 workers x 1") for line in lines) == oversubscribed
     assert again.table.equals(first.table)
+
+
+def test_oversubscribed_workers_are_warned_of():
+    line = oversubscription_warning(2, 2, 2)
+    assert line.startswith("[warning] 2 workers x 2 engine threads on 2 cores")
+    assert line.endswith("use --workers 1")
+    assert oversubscription_warning(2, 1, 2) is None
+    assert oversubscription_warning(1, 2, 2) is None
+    assert oversubscription_warning(3, 2, 4).endswith("use --workers 2")
 
 
 def test_figures_and_report_from_the_table(tiny):

@@ -31,16 +31,27 @@ from ..io.tables import write_json
 from .spec import PressKey, StudySpec
 from .tasks import CACHE, point_hash, press_hash, run_point_task, run_press_task
 
-__all__ = ["StudyResult", "run_study", "ROW_ORDER", "default_workers"]
+__all__ = ["StudyResult", "run_study", "ROW_ORDER", "default_workers",
+           "oversubscription_warning"]
 
 ROW_ORDER = ["grit", "seed", "level_of_max_percent", "dressing_depth_mm",
              "surface_depth_definition"]
 """The table's sort order."""
 
 
-def default_workers(threads: int = 1) -> int:
-    """Worker processes that fit the cores with ``threads`` engine threads each."""
-    return max((os.cpu_count() or 1) // max(threads, 1), 1)
+def default_workers(threads: int = 1, cores: int | None = None) -> int:
+    """Worker processes that fit the cores (this machine's by default) with ``threads``
+    engine threads each."""
+    return max((cores or os.cpu_count() or 1) // max(threads, 1), 1)
+
+
+def oversubscription_warning(workers: int, threads: int, cores: int) -> str | None:
+    """The progress line for more engine threads than cores on a LocalCluster, or None."""
+    if workers * threads <= cores:
+        return None
+    return (f"[warning] {workers} workers x {threads} engine threads on {cores} cores: "
+            "the engine's spinning thread barriers make oversubscribed presses many "
+            f"times slower; use --workers {default_workers(threads, cores)}")
 
 
 @dataclass(frozen=True)
@@ -99,11 +110,10 @@ def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = N
     points = spec.points()
     threads = spec.press_threads()
     workers = workers or default_workers(threads)
-    cores = os.cpu_count() or 1
-    if not scheduler and workers * threads > cores:
-        progress(f"[warning] {workers} workers x {threads} engine threads on {cores} cores: "
-                 "the engine's spinning thread barriers make oversubscribed presses many "
-                 f"times slower; use --workers {default_workers(threads)}")
+    warning = None if scheduler else oversubscription_warning(workers, threads,
+                                                              os.cpu_count() or 1)
+    if warning:
+        progress(warning)
     with _client(scheduler, workers) as client:
         press_futures = {}
         for p in spec.presses():
