@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import tempfile
+
 import numpy as np
 import pytest
 
@@ -50,6 +54,22 @@ other worker, and each parallel loop's end waits for a thread that is not runnin
 the suite took over 19 min that way (2026-12-14, benchmarks/RESULTS.md). So the tests
 run one engine thread wherever the thread count is not what they test; those that
 test it (tests/test_engine.py) run tiny piles for a few hundred steps."""
+
+
+WARM_UP = ["run", "A46K5V", "--n-edge", "4", "--threads", "1", "--quiet"]
+"""A tiny sample through the whole chain: it compiles the kernels into numba's cache
+(43 s from a fresh clone, 2026-12-15; 4.7 s once they are there)."""
+
+
+def pytest_configure(config):
+    """With pytest workers (``-n``), compile the kernels once before they start. Else
+    each test process, and each process those start (the convergence study's, Dask's
+    workers), compiles the same kernels side by side at the start of a fresh clone's
+    run; a failure here shows up again in the tests, so it is not checked."""
+    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+        with tempfile.TemporaryDirectory() as out:
+            subprocess.run([sys.executable, "-m", "virtualwheel.cli", *WARM_UP, "--out", out],
+                           capture_output=True, check=False)
 
 
 def pytest_collection_modifyitems(items):
