@@ -14,6 +14,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis.extra import numpy as hnp
 
 from virtualwheel.checkpoints import CheckpointError, Checkpoints
 from virtualwheel.cli import EXIT_USAGE, main
@@ -98,6 +100,42 @@ def test_another_jobs_or_a_damaged_checkpoint_is_refused(tmp_path):
     with pytest.raises(CheckpointError, match="no valid 'meta'"):
         ck.load()
     assert Checkpoints(tmp_path / "none", "x").load() is None
+
+
+_ARRAYS = st.dictionaries(
+    st.text(min_size=1, max_size=8),
+    hnp.arrays(st.sampled_from([np.float64, np.int64, np.uint8, np.bool_, np.float32,
+                                np.dtype("<U5")]),
+               hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4)),
+    max_size=6)
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(arrays=_ARRAYS)
+def test_a_checkpoint_gives_its_arrays_back(tmp_path, arrays):
+    """Any arrays (any dtype of the stages', 0-d and empty ones too) come back with
+    their names, dtypes, shapes and bytes."""
+    ck = Checkpoints(tmp_path, "d", interval_s=0.0)
+    ck.save("press", {"k": 1}, arrays)
+    got = ck.load().arrays
+    assert got.keys() == arrays.keys()
+    for name, a in arrays.items():
+        b = got[name]
+        assert b.dtype == a.dtype and b.shape == a.shape
+        assert b.tobytes() == a.tobytes(), name  # NaNs too, bit for bit
+
+
+def test_a_checkpoint_whose_index_misses_its_blob_is_refused(tmp_path):
+    ck = Checkpoints(tmp_path, "d", interval_s=0.0)
+    ck.save("press", {}, {"x": np.arange(10.0)})  # 80 bytes in a blob of 128
+    with np.load(ck.path) as z:
+        head, blob = json.loads(str(z["meta"])), z["blob"]
+    for entry in ([["x", "<f8", [17], 0]], [["x", "<f8", [10], 64]], [["x", "|O", [1], 0]],
+                  [["x", "<f8", [-1], 0]], "x"):
+        np.savez(ck.path, meta=np.array(json.dumps({**head, "arrays": entry})), blob=blob)
+        with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+            ck.load()
 
 
 def _stage_of(path):

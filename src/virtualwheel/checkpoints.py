@@ -9,16 +9,20 @@ the state, so a run that saves goes on exactly as one that does not, and a resum
 run ends with the same results, bit for bit, for the same seed and thread count.
 
 The file is ``<folder>/checkpoint.npz``, replaced atomically (written under a
-temporary name, renamed into place): the arrays, and one JSON string ``meta`` with
-the format version, the digest of the job's inputs, the stage and its scalars.
-Strings and floats go through JSON exactly (Python writes the shortest repr that
-reads back to the same float). Nothing is pickled.
+temporary name, renamed into place): one JSON string ``meta`` with the format
+version, the digest of the job's inputs, the stage, its scalars and where each array
+lies, and one byte array ``blob`` holding the arrays one after another. One member
+for ~100 arrays: a small bed's checkpoint took 12 ms to write as one .npz member per
+array, most of it the zip's work per member (2026-12-15). Strings and floats go
+through JSON exactly (Python writes the shortest repr that reads back to the same
+float). Nothing is pickled.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -33,10 +37,14 @@ from .io.npz import NPZ_READ_ERRORS, read_npz
 __all__ = ["Checkpoints", "CheckpointError", "Saved", "DEFAULT_INTERVAL_S", "CHECKPOINT_FILE",
            "pack", "unpack", "pack_list", "unpack_list"]
 
-CHECKPOINT_FORMAT = 3
+CHECKPOINT_FORMAT = 4
 """Version of the checkpoint file; a file of another version is refused (2: the
 engine's parameters hold FIRE's time step and its bounds, 22 values instead of 20;
-3: and where the plate was when the walls' candidates were chosen, 24 values)."""
+3: and where the plate was when the walls' candidates were chosen, 24 values;
+4: the arrays in one byte array instead of one member each)."""
+BLOB_ALIGN = 64
+"""Each array starts on a multiple of this many bytes of the blob (a cache line, and
+any dtype's alignment), so that it is read back as a view, not copied."""
 CHECKPOINT_FILE = "checkpoint.npz"
 DEFAULT_INTERVAL_S = 60.0
 """Wall seconds between checkpoints: at most a minute of work is lost, and saving
@@ -88,11 +96,12 @@ class Checkpoints:
         self.save(stage, meta, arrays)
 
     def save(self, stage: str, meta: dict, arrays: dict[str, np.ndarray]) -> None:
+        index, blob = _bundle(arrays)
         head = {"format": CHECKPOINT_FORMAT, "digest": self.digest, "stage": stage,
-                "meta": meta}
+                "meta": meta, "arrays": index}
         with atomic_path(self.path) as tmp:
             with open(tmp, "wb") as fh:
-                np.savez(fh, meta=np.array(json.dumps(head)), **arrays)
+                np.savez(fh, meta=np.array(json.dumps(head)), blob=blob)
         self._last = self._clock()
         self.saves += 1
 
@@ -117,7 +126,12 @@ class Checkpoints:
         if digest != self.digest:
             raise CheckpointError(f"{where}: written by a run with other settings or another "
                                   "version of virtualwheel; it cannot be resumed by this one")
-        return Saved(stage=str(stage), meta=meta, arrays=arrays)
+        try:
+            unbundled = _unbundle(head["arrays"], arrays["blob"])
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise CheckpointError(f"{where}: not a readable checkpoint (its arrays do not "
+                                  f"match their index: {exc})") from None
+        return Saved(stage=str(stage), meta=meta, arrays=unbundled)
 
     def clear(self, *also: str) -> None:
         """Remove the checkpoint, the files ``also`` beside it and what a save killed
@@ -129,6 +143,39 @@ class Checkpoints:
             self.folder.rmdir()
         except OSError:
             pass
+
+
+def _bundle(arrays: dict[str, np.ndarray]) -> tuple[list, np.ndarray]:
+    """The arrays as one byte array, and the index [name, dtype, shape, offset] of each."""
+    index, parts, end = [], [], 0
+    for name, a in arrays.items():
+        a = np.asarray(a, order="C")  # (np.ascontiguousarray makes a 0-d array 1-d)
+        if a.dtype.hasobject:
+            raise TypeError(f"checkpoint array {name!r} holds Python objects")
+        index.append([name, a.dtype.str, list(a.shape), end])
+        parts.append((end, a))
+        end += -(-a.nbytes // BLOB_ALIGN) * BLOB_ALIGN
+    blob = np.zeros(end, np.uint8)
+    for start, a in parts:
+        blob[start:start + a.nbytes] = a.reshape(-1).view(np.uint8)
+    return index, blob
+
+
+def _unbundle(index: list, blob: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`_bundle`'s arrays back, as views of ``blob``; an index that does not fit
+    the blob raises ValueError."""
+    if blob.dtype != np.uint8 or blob.ndim != 1:
+        raise ValueError(f"the blob is {blob.dtype} of shape {blob.shape}")
+    out = {}
+    for name, dtype, shape, start in index:
+        dt = np.dtype(dtype)
+        if dt.hasobject or not 0 <= start <= blob.size:
+            raise ValueError(f"array {name!r}: dtype {dtype!r} at byte {start}")
+        size = dt.itemsize * math.prod(shape)
+        if any(n < 0 for n in shape) or start + size > blob.size:
+            raise ValueError(f"array {name!r} of shape {shape} runs past the blob's end")
+        out[str(name)] = blob[start:start + size].view(dt).reshape(shape)
+    return out
 
 
 def pack(obj: Any, prefix: str) -> dict[str, np.ndarray]:
