@@ -43,11 +43,12 @@ def lattice(n_side: int, spacing: float, origin, rng: np.random.Generator, jitte
 
 
 LONGEST_FIRST = ("test_convergence.py", "test_study.py", "test_lammps_engine.py",
-                 "test_resume.py", "test_compression.py", "test_cli.py")
+                 "test_resume.py", "test_cli.py", "test_compression.py", "test_faults.py",
+                 "test_packing.py")
 """Modules run first, longest first, so that the two workers of ``make test``
-(``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time (serial
-seconds, 2026-12-14: ~117, ~100, ~71, ~71, ~31, ~24; the others ~15 or less). Order
-only: no test depends on it.
+(``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time
+(seconds on a worker, 2026-12-15 00:28: 100, 101, 82, 31, 16, 14, 14, 10; the
+others 6 or less; the workers ended 11 s apart). Order only: no test depends on it.
 
 With two workers on two cores, an engine run on two threads shares its cores with the
 other worker, and each parallel loop's end waits for a thread that is not running:
