@@ -17,7 +17,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 
-from virtualwheel.checkpoints import CheckpointError, Checkpoints
+from virtualwheel.checkpoints import CHECKPOINT_FORMAT, CheckpointError, Checkpoints
 from virtualwheel.cli import EXIT_USAGE, main
 from virtualwheel.packing import PackingSettings
 from virtualwheel.pipeline import PressJob, job_digest, run_press
@@ -98,6 +98,10 @@ def test_another_jobs_or_a_damaged_checkpoint_is_refused(tmp_path):
         ck.load()
     np.savez(ck.path, a=np.zeros(2))
     with pytest.raises(CheckpointError, match="no valid 'meta'"):
+        ck.load()
+    old = {"format": 3, "digest": job_digest(JOB), "stage": "press", "meta": {}}
+    np.savez(ck.path, meta=np.array(json.dumps(old)), a=np.zeros(2))  # one member an array
+    with pytest.raises(CheckpointError, match=f"format 3, this version reads {CHECKPOINT_FORMAT}"):
         ck.load()
     assert Checkpoints(tmp_path / "none", "x").load() is None
 
