@@ -711,6 +711,7 @@ def _fire_mix_chunk(c, v, w, force, torque, inv_mass, chunks, gz, a, sv, sw):
             v[k] = (1.0 - a) * v[k] + sv * f
             w[k] = (1.0 - a) * w[k] + sw * torque[k]
 
+
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
               inv_inertia, x_ref, nbr_start, nbr_i, nbr_j, shear, touched, wall_shear, near,
