@@ -8,7 +8,8 @@ embedded engine on 1 and 2 threads and LAMMPS on 1 and 2 MPI ranks:
 
 1. throughput: 4000 steps of the plate at 0.2 m/s in one call, particle-steps/s;
 2. the whole press to the maximum feasible compression (compression.press with
-   its defaults), its curve and wall time.
+   its defaults), its curve and wall time; ``--throughput-only`` leaves it out
+   (the four throughputs take ~2 min, the presses ~15-20 min).
 
 LAMMPS on 2 ranks runs as ``mpirun -np 2 python benchmarks/engines.py --case
 lammps:2``. Writes ``<out>/<case>.json`` and ``<out>/<case>-curve.csv`` per case,
@@ -55,7 +56,7 @@ def _bed():
                          wall_seconds={}, frames=())
 
 
-def run_case(case: str, out: Path) -> None:
+def run_case(case: str, out: Path, throughput_only: bool = False) -> None:
     from virtualwheel.compression import CompressionSettings, press
     from virtualwheel.dem.backends import engine_factory
     from virtualwheel.dem.engine import Box, EngineSettings, stable_time_step
@@ -77,6 +78,15 @@ def run_case(case: str, out: Path) -> None:
     t = time.perf_counter()
     sim.run(THROUGHPUT_STEPS)
     rate = sim.count * THROUGHPUT_STEPS / (time.perf_counter() - t)
+    if throughput_only:
+        if is_root():
+            info = {"case": case, "date": time.strftime("%Y-%m-%d %H:%M"),
+                    "particles": sim.count, "throughput_particle_steps_per_s": rate}
+            out.mkdir(parents=True, exist_ok=True)
+            (out / f"{case.replace(':', '-')}-throughput.json").write_text(
+                json.dumps(info, indent=1))
+            print(json.dumps(info), flush=True)
+        return
     t = time.perf_counter()
     res = press(bed, CompressionSettings(levels_of_max_percent=()), threads=threads,
                 engine=factory)
@@ -131,24 +141,32 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out" / "engines"))
     ap.add_argument("--case", choices=CASES, default=None, help="one case only")
     ap.add_argument("--plot-only", action="store_true", help="redraw the figure")
+    ap.add_argument("--throughput-only", action="store_true",
+                    help="the throughputs alone, without the presses")
     a = ap.parse_args()
     out = Path(a.out)
     if a.plot_only:
         _plot(out)
         return 0
     if a.case:
-        run_case(a.case, out)
+        run_case(a.case, out, a.throughput_only)
         return 0
+    only = ["--throughput-only"] if a.throughput_only else []
     for case in CASES:
         engine, n = case.split(":")
+        args = [sys.executable, __file__, "--case", case, "--out", str(out), *only]
         if engine == "lammps" and n != "1":
             mpirun = Path(sys.prefix) / "bin" / "mpirun"
             env = dict(os.environ, LD_LIBRARY_PATH=str(Path(sys.prefix) / "lib"))
-            subprocess.run([str(mpirun), "-np", n, sys.executable, __file__, "--case", case,
-                            "--out", str(out)], check=True, env=env)
+            subprocess.run([str(mpirun), "-np", n, *args], check=True, env=env)
         else:
-            subprocess.run([sys.executable, __file__, "--case", case, "--out", str(out)],
-                           check=True)
+            subprocess.run(args, check=True)
+    if a.throughput_only:
+        print("| case | throughput (particle-steps/s) |\n|---|---|")
+        for case in CASES:
+            d = json.loads((out / f"{case.replace(':', '-')}-throughput.json").read_text())
+            print(f"| {case} | {d['throughput_particle_steps_per_s']:.3e} |")
+        return 0
     _plot(out)
     print("| case | throughput (particle-steps/s) | press wall (s) | press steps | "
           "max feasible (%) | p there (N/mm²) |")

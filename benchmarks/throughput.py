@@ -6,7 +6,9 @@ the real modulus (n_edge 25), in particle-steps per second.
 The bed is poured once and kept in benchmarks/out/bed-<n_edge>.npz. Thread counts
 are measured in turns, several times, on the same bed from the same state; the
 best of the repeats is reported with the ratio between thread counts, since this
-machine is shared and noisy, and the median beside it.
+machine is shared and noisy, and the median beside it. Before and after, the
+machine's state (machine.py: two fixed reference loops), and per thread count the
+share of CPU time stolen by the hypervisor during its runs.
 """
 
 import argparse
@@ -23,6 +25,8 @@ from virtualwheel.dem.engine import Box, EngineCheckpoint, EngineSettings, Simul
 from virtualwheel.mix import mix_of
 from virtualwheel.packing import PackingSettings, pour
 from virtualwheel.spec import parse_marking
+
+from machine import StealMeter, machine_state
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
@@ -65,21 +69,29 @@ def measure(threads: int) -> tuple[float, int, int]:
     return sim.count * a.steps / el, st.rebuilds, len(sim.contact_pairs()[0])
 
 
+before = machine_state()
 rates = {th: [] for th in a.threads}
+stolen = {th: [] for th in a.threads}
 info = {}
 for _ in range(a.repeats):
     for th in a.threads:
+        meter = StealMeter()
         rate, rebuilds, contacts = measure(th)
         rates[th].append(rate)
+        stolen[th].append(meter.share())
         info[th] = (rebuilds, contacts)
+after = machine_state()
 best = {th: max(r) for th, r in rates.items()}
 print(f"{time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
       f"{os.cpu_count()} CPUs, numba {numba.__version__}, threading layer "
       f"{numba.threading_layer()}")
 print(f"{len(cp.ids)} particles, {a.steps} steps x {a.repeats} repeats, dt {dt:.3g} s, "
       f"skin {skin * 1e3:.4f} mm, plate {a.plate_speed} m/s")
+print(f"the machine (benchmarks/machine.py) before: {before.line()}; after: {after.line()}")
 for th in a.threads:
+    shares = [s for s in stolen[th] if s is not None]
+    steal = f"; {100 * max(shares):.1f} % stolen at most" if shares else ""
     print(f"threads {th}: {best[th]:.3e} particle-steps/s (best of {a.repeats}; median "
           f"{float(np.median(rates[th])):.3e}); {info[th][0]} list rebuilds in the last run, "
           f"{info[th][1]} contacts; x{best[th] / best[a.threads[0]]:.2f} vs "
-          f"{a.threads[0]} thread(s)")
+          f"{a.threads[0]} thread(s){steal}")
