@@ -29,10 +29,13 @@ GATHER_LOADS = 3_000_000
 """Random loads from the table per measurement (~10 ms)."""
 REPEATS = 3
 """Each loop is timed this many times; the best counts."""
+STEAL_FIELD = 7
+"""Index of 'steal' among the cpu line's fields in /proc/stat (after the label)."""
 
 
 @numba.njit(cache=True)
 def _compute(n):
+    # a factor just below 1 keeps each chain finite, however long it runs
     a0, a1, a2, a3 = 1.0, 2.0, 3.0, 4.0
     for _ in range(n):
         a0 = a0 * 0.9999999 + 1e-7
@@ -92,7 +95,7 @@ class StealMeter:
             fields = [int(v) for v in self.STAT.read_text().split("\n", 1)[0].split()[1:]]
         except (OSError, ValueError):
             return None
-        steal = fields[7] if len(fields) > 7 else 0
+        steal = fields[STEAL_FIELD] if len(fields) > STEAL_FIELD else 0
         return steal, sum(fields)
 
     def share(self) -> float | None:

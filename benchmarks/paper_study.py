@@ -21,16 +21,7 @@ from pathlib import Path
 
 import psutil  # a dependency of dask.distributed
 
-STEAL_FIELD = 7
-"""Index of 'steal' among the cpu line's fields in /proc/stat (after the label)."""
-
-
-def _cpu_times() -> list[int]:
-    try:
-        with open("/proc/stat") as fh:
-            return [int(v) for v in fh.readline().split()[1:]]
-    except OSError:
-        return []
+from machine import StealMeter
 
 
 def _tree_rss(proc: psutil.Process) -> int:
@@ -52,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     shutil.rmtree(out, ignore_errors=True)  # a benchmark starts with an empty cache
     exe = Path(sys.executable).with_name("virtualwheel")
-    cpu0 = _cpu_times()
+    steal = StealMeter()
     t0 = time.perf_counter()
     child = subprocess.Popen([str(exe), "study", "--preset", args.preset, "--out", str(out)])
     proc = psutil.Process(child.pid)
@@ -61,13 +52,12 @@ def main(argv: list[str] | None = None) -> int:
         peak = max(peak, _tree_rss(proc))
         time.sleep(args.every)
     wall = time.perf_counter() - t0
-    cpu1 = _cpu_times()
     result = {"preset": args.preset, "exit_code": child.returncode, "wall_seconds": wall,
               "peak_memory_gib": peak / 2**30, "cores": psutil.cpu_count(),
               "date": time.strftime("%Y-%m-%d")}
-    if cpu0 and cpu1 and len(cpu1) > STEAL_FIELD:
-        spent = [b - a for a, b in zip(cpu0, cpu1)]
-        result["steal_percent"] = 100.0 * spent[STEAL_FIELD] / max(sum(spent), 1)
+    stolen = steal.share()
+    if stolen is not None:
+        result["steal_percent"] = 100.0 * stolen
     print(json.dumps(result, indent=1))
     (out / "benchmark.json").write_text(json.dumps(result, indent=1))
     return child.returncode
