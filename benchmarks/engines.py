@@ -9,13 +9,15 @@ embedded engine on 1 and 2 threads and LAMMPS on 1 and 2 MPI ranks:
 1. throughput: 4000 steps of the plate at 0.2 m/s in one call, particle-steps/s;
 2. the whole press to the maximum feasible compression (compression.press with
    its defaults), its curve and wall time; ``--throughput-only`` leaves it out
-   (the four throughputs take ~2 min, the presses ~15-20 min).
+   (the four throughputs took 48 s on 2026-12-15, the four presses 16 min on
+   2026-12-13, most of it LAMMPS').
 
 LAMMPS on 2 ranks runs as ``mpirun -np 2 python benchmarks/engines.py --case
 lammps:2``. Writes ``<out>/<case>.json`` and ``<out>/<case>-curve.csv`` per case,
 then ``<out>/engines.png`` (pressure against compression, all cases) and prints a
-table for benchmarks/RESULTS.md. ``--plot-only`` redraws the figure; a curve
-``<out>/command-lammps-2-curve.csv`` (compression_percent,pressure_n_mm2 from the
+table for benchmarks/RESULTS.md (with ``--throughput-only``:
+``<out>/<case>-throughput.json`` per case and a table of the throughputs).
+``--plot-only`` redraws the figure; a curve ``<out>/command-lammps-2-curve.csv`` (compression_percent,pressure_n_mm2 from the
 compression.csv of ``virtualwheel press A46K5V --engine lammps --np 2``, a bed
 LAMMPS poured itself) is drawn with them where present.
 """

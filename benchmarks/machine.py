@@ -5,8 +5,8 @@ judged against the machine's state.
 On this project's shared 2-core VM the same engine ran at 8.8e6 particle-steps/s
 on one thread at about 01:11 on 2026-12-15 and at 1.7e7 at 01:27, with no CPU time
 stolen in either. The two loops here moved with it: the compute loop from 330-390
-(about 01:13) to 430-450 M iterations/s (01:31; the clock), the gather from 175-275
-to 310-330 M loads/s (the caches and memory that other tenants share). Neither loop
+(about 01:13) to 425-456 M iterations/s (01:29-01:32; the clock), the gather from
+174-273 to 305-363 M loads/s (the caches and memory that other tenants share). Neither loop
 is the engine's work; they tell a slow minute from a slow engine
 (benchmarks/RESULTS.md, 2026-12-15 small hours).
 """

@@ -221,8 +221,8 @@ def test_resume_errors_are_one_line(tmp_path):
 
 
 def test_a_finished_run_leaves_no_checkpoint(tmp_path, monkeypatch):
-    """Checkpoints saved on the way (every 0.25 s: at every check, 0, the ~950 saves
-    of this run took 30 of its 34 s), none left at the end."""
+    """Checkpoints are saved on the way (every 0.25 s; at every check, 0, this run
+    made ~950 saves, 30 of its 34 s) and none is left at the end."""
     saved = []
     real_save = Checkpoints.save
 
