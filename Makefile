@@ -2,23 +2,33 @@
 #   make run   installs into .venv and makes the default sample, pour to measured surface, in ./out/
 #   make test  installs into .venv and runs the test suite
 PYTHON ?= python3
-VENV := .venv
+VENV ?= .venv
 PY := $(VENV)/bin/python
+# the pinned versions every install here takes (constraints.txt says why);
+# `make test CONSTRAINTS= VENV=.venv-latest` installs the newest allowed instead
+CONSTRAINTS ?= constraints.txt
+PINS := $(if $(CONSTRAINTS),-c $(CONSTRAINTS))
+BUILD_PINS := $(if $(CONSTRAINTS),--build-constraint $(CONSTRAINTS))
 THREADS ?= 2
 # pytest workers of `make test`, each test file whole on one worker (tests/conftest.py)
 TEST_WORKERS ?= 2
 
-.PHONY: install install-lammps run test validate bench bench-study bench-engines clean
+# the suite as on another processor: numpy's AVX loops off and numba's code for a
+# generic x86-64, so vectorised math differs in its last bits as between machines
+OTHER_CPU := NPY_DISABLE_CPU_FEATURES="X86_V3 AVX2 FMA3 F16C AVX BMI BMI2 LZCNT MOVBE" \
+	NUMBA_CPU_NAME=generic
 
-$(VENV)/.installed: pyproject.toml
+.PHONY: install install-lammps run test test-other-cpu validate bench bench-study bench-engines clean
+
+$(VENV)/.installed: pyproject.toml $(CONSTRAINTS)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet --upgrade pip $(PINS)
+	$(PY) -m pip install --quiet $(PINS) $(BUILD_PINS) -e '.[test]'
 	touch $@
 
 # the LAMMPS backend's optional extra (GPL LAMMPS + MPICH, ~400 MB): for the tests
 $(VENV)/.lammps: $(VENV)/.installed
-	$(PY) -m pip install --quiet -e '.[test,lammps]'
+	$(PY) -m pip install --quiet $(PINS) $(BUILD_PINS) -e '.[test,lammps]'
 	touch $@
 
 install: $(VENV)/.installed
@@ -30,6 +40,9 @@ run: install
 
 test: install-lammps
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
+
+test-other-cpu: install-lammps
+	$(OTHER_CPU) $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 validate: install
 	$(PY) benchmarks/convergence.py --n-edge 25 --seeds 0 --threads $(THREADS)

@@ -160,21 +160,32 @@ def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
 
 
 def test_the_grain_finder_on_the_simulated_map_finds_the_particle_layers(run_out, tmp_path):
-    """Issue 7, item 4: the run's own height map (surface.x3p) measured as if it came
-    from a microscope (no levelling: a simulated map is level) gives the run's layer
-    grain counts and protrusions. On A80K5V (n_edge 12 and 25, benchmarks/RESULTS.md)
-    the layers matched to 0-2 grains of 48-220; here a small sample: equal counts,
-    protrusions within 2 %. The surface depth of the alternative layer differs by
-    design (a measurement knows no bond shell: d/2), so only the standard one is held."""
+    """The run's own height map (surface.x3p) measured as if it came from a
+    microscope (no levelling: a simulated map is level) gives the run's layer grain
+    counts and protrusions. On A80K5V (n_edge 12 and 25, benchmarks/RESULTS.md) the
+    layers matched to 0-2 grains of 48-220: so here, on a small sample (23-32 grains
+    in the layer), counts within 2 grains. The mean protrusion agrees within 2 % (the
+    sphere fit and the raster) plus what the grains counted on one side only can move
+    it: a mean of n protrusions, each in [0, s] for the layer's depth s, moves by at
+    most k s / (n - k) when k of them are left out. (Equal counts held on the bed one
+    processor pours, 23 grains; another processor's bed, another realisation, gave
+    31 of 32, the mean protrusion 3.2 % higher.) The surface depth of the alternative
+    layer differs by design (a measurement knows no bond shell: d/2), so only the
+    standard one is held."""
     out, _ = run_out
     res = CliRunner().invoke(main, ["compare", str(out), str(out / "surface.x3p"), "--level",
                                     "none", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
     rows = _rows(tmp_path)
     count = rows["standard: static grain count"]
-    assert count["a"] > 0 and count["b"] == pytest.approx(count["a"], rel=1e-9)
+    run = json.loads((out / "summary.json").read_text())["standard"]
+    n = run["static_grain_count"]
+    one_grain = run["static_grain_count_per_cm2"] / n  # 1/cm²
+    k = round(abs(count["b"] - count["a"]) / one_grain)
+    assert count["a"] > 0 and k <= 2, (count, n)
     prot = rows["standard: mean protrusion height"]
-    assert prot["b"] == pytest.approx(prot["a"], rel=0.02)
+    s = run["surface_depth_mm"]
+    assert abs(prot["b"] - prot["a"]) <= 0.02 * prot["a"] + k * s / (n - k), (prot, n, k)
 
 
 def test_config_show_feeds_back(tmp_path):

@@ -269,6 +269,9 @@ def test_fire_from_a_dump_and_convert(tmp_path):
                            "--marking", "A60K5V"]).exit_code == 0
     a = read_particles(tmp_path / "s.data")
     b = read_dump(LIGGGHTS_DUMP)[-1]
+    # exact on any machine, though the kept dump was made on another: the path is
+    # decimal parsing and printing (correctly rounded) and IEEE-754 + - x (the same
+    # bits on every x86-64 processor), no vectorised math whose last bits differ
     assert np.array_equal(np.sort(a.positions[:, 2]), np.sort(b.positions[:, 2]))
     res = r.invoke(main, ["convert", str(tmp_path / "s.npz"), str(tmp_path / "s.txt")])
     assert res.exit_code == EXIT_USAGE and ".dump" in res.output
