@@ -5,8 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from virtualwheel.compression import (CompressionSettings, contact_plane_distances, press,
-                                      touching_pairs)
+from virtualwheel.compression import (CompressionSettings, contact_plane_distances,
+                                      core_contacts, press, touching_pairs)
+from virtualwheel.dem.engine import Box, EngineSettings, Simulation
 from virtualwheel.io.snapshot import SnapshotFormatError, load_snapshot, save_snapshot
 from virtualwheel.mix import mix_of
 from virtualwheel.packing import PackingSettings, pour
@@ -161,3 +162,51 @@ def test_target_compression_stops_the_press(bed):
     assert r.stop_reason == "target compression"
     assert 1.5 <= r.record.compression_percent[-1] < 1.5 + 0.1
     assert [s.label for s in r.snapshots] == ["c1", "final"]
+
+
+@pytest.mark.parametrize("wall", ["bond", "steel"])
+def test_a_wall_contact_reaches_the_core_by_the_particles_share_of_the_approach(wall):
+    """A particle on the floor: its own surface gives way by its share s of the approach
+    delta (the rest is the wall's), so the contact reaches its core when s delta
+    passes R - R_g: 0.06 R (R/R_g = 1.0639) over s = 1/2 for a wall of bond, 210/216.2
+    for steel. Just short of it nothing is counted, just past it the floor is."""
+    from virtualwheel.dem.contact import ContactLaw, ContactMaterial
+    from virtualwheel.dem.engine import WALL_FLOOR
+
+    bond = ContactMaterial(6.2e9, 0.3)
+    law = ContactLaw(bond, bond if wall == "bond" else ContactMaterial(210e9, 0.3))
+    share = 0.5 if wall == "bond" else 210 / 216.2
+    r = 1.7e-4
+    rg = r / 1.0639
+    limit = (r - rg) / share
+    assert WALL_FLOOR == 0
+    for delta, reached in ((0.99 * limit, 0), (1.01 * limit, 1)):
+        sim = Simulation(Box(40 * r, 40 * r, 400 * r), law, 3690.0, 1e-8, EngineSettings(skin=0.1 * r))
+        sim.add([[20 * r, 20 * r, r - delta]], [r], [rg])
+        core = core_contacts(sim)
+        assert (core.any, core.floor, core.pairs, core.plate, core.side_walls) == \
+            (reached, reached, 0, 0, 0), (wall, delta / r)
+        assert core.max_overlap_ratio == pytest.approx(delta / r, rel=1e-9)
+
+
+def test_what_stopped_the_press_and_where_pairs_alone_would(bed, pressed):
+    """The stop's record names the contacts in grain cores by kind; pressed on, pairs
+    alone pass the share later; a press whose criterion counts pairs only follows the
+    same path (one machine, one thread count) and stops exactly there."""
+    core = pressed.stop_contacts
+    assert core.any == round(pressed.record.core_share[-1] * core.particles)
+    assert core.any > pressed.settings.core_share_limit * core.particles
+    assert max(core.pairs, core.floor, core.side_walls, core.plate) <= core.any <= \
+        core.pairs + core.floor + core.side_walls + core.plate
+    assert core.pairs == round(pressed.record.pair_core_share[-1] * core.particles)
+    c_alone = pressed.pairs_alone_percent
+    assert c_alone >= pressed.max_feasible_percent
+    assert pressed.pairs_alone_pressure >= pressed.max_feasible_pressure
+    assert pressed.pairs_alone_contacts.pair_share > pressed.settings.core_share_limit
+    pairs = press(bed, replace(pressed.settings, core_criterion="pairs"), threads=THREADS)
+    assert pairs.stop_reason == "maximum feasible compression"
+    assert pairs.max_feasible_percent == c_alone
+    assert pairs.max_feasible_pressure == pressed.pairs_alone_pressure
+    assert pairs.pairs_alone_percent is None  # nothing to press on to
+    with pytest.raises(ValueError, match="core_criterion"):
+        CompressionSettings(core_criterion="walls")

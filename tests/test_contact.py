@@ -5,7 +5,8 @@ import math
 import pytest
 from scipy.special import beta
 
-from virtualwheel.dem.contact import effective_moduli, restitution_of_alpha, tsuji_alpha
+from virtualwheel.dem.contact import (ContactLaw, ContactMaterial, effective_moduli,
+                                      restitution_of_alpha, tsuji_alpha)
 
 from conftest import BOND, R, RHO, make_law, make_sim
 
@@ -78,3 +79,42 @@ def test_wall_restitution():
         if sim.x[0, 2] > R * 1.001:
             break
     assert sim.v[0, 2] == pytest.approx(0.5, abs=RESTITUTION_TOL)
+
+
+STEEL_WALL = ContactMaterial(210e9, 0.3)
+"""A wall of another material than the particle's (the mould's steel)."""
+
+
+@pytest.mark.parametrize("wall", [BOND, STEEL_WALL], ids=["bond wall", "steel wall"])
+def test_sphere_on_a_flat_of_another_material_is_hertz(wall):
+    """A sphere hits a flat head-on, undamped: the contact time is Hertz's for a
+    sphere on a half-space, E* from both materials (1/E* = (1-nu1²)/E1 + (1-nu2²)/E2),
+    R* = R and m* = m (the wall is rigid in mass, elastic in its surface)."""
+    law = ContactLaw(BOND, wall, restitution=1.0, friction=0.0, wall_friction=0.0)
+    sim = make_sim(law, dt_fraction=0.02, gravity=0.0)  # ~170 steps in the contact
+    v0, gap = 1.0, 1e-3 * R
+    sim.add([[20 * R, 20 * R, R + gap]], [R], [R / 1.06], [[0, 0, -v0]])
+    t_in = None
+    while True:
+        sim.run(1)
+        if t_in is None and sim.x[0, 2] < R:
+            t_in = sim.time
+        if t_in is not None and sim.x[0, 2] > R:
+            break
+    e_star = 1.0 / ((1 - BOND.poisson_ratio ** 2) / BOND.youngs_modulus
+                    + (1 - wall.poisson_ratio ** 2) / wall.youngs_modulus)
+    m = RHO * 4 / 3 * math.pi * R ** 3
+    k = 4 / 3 * e_star * math.sqrt(R)
+    delta_max = (5 * m * v0 * v0 / (4 * k)) ** 0.4
+    t_hertz = 2 * delta_max / v0 * 0.4 * beta(0.4, 0.5)
+    assert sim.time - t_in == pytest.approx(t_hertz, rel=CONTACT_TIME_TOL)
+    assert sim.v[0, 2] == pytest.approx(v0, rel=1e-4)  # elastic
+
+
+def test_the_particle_takes_its_compliance_share_of_a_wall_approach():
+    """(1 - nu²)/E of each body: bond 6.2 GPa on steel 210 GPa (both nu 0.3), by hand
+    0.91/6.2 : 0.91/210, so the particle's share is 210/216.2; a wall of its own
+    material takes half."""
+    assert ContactLaw(BOND, STEEL_WALL).particle_share_against_wall == pytest.approx(
+        210 / 216.2, rel=1e-12)
+    assert ContactLaw(BOND, BOND).particle_share_against_wall == pytest.approx(0.5, rel=1e-15)

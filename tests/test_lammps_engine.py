@@ -107,6 +107,54 @@ def test_a_drained_bed_rests_on_floor_and_walls():
     assert st.floor_force > 0.5 * weight
 
 
+STATIC_OVERLAP_TOL = 1e-3
+"""A sphere settled on a floor: the damped oscillation about the static overlap
+(period ~240 steps, the amplitude halved every half period at e = 0.5) has died out
+to far below this after 20 000 steps."""
+
+
+@pytest.mark.parametrize("name", ["embedded", "lammps"])
+def test_a_sphere_rests_on_a_steel_floor_as_hertz_says(name):
+    """A bond particle at rest on a steel floor under gravity, in both engines: the
+    overlap is Hertz's static one, delta = (3 m g / (4 E* sqrt(R)))^(2/3), with E* of
+    bond on steel (LAMMPS handed the wall material that gives it,
+    lammps_engine.wall_material_for_lammps)."""
+    from virtualwheel.dem.contact import ContactLaw, ContactMaterial, effective_moduli
+
+    if name == "lammps" and not lammps_available():
+        pytest.skip("the lammps extra is not installed")
+    bond, steel = ContactMaterial(6.2e9, 0.3), ContactMaterial(210e9, 0.3)
+    law = ContactLaw(bond, steel)
+    dt = stable_time_step(R, RHO, law)
+    sim = engine_factory(name)(Box(12 * R, 12 * R, 200 * R), law, RHO, dt,
+                               EngineSettings(skin=0.1 * R))
+    sim.add(np.array([[6 * R, 6 * R, R]]), np.full(1, R), np.full(1, 0.9 * R))
+    sim.run(20000)
+    e_star, _ = effective_moduli(bond, steel)
+    m = RHO * 4 / 3 * np.pi * R ** 3
+    delta = (3 * m * sim.settings.gravity / (4 * e_star * np.sqrt(R))) ** (2 / 3)
+    assert R - sim.x[0, 2] == pytest.approx(delta, rel=STATIC_OVERLAP_TOL)
+
+
+def test_lammps_walls_get_the_two_materials_moduli():
+    """LAMMPS' wall mixing, E* = E/(2(1-nu²)) and G* = E/(4(2-nu)(1+nu)) of the one
+    material it is given, applied to the material the backend hands it, gives the
+    two-material E* and G* (here of unequal Poisson ratios too)."""
+    from virtualwheel.dem.contact import ContactLaw, ContactMaterial, effective_moduli
+    from virtualwheel.dem.lammps_engine import wall_material_for_lammps
+
+    for particle, wall in ((ContactMaterial(6.2e9, 0.3), ContactMaterial(210e9, 0.3)),
+                           (ContactMaterial(6.2e9, 0.2), ContactMaterial(70e9, 0.35)),
+                           (ContactMaterial(6.2e9, 0.3), ContactMaterial(6.2e9, 0.3))):
+        m = wall_material_for_lammps(ContactLaw(particle, wall))
+        e_star, g_star = effective_moduli(particle, wall)
+        nu = m.poisson_ratio
+        assert m.youngs_modulus / (2 * (1 - nu * nu)) == pytest.approx(e_star, rel=1e-12)
+        assert m.youngs_modulus / (4 * (2 - nu) * (1 + nu)) == pytest.approx(g_star, rel=1e-12)
+    # a wall of the particles' own material is handed that material
+    assert (m.youngs_modulus, m.poisson_ratio) == pytest.approx((6.2e9, 0.3), rel=1e-12)
+
+
 @needs_lammps
 def test_both_engines_press_a_bed_alike():
     mix = mix_of(parse_marking("A60K5V"))

@@ -35,8 +35,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .checkpoints import Checkpoints, Saved, pack, pack_list, unpack, unpack_list
-from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box, EngineCheckpoint, EngineFactory,
-                         EngineSettings, Frame, Simulation, stable_time_step)
+from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, WALL_FLOOR, WALL_PLATE, Box,
+                         EngineCheckpoint, EngineFactory, EngineSettings, Frame, Simulation,
+                         stable_time_step)
 from .packing import DRAIN_CHECK_TIME, PackingResult, packing_arrays
 from .progress import Progress, silent
 from .units import N_PER_MM2
@@ -49,7 +50,9 @@ __all__ = [
     "Snapshot",
     "CompressionError",
     "press",
-    "core_contact_share",
+    "CoreContacts",
+    "CORE_CRITERIA",
+    "core_contacts",
     "contact_plane_distances",
     "make_snapshot",
     "touching_pairs",
@@ -63,8 +66,11 @@ MIN_RECORD_STEPS = 20
 """Fewest steps between records (the record's contact analysis costs about one step)."""
 INERTIAL_NUMBER_LIMIT = 1e-3
 """Quasi-static when the inertial number stays below this (MODEL.md §5)."""
-RECORD_FIELDS = 10
+RECORD_FIELDS = 11
 """Values per record: the fields of :class:`CompressionRecord`."""
+CORE_CRITERIA = ("all", "pairs")
+"""Contacts that count for the maximum feasible compression: every contact (particle
+pairs, floor, side walls, plate), or particle pairs only."""
 
 
 class CompressionError(RuntimeError):
@@ -103,6 +109,16 @@ class CompressionSettings:
     """Pa; the press stops when the plate pressure reaches it."""
     core_share_limit: float = DEFAULT_CORE_SHARE_LIMIT
     """Share of particles with a core contact that marks the maximum feasible compression."""
+    core_criterion: str = "all"
+    """Contacts that count for that share: "all" (particle pairs and the mould's floor,
+    side walls and plate: the paper's criterion names no kind), or "pairs" (particle
+    pairs only: what the bed itself bears, a diagnostic)."""
+    press_on_to_pairs_alone: bool = True
+    """Once the maximum feasible compression is reached by all contacts, press on (the
+    bed past the maximum is not kept) to the record where particle pairs alone pass
+    the share, and report that compression and pressure: how much the mould's walls
+    advance the stop. Measured on A46K5V (n_edge 25): 0.05-0.1 % more compression,
+    ~5 % more press steps."""
     target_percent: float | None = None
     """Stop at this compression (%); None: press to the maximum feasible compression."""
     levels_percent: tuple[float, ...] = ()
@@ -139,6 +155,9 @@ class CompressionSettings:
         for lv in self.levels_of_max_percent:
             if not 0.0 <= lv <= 100.0:
                 raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
+        if self.core_criterion not in CORE_CRITERIA:
+            raise ValueError(f"core_criterion {self.core_criterion!r}: expected one of "
+                             f"{', '.join(CORE_CRITERIA)}")
         if not (isinstance(self.max_relax_steps, int) and self.max_relax_steps > 0):
             raise ValueError(f"max_relax_steps {self.max_relax_steps!r} must be a positive "
                              "integer")
@@ -160,6 +179,7 @@ class CompressionRecord:
     inertial_number: np.ndarray  # -
     core_share: np.ndarray  # share of particles with a contact in the grain core
     max_overlap_ratio: np.ndarray  # largest overlap / particle radius
+    pair_core_share: np.ndarray  # the share counting particle-pair contacts only
 
 
 @dataclass(frozen=True)
@@ -206,6 +226,13 @@ class CompressionResult:
     steps: int
     wall_seconds: float
     frames: tuple = field(default_factory=tuple)
+    stop_contacts: CoreContacts | None = None
+    """The contacts in grain cores at the last record: what stopped the press."""
+    pairs_alone_percent: float | None = None
+    """Compression at which particle pairs alone pass the share (press_on_to_pairs_alone;
+    None if not pressed on, or the press stopped before it)."""
+    pairs_alone_pressure: float | None = None  # Pa, at pairs_alone_percent
+    pairs_alone_contacts: CoreContacts | None = None  # the contacts in cores there
 
 
 def contact_plane_distances(r: np.ndarray, ri: np.ndarray, rj: np.ndarray) -> np.ndarray:
@@ -217,22 +244,70 @@ def contact_plane_distances(r: np.ndarray, ri: np.ndarray, rj: np.ndarray) -> np
     return np.stack([d_i, r - d_i], axis=1)
 
 
-def core_contact_share(sim: Simulation) -> tuple[float, float]:
-    """(share of particles with a contact inside their grain core, max overlap / R)."""
+@dataclass(frozen=True)
+class CoreContacts:
+    """Which contacts reach a grain core: the press's stop criterion, by contact kind.
+    Counts are particles; one particle can be reached by several kinds."""
+
+    particles: int  # in the bed
+    any: int  # reached by any contact: the criterion
+    pairs: int  # by a particle-particle contact
+    floor: int
+    side_walls: int
+    plate: int
+    max_overlap_ratio: float  # largest overlap / particle radius (pairs: the smaller one)
+
+    @property
+    def share(self) -> float:
+        """Share of the particles reached by any contact (the press's criterion)."""
+        return self.any / self.particles if self.particles else 0.0
+
+    @property
+    def pair_share(self) -> float:
+        """Share of the particles reached by a particle-particle contact."""
+        return self.pairs / self.particles if self.particles else 0.0
+
+    def share_of(self, criterion: str) -> float:
+        """The share that the criterion ``criterion`` (CORE_CRITERIA) counts."""
+        return self.pair_share if criterion == "pairs" else self.share
+
+    def counts(self) -> dict[str, int]:
+        return {"any": self.any, "pairs": self.pairs, "floor": self.floor,
+                "side_walls": self.side_walls, "plate": self.plate}
+
+
+def core_contacts(sim: Simulation) -> CoreContacts:
+    """The contacts of ``sim`` now that lie inside a particle's grain core.
+
+    A pair's contact plane is the radical plane of the two spheres (MODEL.md §6);
+    it reaches particle i's core when it lies closer to i's centre than i's grain
+    radius. Against a wall, the particle's own surface gives way by its share s of
+    the approach delta (Hertz between two materials, ContactLaw.
+    particle_share_against_wall): the contact reaches the core when R - s delta < R_g.
+    """
+    n = sim.count
     i, j, r = sim.contact_pairs()
-    hit = np.zeros(sim.count, dtype=bool)
+    by_pair = np.zeros(n, dtype=bool)
     worst = 0.0
     if len(i):
         d = contact_plane_distances(r, sim.radius[i], sim.radius[j])
-        hit[i[d[:, 0] < sim.core_radius[i]]] = True
-        hit[j[d[:, 1] < sim.core_radius[j]]] = True
+        by_pair[i[d[:, 0] < sim.core_radius[i]]] = True
+        by_pair[j[d[:, 1] < sim.core_radius[j]]] = True
         worst = float(np.max((sim.radius[i] + sim.radius[j] - r) / np.minimum(
             sim.radius[i], sim.radius[j])))
-    p, _, dist = sim.wall_contacts()
+    by_wall = np.zeros((n, 3), dtype=bool)  # floor, side walls, plate
+    p, wl, dist = sim.wall_contacts()
     if len(p):
-        hit[p[dist < sim.core_radius[p]]] = True
-        worst = max(worst, float(np.max(1.0 - dist / sim.radius[p])))
-    return float(hit.mean()) if sim.count else 0.0, worst
+        delta = sim.radius[p] - dist
+        own = sim.law.particle_share_against_wall * delta
+        reached = sim.radius[p] - own < sim.core_radius[p]
+        kind = np.where(wl == WALL_FLOOR, 0, np.where(wl == WALL_PLATE, 2, 1))
+        by_wall[p[reached], kind[reached]] = True
+        worst = max(worst, float(np.max(delta / sim.radius[p])))
+    hit = by_pair | by_wall.any(axis=1)
+    return CoreContacts(particles=n, any=int(hit.sum()), pairs=int(by_pair.sum()),
+                        floor=int(by_wall[:, 0].sum()), side_walls=int(by_wall[:, 1].sum()),
+                        plate=int(by_wall[:, 2].sum()), max_overlap_ratio=worst)
 
 
 def touching_pairs(positions: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -384,6 +459,11 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         return max(int(round(settings.record_every_percent / 100 * h0 / (v * dt))),
                    MIN_RECORD_STEPS)
 
+    def plate_speed(h: float, p: float) -> float:
+        """The speed that keeps the inertial number at its target (within the bounds)."""
+        return h * min(max(settings.inertial_number * math.sqrt(p / rho) / d_p,
+                           settings.min_strain_rate), settings.max_strain_rate)
+
     def snap(label, req, req_max, c, p, h, inertial, positions):
         steps_ = 0
         if settings.relax_unsteady_snapshots and not inertial <= INERTIAL_NUMBER_LIMIT:
@@ -412,10 +492,11 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         h = float(sim.plate_height)
         c = max((h0 - h) / h0 * 100.0, 0.0)
         p = st.plate_force / area
-        share, worst = core_contact_share(sim)
+        core = core_contacts(sim)
+        share = core.share_of(settings.core_criterion)
         inertial = speed / h * d_p * math.sqrt(rho / p) if p > 0 else math.inf
         rows.append((state.t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial,
-                     share, worst))
+                     share, core.max_overlap_ratio, core.pair_share))
         if c >= state.next_keep and levels_max:
             kept.append(_Kept(c, p, h, inertial, sim.state().positions))
             state.next_keep = c + settings.keep_every_percent
@@ -429,8 +510,7 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                  f"c = {c:6.3f} %, p = {p / N_PER_MM2:7.3f} N/mm², core share "
                  f"{share * 100:.2f} %, I = {inertial:.1e}")
         if p > 0:
-            state.speed = h * min(max(settings.inertial_number * math.sqrt(p / rho) / d_p,
-                                      settings.min_strain_rate), settings.max_strain_rate)
+            state.speed = plate_speed(h, p)
             sim.set_plate_velocity(-state.speed)
         if share > settings.core_share_limit:
             stop = "maximum feasible compression"
@@ -469,9 +549,33 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     frames.append(sim.frame())
     arr = np.array(rows, dtype=float).reshape(-1, RECORD_FIELDS)
     record = CompressionRecord(*[arr[:, k].copy() for k in range(RECORD_FIELDS)])
-    progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {state.steps} steps")
+    progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {state.steps} steps; "
+             f"particles with a core contact: {core.counts()}")
+    stop_contacts = core
+    alone: tuple[float, float, CoreContacts] | None = None
+    if stop == "maximum feasible compression" and settings.core_criterion == "all" \
+            and settings.press_on_to_pairs_alone:
+        # past the maximum, for the record only: nothing of the bed is kept from here
+        while core.pair_share <= settings.core_share_limit:
+            if p >= settings.pressure_limit or c > settings.max_compression_percent:
+                break
+            st = sim.run(steps_per_record(state.speed))
+            h = float(sim.plate_height)
+            c = max((h0 - h) / h0 * 100.0, 0.0)
+            p = st.plate_force / area
+            core = core_contacts(sim)
+            state.speed = plate_speed(h, p)
+            sim.set_plate_velocity(-state.speed)
+        if core.pair_share > settings.core_share_limit:
+            alone = (c, p, core)
+            progress("press", 1.0, f"particle pairs alone pass the share at c = {c:.3f} %, "
+                     f"p = {p / N_PER_MM2:.3f} N/mm²")
     return CompressionResult(
         settings=settings, record=record, snapshots=tuple(snaps) + (final,), h0=h0, side=side,
         stop_reason=stop, max_feasible_percent=max_c, max_feasible_pressure=max_p,
         particle_count=sim.count, time_step=dt, steps=state.steps,
-        wall_seconds=state.wall + time.perf_counter() - t_wall, frames=tuple(frames))
+        wall_seconds=state.wall + time.perf_counter() - t_wall, frames=tuple(frames),
+        stop_contacts=stop_contacts,
+        pairs_alone_percent=None if alone is None else alone[0],
+        pairs_alone_pressure=None if alone is None else alone[1],
+        pairs_alone_contacts=None if alone is None else alone[2])

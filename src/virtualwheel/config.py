@@ -32,6 +32,7 @@ from .dressing import DressingSettings
 from .evaluation import MeasureSettings
 from .firing import FiringSettings
 from .grains import GrainSizeDistribution, Recipe
+from .mix import MouldSettings
 from .packing import PackingSettings
 from .quantities import QuantityError, format_quantity, parse_quantity
 from .spec import parse_marking
@@ -111,6 +112,7 @@ class RunConfig:
     run: RunSettings = field(default_factory=RunSettings)
     recipe: Recipe = field(default_factory=Recipe)
     grains: GrainSettings = field(default_factory=GrainSettings)
+    mould: MouldSettings = field(default_factory=MouldSettings)
     packing: PackingSettings = field(default_factory=PackingSettings)
     compression: CompressionSettings = field(default_factory=CompressionSettings)
     firing: FiringSettings = field(default_factory=FiringSettings)
@@ -123,6 +125,7 @@ KINDS: dict[str, dict[str, str | tuple[str, str]]] = {
             "checkpoint_every": ("time", "s")},
     "recipe": {"grain_fraction": "fraction", "bond_fraction": "fraction"},
     "grains": {"mean": "length", "sigma": "length", "min": "length", "max": "length"},
+    "mould": {"youngs_modulus": ("pressure", "GPa")},
     "packing": {"check_interval_time": ("time", "s"), "max_pour_time": ("time", "s")},
     "compression": {"min_strain_rate": "rate", "max_strain_rate": "rate",
                     "pressure_limit": "pressure", "core_share_limit": "fraction",

@@ -17,7 +17,28 @@ from .dem.contact import (DEFAULT_FRICTION, DEFAULT_RESTITUTION, ContactLaw,
 from .grains import GrainSizeDistribution, Recipe, composite_density, grain_distribution
 from .spec import WheelSpec
 
-__all__ = ["Mix", "UnmodelledBondError", "mix_of"]
+__all__ = ["Mix", "MouldSettings", "UnmodelledBondError", "mix_of", "STEEL"]
+
+STEEL = ContactMaterial(210e9, 0.3)
+"""Structural steel, E = 210 GPa, nu = 0.3 (a handbook value, e.g. EN 1993-1-1
+§3.2.6): the paper's mould is steel ("evenly distributed in a steel mould", "the
+modelled metal cast") and its plate the press's steel punch."""
+
+
+@dataclass(frozen=True)
+class MouldSettings:
+    """The mould's material: its floor, its four side walls and the press's plate."""
+
+    youngs_modulus: float = STEEL.youngs_modulus
+    """Young's modulus of the walls and the plate, Pa (steel)."""
+    poisson_ratio: float = STEEL.poisson_ratio
+    """Poisson's ratio of the walls and the plate (steel)."""
+
+    def __post_init__(self) -> None:
+        self.material()  # the material's own checks, with their messages
+
+    def material(self) -> ContactMaterial:
+        return ContactMaterial(self.youngs_modulus, self.poisson_ratio)
 
 
 class UnmodelledBondError(ValueError):
@@ -52,6 +73,11 @@ class Mix:
         return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
                           self.wall_friction)
 
+    @property
+    def wall_share(self) -> float:
+        """The particle's share of the approach in a contact with a wall (-)."""
+        return self.law.particle_share_against_wall
+
     def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""
         grain_r = 0.5 * self.grains.sample(n, rng)
@@ -64,11 +90,12 @@ class Mix:
 
 def mix_of(spec: WheelSpec, recipe: Recipe | None = None,
            grains: GrainSizeDistribution | None = None,
-           bond_density: float | None = None) -> Mix:
-    """The mix of a wheel marking: its grit's sizes, its abrasive, its bond.
+           bond_density: float | None = None, mould: MouldSettings | None = None) -> Mix:
+    """The mix of a wheel marking: its grit's sizes, its abrasive, its bond, and the
+    mould it is pressed in (steel unless ``mould`` says otherwise).
 
-    The mould walls are given the bond's elastic properties, so that "the same law
-    acts against the walls" (MODEL.md §4).
+    The same law acts against the walls as between particles, with the walls' own
+    material in E* and G* (Hertz between two materials).
     """
     if not spec.bond.is_modelled:
         raise UnmodelledBondError(
@@ -81,5 +108,5 @@ def mix_of(spec: WheelSpec, recipe: Recipe | None = None,
         grain_density=spec.abrasive.density,
         bond_density=bond_density if bond_density is not None else spec.bond.density,
         bond=bond,
-        wall=bond,
+        wall=(mould or MouldSettings()).material(),
     )

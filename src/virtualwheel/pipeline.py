@@ -20,7 +20,7 @@ from .dressing import DressedBody, dress
 from .evaluation import WheelMeasures, measure
 from .firing import FiredBody, fire
 from .grains import GrainSizeDistribution, Recipe
-from .mix import Mix, mix_of
+from .mix import Mix, MouldSettings, mix_of
 from .io.tables import to_jsonable
 from .packing import PackingResult, PackingSettings, packing_from_arrays, pour
 from .progress import Progress, silent
@@ -47,6 +47,8 @@ class PressJob:
     compression: CompressionSettings = field(default_factory=CompressionSettings)
     engine: str = "embedded"
     """The particle engine: embedded, or lammps (dem.backends)."""
+    mould: MouldSettings = field(default_factory=MouldSettings)
+    """The material of the mould's walls and the plate (steel)."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +77,7 @@ def run_press(job: PressJob, progress: Progress = silent,
     then and, if a checkpoint of this job is there, continues from it; the result is
     the one an uninterrupted run gives, bit for bit."""
     spec = parse_marking(job.marking)
-    mix = mix_of(spec, recipe=job.recipe, grains=job.grains)
+    mix = mix_of(spec, recipe=job.recipe, grains=job.grains, mould=job.mould)
     rng = np.random.default_rng(job.seed)
     engine = engine_factory(job.engine)
     if checkpoints is not None and job.engine != "embedded":
@@ -119,7 +121,7 @@ def press_job_of(cfg: RunConfig) -> PressJob:
                        levels_of_max_percent=(run.compression_of_max_percent,))
     return PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=run.threads,
                     recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
-                    compression=comp, engine=run.engine)
+                    compression=comp, engine=run.engine, mould=cfg.mould)
 
 
 def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent,

@@ -71,6 +71,12 @@ class ContactMaterial:
     def shear_modulus(self) -> float:
         return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
 
+    @property
+    def compliance(self) -> float:
+        """(1 - nu²) / E (1/Pa): how far this body's surface gives way in a Hertz
+        contact, per unit of the contact's pressure integral."""
+        return (1.0 - self.poisson_ratio ** 2) / self.youngs_modulus
+
     def scaled(self, factor: float) -> "ContactMaterial":
         """The same material with its modulus multiplied by ``factor`` (fast pour)."""
         return ContactMaterial(self.youngs_modulus * factor, self.poisson_ratio)
@@ -105,6 +111,18 @@ class ContactLaw:
     @property
     def alpha(self) -> float:
         return tsuji_alpha(self.restitution)
+
+    @property
+    def particle_share_against_wall(self) -> float:
+        """The particle's share of the approach delta in a contact with a wall (-).
+
+        In a Hertz contact both surfaces carry the same pressure, and each gives way
+        in proportion to its compliance (1 - nu²)/E (Johnson, Contact Mechanics,
+        1985, §4.2): the particle's own surface moves in by this share of delta, the
+        wall's by the rest. 1/2 for a wall of the particle's material; 0.97 for a
+        vitrified bond (6.2 GPa) on steel (210 GPa)."""
+        c_p, c_w = self.particle.compliance, self.wall.compliance
+        return c_p / (c_p + c_w)
 
     def with_modulus_factor(self, factor: float) -> "ContactLaw":
         """Both materials' moduli scaled by ``factor`` (the fast pour of MODEL.md §4)."""

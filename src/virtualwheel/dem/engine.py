@@ -29,7 +29,13 @@ from .neighbours import (build_half_list, cell_order, pair_rows, take_rows, touc
                          transfer_history)
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
-           "ParticleState", "RunStats", "Simulation", "SimulationMeasures", "stable_time_step"]
+           "ParticleState", "RunStats", "Simulation", "SimulationMeasures", "stable_time_step",
+           "WALL_FLOOR", "WALL_PLATE", "SIDE_WALLS"]
+
+WALL_FLOOR, WALL_PLATE = 0, 1
+SIDE_WALLS = (2, 3, 4, 5)
+"""The walls' indices in wall_contacts() and wall_distances() (the kernels' order):
+the floor, the plate, then the side walls at x = 0, x = Lx, y = 0, y = Ly."""
 
 DEFAULT_TIME_STEP_FRACTION = 0.2
 """Time step as a fraction of the smallest particle's Rayleigh time, MODEL.md §4."""
@@ -276,14 +282,15 @@ class SimulationMeasures:
         """(N, 6) distance of every centre from every active wall (inf if inactive)."""
         n = self.count
         d = np.full((n, K.N_WALLS), np.inf)
-        d[:, 0] = self.x[:, 2]
+        d[:, WALL_FLOOR] = self.x[:, 2]
         if self.plate_height is not None:
-            d[:, 1] = self.plate_height - self.x[:, 2]
+            d[:, WALL_PLATE] = self.plate_height - self.x[:, 2]
         if self.box.side_walls:
-            d[:, 2] = self.x[:, 0]
-            d[:, 3] = self.box.lx - self.x[:, 0]
-            d[:, 4] = self.x[:, 1]
-            d[:, 5] = self.box.ly - self.x[:, 1]
+            x0, x1, y0, y1 = SIDE_WALLS
+            d[:, x0] = self.x[:, 0]
+            d[:, x1] = self.box.lx - self.x[:, 0]
+            d[:, y0] = self.x[:, 1]
+            d[:, y1] = self.box.ly - self.x[:, 1]
         return d
 
 

@@ -45,7 +45,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..io.lammps_files import ParticleFrame, write_data
-from .contact import ContactLaw, effective_moduli, tsuji_alpha
+from .contact import ContactLaw, ContactMaterial, effective_moduli, tsuji_alpha
 from .engine import (Box, EngineCheckpoint, EngineSettings, ParticleState, RunStats,
                      SimulationMeasures)
 from .errors import NonFiniteStateError, ParticleEscapedError
@@ -142,14 +142,28 @@ def lammps_restitution(restitution: float) -> float:
     return float(brentq(fit, 0.0, 1.0, xtol=1e-12))
 
 
+def wall_material_for_lammps(law: ContactLaw) -> ContactMaterial:
+    """The material to give LAMMPS' wall fixes so that they act with the E* and G* of
+    the particle against the wall's own material.
+
+    A granular wall fix of LAMMPS takes one E and nu and treats the wall as a body
+    of that same material: E* = E / (2 (1 - nu²)), G* = E / (4 (2 - nu) (1 + nu))
+    (GRANULAR's mix_stiffnessE_wall, mix_stiffnessG_wall). The E and nu returned
+    here give the two-material E* and G* exactly: G*/E* = (1 - nu)/(2 (2 - nu))
+    fixes nu, then E* fixes E. For a wall of the particles' material they are that
+    material's own."""
+    e_star, g_star = effective_moduli(law.particle, law.wall)
+    r = g_star / e_star
+    nu = (4.0 * r - 1.0) / (2.0 * r - 1.0)
+    return ContactMaterial(2.0 * (1.0 - nu * nu) * e_star, nu)
+
+
 def granular_model(law: ContactLaw, wall: bool = False) -> str:
     """The LAMMPS granular model string of ``law`` (particle-particle or -wall)."""
-    mat = law.particle
+    mat = wall_material_for_lammps(law) if wall else law.particle
     e_star, g_star = effective_moduli(law.particle, law.wall if wall else law.particle)
     x_gt = math.sqrt(4.0 * g_star / e_star)
     mu = law.wall_friction if wall else law.friction
-    if wall and law.wall != law.particle:
-        raise ValueError("the LAMMPS backend needs walls of the particles' material")
     e = lammps_restitution(law.restitution)
     return (f"hertz/material {mat.youngs_modulus!r} {e!r} {mat.poisson_ratio!r} "
             f"tangential mindlin NULL {x_gt!r} {mu!r} damping tsuji limit_damping")

@@ -41,6 +41,23 @@ def _settings_dict(obj) -> dict:
     return {k: v for k, v in dataclasses.asdict(obj).items()}
 
 
+def _stop_contacts(comp) -> dict:
+    """press.json's record of which contacts reached grain cores at the stop, and where
+    particle pairs alone would have passed the criterion's share."""
+    def counts(core):
+        return None if core is None else {"particles_in_bed": core.particles,
+                                          "particles_over_the_criterion": core.counts()}
+    return {
+        "criterion": comp.settings.core_criterion,
+        "at_stop": counts(comp.stop_contacts),
+        "pairs_alone": None if comp.pairs_alone_percent is None else {
+            "compression_percent": comp.pairs_alone_percent,
+            "pressure_n_mm2": comp.pairs_alone_pressure / N_PER_MM2,
+            "pressure_psi": comp.pairs_alone_pressure / PSI,
+            **counts(comp.pairs_alone_contacts)},
+    }
+
+
 def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
     """Write every file of a press run into ``out``; returns the press.json content."""
     out = Path(out)
@@ -59,6 +76,7 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
         "pressure_psi": rec.pressure / PSI,
         "inertial_number": rec.inertial_number,
         "core_contact_share_percent": 100.0 * rec.core_share,
+        "pair_core_contact_share_percent": 100.0 * rec.pair_core_share,
         "max_overlap_ratio": rec.max_overlap_ratio,
     })
     snap_dir = out / "snapshots"
@@ -119,6 +137,7 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "recipe": _settings_dict(outcome.job.recipe),
             "packing": _settings_dict(outcome.job.packing),
             "compression": _settings_dict(outcome.job.compression),
+            "mould": _settings_dict(outcome.job.mould),
         },
         "mix": {
             "grain_d_mean_mm": outcome.mix.grains.d_mean / MM,
@@ -129,6 +148,9 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "particle_d_mean_mm": outcome.mix.mean_particle_diameter / MM,
             "particle_density_kg_m3": outcome.mix.particle_density,
             "bond_youngs_modulus_pa": outcome.mix.bond.youngs_modulus,
+            "wall_youngs_modulus_pa": outcome.mix.wall.youngs_modulus,
+            "wall_poisson_ratio": outcome.mix.wall.poisson_ratio,
+            "particle_share_of_wall_approach": outcome.mix.wall_share,
         },
         "results": {
             "particle_count": comp.particle_count,
@@ -150,6 +172,7 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             if np.any(loaded) else None,
             "time_step_s": comp.time_step,
             "press_steps": comp.steps,
+            "what_stopped_the_press": _stop_contacts(comp),
         },
         "snapshots": snaps,
         "wall_seconds": {**outcome.wall_seconds, **{f"pack_{k}": v for k, v in

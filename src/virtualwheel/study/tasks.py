@@ -100,7 +100,7 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
     t0 = time.perf_counter()
     job = PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=cfg.run.threads,
                    recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
-                   compression=cfg.compression, engine=cfg.run.engine)
+                   compression=cfg.compression, engine=cfg.run.engine, mould=cfg.mould)
     # a press killed with its study resumes from its checkpoint when the study reruns
     ckpt = Checkpoints(cache / f"{final.name}{CHECKPOINT_SUFFIX}", job_digest(job),
                        cfg.run.checkpoint_every) if cfg.run.engine == "embedded" else None
@@ -123,6 +123,11 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
             "max_feasible_compression_percent": comp.max_feasible_percent,
             "pressure_at_max_psi": None if comp.max_feasible_pressure is None
             else comp.max_feasible_pressure / PSI,
+            "pairs_alone_compression_percent": comp.pairs_alone_percent,
+            "pairs_alone_pressure_psi": None if comp.pairs_alone_pressure is None
+            else comp.pairs_alone_pressure / PSI,
+            "stop_contacts": None if comp.stop_contacts is None
+            else comp.stop_contacts.counts(),
             "poured_packing_fraction": outcome.packing.packing_fraction,
             "labels": [s.label for s in comp.snapshots],
             "wall_seconds": time.perf_counter() - t0, "cached": False,
