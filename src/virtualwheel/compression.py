@@ -13,7 +13,10 @@ height at first contact: the top of the highest particle when the press starts.
 The press stops at the earliest of the target compression, the pressure limit
 (35 N/mm²) and the maximum feasible compression: the first record at which more
 than 0.5 % of the particles have a contact whose plane lies closer to the
-particle's centre than its grain radius. Snapshots are taken at requested levels,
+particle's centre than its grain radius (against a wall: the particle's own
+surface, moved in by its compliance share of the approach; :func:`core_contacts`).
+Which contacts did it is recorded; pressed on past the maximum, so is where
+particle pairs alone pass the share. Snapshots are taken at requested levels,
 given in absolute % or in % of the maximum feasible compression; for the latter
 the press keeps candidate states every ``keep_every_percent`` of compression and
 picks, once the maximum is known, the first state at or beyond each level.
@@ -117,8 +120,9 @@ class CompressionSettings:
     """Once the maximum feasible compression is reached by all contacts, press on (the
     bed past the maximum is not kept) to the record where particle pairs alone pass
     the share, and report that compression and pressure: how much the mould's walls
-    advance the stop. Measured on A46K5V (n_edge 25): 0.05-0.1 % more compression,
-    ~5 % more press steps."""
+    and plate advance the stop. On A46K5V (n_edge 10, seed 0, steel walls) the press
+    stopped at 7.26 % and 1269 PSI, 4 of its 5 particles over the share by the plate;
+    pairs alone passed it at 7.96 % and 1575 PSI."""
     target_percent: float | None = None
     """Stop at this compression (%); None: press to the maximum feasible compression."""
     levels_percent: tuple[float, ...] = ()
