@@ -554,7 +554,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     arr = np.array(rows, dtype=float).reshape(-1, RECORD_FIELDS)
     record = CompressionRecord(*[arr[:, k].copy() for k in range(RECORD_FIELDS)])
     progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {state.steps} steps; "
-             f"particles with a core contact: {core.counts()}")
+             f"{core.any} particles over the core criterion (pairs {core.pairs}, floor "
+             f"{core.floor}, side walls {core.side_walls}, plate {core.plate})")
     stop_contacts = core
     alone: tuple[float, float, CoreContacts] | None = None
     if stop == "maximum feasible compression" and settings.core_criterion == "all" \
