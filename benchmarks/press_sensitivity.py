@@ -13,6 +13,8 @@ Variants (each a press of the same poured bed, but `bond`, whose walls are poure
   I=<x>        steel, the plate at inertial number x (the plate's speed bound lifted)
   v=<x>        steel, the plate at a fixed speed of x m/s, as a LIGGGHTS deck would
                move it (the strain rate then grows as the grain shrinks)
+  mono         steel, every grain of the grit's mean size (Table 2's spread removed;
+               its own pour)
   before       the code of another commit (--before-src: its src/ folder, e.g. of a
                `git worktree` at that commit), run as `virtualwheel press`; its
                maximum's snapshot is fired here
@@ -41,6 +43,7 @@ import numpy as np
 
 from virtualwheel.compression import CompressionSettings, press
 from virtualwheel.firing import fire
+from virtualwheel.grains import GrainSizeDistribution
 from virtualwheel.io.atomic import atomic_path
 from virtualwheel.io.snapshot import load_snapshot
 from virtualwheel.mix import Mix, MouldSettings, mix_of
@@ -90,7 +93,7 @@ def _bed(mix: Mix, grit: int, seed: int, n_edge: int, threads: int, walls: str, 
 
 def _settings(variant: str, bed) -> CompressionSettings:
     base = CompressionSettings()
-    if variant in ("steel", "bond"):
+    if variant in ("steel", "bond", "mono"):
         return base
     if variant == "pairs":
         return replace(base, core_criterion="pairs")
@@ -107,8 +110,10 @@ def _settings(variant: str, bed) -> CompressionSettings:
 def _row_ours(grit, seed, variant, a) -> dict:
     spec = parse_marking(marking(grit))
     mix = mix_of(spec, mould=BOND_WALLS if variant == "bond" else None)
-    bed = _bed(mix, grit, seed, a.n_edge, a.threads, "bond" if variant == "bond" else "steel",
-               Path(a.out))
+    if variant == "mono":
+        mix = replace(mix, grains=GrainSizeDistribution.monodisperse(mix.grains.d_mean))
+    poured = variant if variant in ("bond", "mono") else "steel"
+    bed = _bed(mix, grit, seed, a.n_edge, a.threads, poured, Path(a.out))
     t0 = time.perf_counter()
     r = press(bed, _settings(variant, bed), threads=a.threads)
     maximum = r.snapshots[-1]

@@ -36,6 +36,12 @@ def test_press_writes_every_file(press_out):
     r = summary["results"]
     assert r["max_feasible_compression_percent"] > 0
     assert r["pressure_at_max_psi"] == pytest.approx(r["pressure_at_max_n_mm2"] * 1e6 / 6894.757)
+    stop = r["what_stopped_the_press"]
+    over = stop["at_stop"]["particles_over_the_criterion"]
+    assert over["any"] > 0.005 * stop["at_stop"]["particles_in_bed"]
+    assert set(over) == {"any", "pairs", "floor", "side_walls", "plate"}
+    assert stop["pairs_alone"]["compression_percent"] >= r["max_feasible_compression_percent"]
+    assert summary["settings"]["mould"] == {"youngs_modulus": 210e9, "poisson_ratio": 0.3}
     labels = {s["label"] for s in summary["snapshots"]}
     assert {"c1", "c2", "m0", "m50", "m100", "max"} <= labels
     for s in summary["snapshots"]:

@@ -23,7 +23,9 @@ def test_quantities_with_units():
         "recipe": {"grain_fraction": "50 %"},
         "run": {"compression": "4 %"},
         "grains": {"mean": "0.3 mm", "sigma": "0.01 mm", "min": "0.28 mm", "max": "0.33 mm"},
+        "mould": {"youngs_modulus": "70 GPa", "poisson_ratio": 0.33},
     })
+    assert cfg.mould.youngs_modulus == pytest.approx(70e9) and cfg.mould.poisson_ratio == 0.33
     assert cfg.firing.time == pytest.approx(10 * HOUR)
     assert cfg.firing.specific_bonding_force == pytest.approx(500e6)
     assert cfg.dressing.depth == pytest.approx(0.1 * MM) and cfg.dressing.depth_percent is None
@@ -49,6 +51,9 @@ def test_quantities_with_units():
     ({"sample": {"marking": "Q46K5V"}}, "[sample]"),
     ({"grains": {"mean": "0.3 mm"}}, "[grains] give all four"),
     ({"compression": {"inertial_number": -1.0}}, "[compression] inertial_number"),
+    ({"compression": {"core_criterion": "walls"}}, "[compression] core_criterion"),
+    ({"mould": {"poisson_ratio": 0.7}}, "[mould] Poisson ratio 0.7"),
+    ({"mould": {"youngs_modulus": "-1 GPa"}}, "[mould] Young's modulus"),
 ])
 def test_errors_name_the_key(data, words):
     with pytest.raises(ConfigError) as err:

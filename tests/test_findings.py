@@ -10,12 +10,15 @@ from virtualwheel.report.findings import check_findings
 GRITS = (20, 46, 80)
 LEVELS = tuple(float(x) for x in range(0, 101, 10))
 SWEEP = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
-MAX_COMPRESSION = 6.0  # %
+def max_compression(grit):
+    """% : growing for finer grits, 8 % for grit 80 (the paper: at least 7)."""
+    return 6.0 + 2.0 * (grit - 20) / 60
 
 
 def _row(grit, level, depth, layer, **over):
     size = 20.0 / grit  # coarser grit, bigger grain
-    c = MAX_COMPRESSION * level / 100.0
+    c_max = max_compression(grit)
+    c = c_max * level / 100.0
     s = 1.0 / (1.0 + np.exp(-(level - 50.0) / 10.0))  # S-shaped in the level
     knee = min(c, 3.0) / 3.0  # rises to 3 %, then stays
     row = {
@@ -23,7 +26,8 @@ def _row(grit, level, depth, layer, **over):
         "pressure_psi": 2750.0 * (level / 100.0) ** 2 + 1.0,
         "dressing": f"{depth:g} %", "dressing_depth_of_d_mean_percent": depth,
         "surface_depth_definition": layer,
-        "mean_bonding_strength_n": 300.0 * size**2 * (0.2 + c / MAX_COMPRESSION),
+        "max_feasible_compression_percent": c_max,
+        "mean_bonding_strength_n": 300.0 * size**2 * (0.2 + c / c_max),
         "static_grain_count_per_cm2": (100.0 + 600.0 * s) / size + depth,
         "mean_protrusion_mm": 0.3 * size * (0.5 + 0.5 * knee) / (1.0 + 0.01 * depth),
         "mean_pore_volume_mm3": 0.01 * size**3 * (1.5 - 0.5 * knee) / (1.0 + 0.01 * depth),
@@ -49,7 +53,23 @@ def verdicts(table):
 def test_a_paper_like_study_reproduces_every_finding():
     v = verdicts(paper_like())
     assert set(v.values()) == {"reproduced"}, v
-    assert len(v) == 13
+    assert len(v) == 15
+
+
+def test_the_maximum_feasible_compression_by_grit():
+    """A maximum that does not depend on the grit (ours, elastic spheres in a mould
+    scaled with d) reproduces neither statement; seeds' spread is in the evidence."""
+    t = paper_like()
+    t["max_feasible_compression_percent"] = 5.0
+    v = verdicts(t)
+    assert v["maximum feasible compression grows for finer grits"] == "not"
+    assert v["grits 70 and 80 reach at least 7 % compression (their protrusion maximum, "
+             "Figure 22)"] == "not"
+    two = pd.concat([paper_like(), paper_like().assign(seed=1)])
+    two.loc[two.seed == 1, "max_feasible_compression_percent"] += 0.2
+    f = {x.statement: x for x in check_findings(two)}
+    evidence = f["maximum feasible compression grows for finer grits"].evidence
+    assert "80: 8.10 ± 0.14" in evidence and "over 2 seeds" in evidence
 
 
 def test_a_low_pressure_is_only_partly_reproduced():

@@ -33,7 +33,8 @@ from .study_figures import nominal_percent, primary_dressing
 
 __all__ = ["Finding", "check_findings", "VERDICTS", "findings_table", "STRONG_RANK_CORRELATION",
            "WEAK_RANK_CORRELATION", "NEAR_MAXIMUM", "KNEE_COMPRESSION_PERCENT",
-           "LINEAR_R2", "FLAT_TOLERANCE", "DEEP_DRESSING_PERCENT"]
+           "LINEAR_R2", "FLAT_TOLERANCE", "DEEP_DRESSING_PERCENT",
+           "PAPER_FINE_GRIT_MIN_COMPRESSION"]
 
 STRONG_RANK_CORRELATION = 0.8
 """|ρ| for a cross-grit trend to count as reproduced (9 grits: one-sided p ≈ 0.01)."""
@@ -49,6 +50,9 @@ FLAT_TOLERANCE = 0.15
 """A measure 'stays' when it changes by less than this fraction past the knee."""
 DEEP_DRESSING_PERCENT = 30.0
 """The paper's 'beyond about 30 %' of dressing depth."""
+PAPER_FINE_GRIT_MIN_COMPRESSION = {70: 7.0, 80: 7.0}
+"""Grits 70 and 80 reach their protrusion maximum only at 7 % compression (Figure 22),
+so their maximum feasible compression is at least that (%)."""
 
 REPRODUCED, PARTLY, NOT, UNTESTED = "reproduced", "partly", "not", "not tested"
 VERDICTS = (REPRODUCED, PARTLY, NOT, UNTESTED)
@@ -78,8 +82,10 @@ def _rank_verdict(rho: float, sign: int) -> str:
 
 def _spearman(x, y) -> float:
     s = pd.DataFrame({"x": np.asarray(x, float), "y": np.asarray(y, float)}).dropna()
-    if len(s) < 3 or s.x.nunique() < 2 or s.y.nunique() < 2:
+    if len(s) < 3 or s.x.nunique() < 2:
         return float("nan")
+    if s.y.nunique() < 2:
+        return 0.0  # a measure that does not change has no trend
     return float(s.x.rank().corr(s.y.rank()))
 
 
@@ -127,15 +133,47 @@ def _linear_in_compression(t: pd.DataFrame) -> Finding:
                    _share_verdict(holds), evidence)
 
 
+def _at_max_by_grit(t: pd.DataFrame, column: str) -> pd.DataFrame:
+    """Per grit at the maximum (alternative depth, primary dressing): the seeds' mean,
+    their sample standard deviation (NaN for one seed) and their number."""
+    d = t[(t.dressing == primary_dressing(t)) & (t.surface_depth_definition == "alternative")
+          & (t.level_of_max_percent == MAX_LEVEL)]
+    by_seed = d.groupby(["grit", "seed"])[column].mean()
+    g = by_seed.groupby(level="grit")
+    return pd.DataFrame({"mean": g.mean(), "sd": g.std(ddof=1), "n": g.size()}).sort_index()
+
+
+def _values(top: pd.DataFrame, fmt: str) -> str:
+    """'grit: mean ± sd' for each grit (the spread over seeds where there are several)."""
+    return ", ".join(f"{grit}: {r['mean']:{fmt}}" + (f" ± {r['sd']:{fmt}}" if r["n"] > 1 else "")
+                     for grit, r in top.iterrows())
+
+
+def _seeds(top: pd.DataFrame) -> str:
+    n = int(top["n"].max()) if len(top) else 0
+    return f" (mean ± SD over {n} seeds)" if n > 1 else ""
+
+
 def _across_grits(t: pd.DataFrame, column: str, statement: str, sign: int, unit: str,
                   fmt: str = ".3g") -> Finding:
-    top = _levels(t)
-    top = top[top.level_of_max_percent == MAX_LEVEL].sort_values("grit")
-    rho = _spearman(top.grit, top[column])
-    values = ", ".join(f"{g}: {v:{fmt}}" for g, v in zip(top.grit, top[column]))
+    top = _at_max_by_grit(t, column)
+    rho = _spearman(top.index, top["mean"])
     return Finding(statement, _rank_verdict(rho, sign),
-                   f"ρ(grit, measure) = {rho:+.2f}; at the maximum {values} {unit}"
-                   if np.isfinite(rho) else "fewer than 3 grits")
+                   f"ρ(grit, measure) = {rho:+.2f}; at the maximum {_values(top, fmt)} {unit}"
+                   f"{_seeds(top)}" if np.isfinite(rho) else "fewer than 3 grits")
+
+
+def _fine_grits_compress_further(t: pd.DataFrame) -> Finding:
+    statement = ("grits 70 and 80 reach at least 7 % compression (their protrusion "
+                 "maximum, Figure 22)")
+    top = _at_max_by_grit(t, "max_feasible_compression_percent")
+    asked = {g: c for g, c in PAPER_FINE_GRIT_MIN_COMPRESSION.items() if g in top.index}
+    if not asked:
+        return Finding(statement, UNTESTED, "neither grit 70 nor 80 in the study")
+    holds = [bool(top.loc[g, "mean"] >= c) for g, c in asked.items()]
+    return Finding(statement, _share_verdict(holds),
+                   f"maximum feasible compression {_values(top.loc[list(asked)], '.2f')} %"
+                   f"{_seeds(top)}")
 
 
 def _finest_highest(t: pd.DataFrame) -> Finding:
@@ -223,6 +261,9 @@ def check_findings(table: pd.DataFrame) -> list[Finding]:
     return [
         _pressure(t),
         _linear_in_compression(t),
+        _across_grits(t, "max_feasible_compression_percent",
+                      "maximum feasible compression grows for finer grits", +1, "%", ".2f"),
+        _fine_grits_compress_further(t),
         _across_grits(t, "mean_bonding_strength_n", "bonding strength grows with particle size",
                       -1, "N"),
         _s_shaped(t),
