@@ -1,8 +1,9 @@
 """The figures of the paper's study (MODEL.md §11), drawn from a study's tables.
 
 Every figure takes the results table (one row per grit, seed, level, dressing and
-surface depth definition) or the press curves, averages over seeds, and draws one
-line per grit with the paper's axes and units. A figure whose data the study did
+surface depth definition) or the press curves, averages over seeds (error bars: the
+seeds' standard deviation, where there are several), and draws one line per grit
+with the paper's axes and units. A figure whose data the study did
 not produce (no dressing sweep, no kept maps) is skipped and named in the list
 that :func:`draw_all` returns.
 """
@@ -54,12 +55,29 @@ def primary_dressing(t: pd.DataFrame) -> str:
     return t.groupby("dressing")["level_of_max_percent"].nunique().idxmax()
 
 
-def _by_grit(ax, df: pd.DataFrame, x: str, y: str, scale: float = 1.0) -> bool:
+def _seed_stats(g: pd.DataFrame, key: str, columns: dict[str, str]) -> pd.DataFrame:
+    """Per value of ``key``: each column's mean over the seeds, its sample standard
+    deviation ("<name>_sd", NaN for one seed); ``columns`` maps names to columns."""
+    per_seed = g.assign(**{n: g[c] for n, c in columns.items()}).groupby(
+        [key, "seed"])[list(columns)].mean()
+    by = per_seed.groupby(level=key)
+    out = by.mean()
+    for n in columns:
+        out[f"{n}_sd"] = by[n].std(ddof=1)
+    return out.sort_index()
+
+
+def _by_grit(ax, df: pd.DataFrame, x: str, y: str, scale: float = 1.0,
+             key: str | None = None) -> bool:
+    """One line per grit: the seeds' means at each value of ``key`` (default: x), with
+    their standard deviations as error bars where the study has several seeds."""
     if df.empty:
         return False
     for grit, g in df.groupby("grit"):
-        m = g.groupby(x, as_index=False)[y].mean().sort_values(x)
-        ax.plot(m[x], m[y] * scale, "o-", ms=3, lw=1.3, label=f"grit {grit}")
+        m = _seed_stats(g, key or x, {"x": x, "y": y})
+        ax.errorbar(m["x"], m["y"] * scale, yerr=m["y_sd"] * scale,
+                    xerr=m["x_sd"] if key else None, fmt="o-", ms=3, lw=1.3, capsize=2,
+                    label=f"grit {grit}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     return True
@@ -75,7 +93,7 @@ def _levels(t, y, xlabel, ylabel, path, x="compression_percent", layer="alternat
         d["bonding_of_max_percent"] = 100.0 * d["mean_bonding_strength_n"] / np.asarray(ref)
         x = "bonding_of_max_percent"
     fig, ax = plt.subplots(figsize=(6.0, 4.2), dpi=110)
-    ok = _by_grit(ax, d, x, y, scale)
+    ok = _by_grit(ax, d, x, y, scale, key="level_of_max_percent")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if ok:
@@ -134,8 +152,9 @@ def _vs_grit(t, y, ylabel, path, dressing=None, layers=("alternative",), scale=1
         d = d[d.dressing == (dressing or primary_dressing(t))]
         if d.empty:
             continue
-        m = d.groupby("grit", as_index=False)[y].mean()
-        ax.plot(m.grit, m[y] * scale, "o-", label=f"{layer} ({d.dressing.iloc[0]} dressing)")
+        m = _seed_stats(d, "grit", {"y": y})
+        ax.errorbar(m.index, m["y"] * scale, yerr=m["y_sd"] * scale, fmt="o-", capsize=2,
+                    label=f"{layer} ({d.dressing.iloc[0]} dressing)")
         drawn = True
     if not drawn:
         plt.close(fig)
