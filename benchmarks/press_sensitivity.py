@@ -170,6 +170,8 @@ def main() -> None:
     ap.add_argument("--before-src", default=None)
     ap.add_argument("--out", default="benchmarks/out/sensitivity")
     ap.add_argument("--rows", default=str(Path(__file__).parent / "sensitivity"))
+    ap.add_argument("--table-only", action="store_true",
+                    help="print the table of the rows kept so far; press nothing")
     a = ap.parse_args()
     rows_dir = Path(a.rows)
     rows_dir.mkdir(parents=True, exist_ok=True)
@@ -181,6 +183,8 @@ def main() -> None:
                 f = rows_dir / f"{variant}-{grit}-{seed}.json"
                 if f.exists():
                     rows[variant, grit, seed] = json.loads(f.read_text())
+                    continue
+                if a.table_only:
                     continue
                 if variant == "before" and a.before_src is None:
                     raise SystemExit("the variant 'before' needs --before-src")
@@ -194,16 +198,18 @@ def main() -> None:
                       f"seed {seed}: {row['max_percent']:.3f} % at {row['pressure_psi']:.0f} "
                       f"PSI, body bonding {row['body_bonding_n']:.3g} N, stopped by "
                       f"{row.get('stop_contacts')}", flush=True)
-    print(f"\nn_edge {a.n_edge}, {a.threads} threads, seeds {a.seeds}; mean ± SD over seeds")
-    print("| variant | grit | max feasible compression (%) | pressure there (PSI) | "
+    print(f"\nn_edge {a.n_edge}, {a.threads} threads, seeds {a.seeds}; mean ± SD over the "
+          "seeds done (n)")
+    print("| variant | grit | n | max feasible compression (%) | pressure there (PSI) | "
           "body bonding strength (N) | pairs alone: compression (%) | pairs alone: "
           "pressure (PSI) |")
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for variant in a.variants:
         for grit in a.grits:
-            got = [rows[variant, grit, s] for s in a.seeds]
-            cells = " | ".join(_mean_sd([g[k] for g in got]) for k in KEYS)
-            print(f"| {variant} | {grit} | {cells} |")
+            got = [rows[variant, grit, s] for s in a.seeds if (variant, grit, s) in rows]
+            if got:
+                cells = " | ".join(_mean_sd([g[k] for g in got]) for k in KEYS)
+                print(f"| {variant} | {grit} | {len(got)} | {cells} |")
 
 
 if __name__ == "__main__":
