@@ -1,4 +1,4 @@
-"""Two wheel surfaces side by side (issue 7): what ``virtualwheel compare A B`` shows.
+"""Two wheel surfaces side by side: what ``virtualwheel compare A B`` shows.
 
 A surface is either
 

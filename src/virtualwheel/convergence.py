@@ -1,4 +1,4 @@
-"""The convergence study of MODEL.md §4: does the pressed curve depend on the
+"""The convergence study of the particle model: does the pressed curve depend on the
 numerical shortcuts (the pour's reduced modulus, the time step, the plate speed)?
 
 Each variant halves one of them against a baseline. Curves are compared as the

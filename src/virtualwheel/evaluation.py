@@ -1,4 +1,4 @@
-"""Measuring a dressed wheel sample: every measure of MODEL.md §9 and §10.
+"""Measuring a dressed wheel sample: every measure of the paper (docs/model.md).
 
 Builds the height map of the dressed surface, the grain tips of the remaining
 particles, and the measures for the two surface depths side by side:
@@ -30,7 +30,7 @@ from .units import MM
 __all__ = ["MeasureSettings", "BodyFractions", "WheelMeasures", "measure", "grain_tips"]
 
 STANDARD_SURFACE_DEPTH = 0.1 * MM
-"""The older studies' surface depth (MODEL.md §9)."""
+"""The older studies' surface depth (the paper's [16]: 0.1 mm)."""
 DEPTH_CURVE_DIAMETERS = 2.0
 """The cumulative grain count is tabled to this many mean grain diameters below the top."""
 DEPTH_CURVE_POINTS = 81

@@ -1,7 +1,7 @@
-"""The wheel-surface measures (MODEL.md §9, the paper's Figures 12 and 13).
+"""The wheel-surface measures (the paper's Figures 12 and 13; docs/model.md).
 
 The grain measures take a height map and a list of grain tips, not particles, so
-that they apply alike to a simulated surface and to a measured one (issue 7
+that they apply alike to a simulated surface and to a measured one (grain_finder.py
 finds the tips of a measured surface by segmentation). SI units inside.
 
 For a surface depth s: z_s is the highest point of the surface, the bond level is

@@ -1,4 +1,4 @@
-"""The mix: what is poured into the mould (MODEL.md §1-§3).
+"""The mix: what is poured into the mould (the paper's Equation 1 and Tables 1 and 2).
 
 A :class:`Mix` joins a grain size distribution, the recipe fractions and the
 materials of a wheel marking into composite particles: grain cores of radius R_g
