@@ -72,12 +72,6 @@ class Mix:
     def law(self) -> ContactLaw:
         return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
                           self.wall_friction)
-
-    @property
-    def wall_share(self) -> float:
-        """The particle's share of the approach in a contact with a wall (-)."""
-        return self.law.particle_share_against_wall
-
     def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""
         grain_r = 0.5 * self.grains.sample(n, rng)

@@ -150,7 +150,7 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "bond_youngs_modulus_pa": outcome.mix.bond.youngs_modulus,
             "wall_youngs_modulus_pa": outcome.mix.wall.youngs_modulus,
             "wall_poisson_ratio": outcome.mix.wall.poisson_ratio,
-            "particle_share_of_wall_approach": outcome.mix.wall_share,
+            "particle_share_of_wall_approach": outcome.mix.law.particle_share_against_wall,
         },
         "results": {
             "particle_count": comp.particle_count,
