@@ -1,4 +1,4 @@
-"""Convergence study (MODEL.md §4) at a chosen size; prints a table for RESULTS.md.
+"""Convergence study (docs/model.md §4) at a chosen size; prints a table for RESULTS.md.
 
     python benchmarks/convergence.py --n-edge 25 --seeds 0 1 2 --threads 2
 """

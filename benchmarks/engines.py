@@ -1,4 +1,4 @@
-"""The embedded engine and LAMMPS side by side, full size (issue 5).
+"""The embedded engine and LAMMPS side by side, full size.
 
     python benchmarks/engines.py [--out benchmarks/out/engines]
 

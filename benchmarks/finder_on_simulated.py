@@ -1,5 +1,5 @@
 """The grain finder of measured surfaces on a simulated one, where the truth is
-known (issue 7, item 4): run the chain, take the dressed surface's height map as if
+known: run the chain, take the dressed surface's height map as if
 measured, measure it with the code of ``virtualwheel measure FILE``
 (``measured.measure_surface``: prepare, find the grains, the layer measures), and
 compare the grains found with the particles that form the surface, and the layer

@@ -1,5 +1,5 @@
 """How fast may the plate go? One drained bed pressed at several target inertial
-numbers I (MODEL.md §5: quasi-static means I < 1e-3), compared as in the
+numbers I (docs/model.md §5: quasi-static means I < 1e-3), compared as in the
 convergence study (the compression at fixed pressures, the maximum feasible
 compression and the pressure there). Prints a table for RESULTS.md.
 

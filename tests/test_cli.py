@@ -82,22 +82,28 @@ def test_run_writes_every_file(run_out):
                  "surface_bonding.png", "grain_count_vs_depth.csv", "press/compression.csv"):
         assert (out / name).stat().st_size > 0, name
     s = json.loads((out / "summary.json").read_text())
-    for layer in ("standard", "alternative"):
+    for layer in ("standard", "alternative", "alternative_35"):
         for key in ("static_grain_count_per_cm2", "mean_protrusion_mm", "mean_bonding_strength_n",
                     "mean_pore_volume_mm3", "total_pore_volume_mm3_per_mm2"):
             assert s[layer][key] is not None and s[layer][key] > 0, (layer, key)
     assert s["standard"]["surface_depth_mm"] == 0.1
     assert s["alternative"]["surface_depth_mm"] == pytest.approx(
         s["firing"]["mean_fired_radius_mm"])
+    # the paper's other reading of the same depth: 35 % of the fired particle diameter
+    assert s["alternative_35"]["surface_depth_mm"] == pytest.approx(
+        0.7 * s["firing"]["mean_fired_radius_mm"])
+    # a shallower layer holds no more grains, and they stand on a higher bond level
+    assert s["alternative_35"]["static_grain_count"] <= s["alternative"]["static_grain_count"]
     assert s["settings"]["dressing"]["depth"] == "20 %"
     assert s["settings"]["firing"]["time"] == "20 h"
     assert s["dressing"]["depth_of_d_mean_percent"] == pytest.approx(20.0)
     assert s["firing"]["mass_balance_residual"] < 1e-12
     with open(out / "grains.csv") as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) == max(s["standard"]["static_grain_count"],
-                            s["alternative"]["static_grain_count"])
+    assert len(rows) == max(s[k]["static_grain_count"]
+                            for k in ("standard", "alternative", "alternative_35"))
     assert {"x_mm", "y_mm", "radius_mm", "state", "protrusion_alternative_mm",
+            "protrusion_alternative_35_mm", "in_alternative_35_layer",
             "bonding_force_n", "pore_volume_standard_mm3"} <= set(rows[0])
     assert "static grain count" in text and "alternative" in text
 
@@ -126,7 +132,7 @@ def _rows(folder):
 
 
 def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
-    """Issue 7's done-when: a simulated surface beside a measured-like file of the test
+    """A simulated surface beside a measured-like file of the test
     data: the table (every measure, B - A), compare.csv/json and the figure; A's
     numbers are the run's summary, B's those of `measure FILE` for the run's grain size."""
     from pathlib import Path
@@ -147,7 +153,7 @@ def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
     assert res.exit_code == 0, res.output
     file = json.loads((tmp_path / "m" / "summary.json").read_text())
     assert rows["grain diameter d"]["a"] == rows["grain diameter d"]["b"] == d
-    for layer in ("standard", "alternative"):
+    for layer in ("standard", "alternative", "alternative_35"):
         row = rows[f"{layer}: static grain count"]
         assert row["a"] == run[layer]["static_grain_count_per_cm2"]
         assert row["b"] == file[layer]["static_grain_count_per_cm2"]

@@ -65,12 +65,18 @@ def test_snapshots_at_levels(pressed):
 
 
 def test_unsteady_snapshots_are_relaxed_at_the_held_plate(bed, pressed):
-    # a level taken above the quasi-static inertial number (1e-3, MODEL.md §5) is
-    # relaxed; the others are the press's own states
+    # a level taken while the bed moves (non-affine kinetic energy above its share of
+    # the elastic energy) is relaxed; the others are the press's own states
     by = {s.label: s for s in pressed.snapshots}
+    limit = pressed.settings.relax_kinetic_ratio
     for s in pressed.snapshots:
-        assert (s.relaxation_steps > 0) == (not s.inertial_number <= 1e-3), s.label
+        assert (s.relaxation_steps > 0) == (not s.kinetic_ratio <= limit), s.label
     assert by["c1"].relaxation_steps > 0 and by["m100"].relaxation_steps == 0
+    # the press curve records the ratio; under load it is quasi-static
+    rec = pressed.record
+    loaded = rec.pressure > 0.2 * N_PER_MM2
+    assert np.all(rec.kinetic_ratio[loaded] < limit)
+    assert rec.kinetic_ratio[-1] == pytest.approx(by["m100"].kinetic_ratio)
     moving = {s.label: s for s in press(bed, replace(pressed.settings,
                                                      relax_unsteady_snapshots=False),
                                         threads=THREADS).snapshots}
@@ -144,6 +150,10 @@ def test_bad_settings_are_refused():
         CompressionSettings(levels_of_max_percent=(120.0,))
     with pytest.raises(ValueError, match="strain rates"):
         CompressionSettings(min_strain_rate=2.0, max_strain_rate=1.0)
+    with pytest.raises(ValueError, match="relax_criterion"):
+        CompressionSettings(relax_criterion="plate")
+    with pytest.raises(ValueError, match="relax_kinetic_ratio"):
+        CompressionSettings(relax_kinetic_ratio=0.0)
 
 
 def test_pressure_limit_stops_the_press(bed):

@@ -1,4 +1,4 @@
-"""MODEL.md §4: halving the pour's modulus reduction, the time step or the plate
+"""docs/model.md §4: halving the pour's modulus reduction, the time step or the plate
 speed changes the pressed curve by less than the tolerances below.
 
 The curve is compared above a reference pressure of 0.5 N/mm²: the compression

@@ -1,4 +1,4 @@
-"""Dressing (MODEL.md §8): hand-built arrangements where every outcome is known."""
+"""Dressing (docs/model.md §8): hand-built arrangements where every outcome is known."""
 
 import numpy as np
 import pytest

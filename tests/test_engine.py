@@ -237,6 +237,25 @@ def test_contact_frequency_by_hand():
     assert sim.highest_contact_frequency() == pytest.approx(np.sqrt((k + k_w) / m), rel=1e-9)
 
 
+def test_non_affine_kinetic_energy_by_hand():
+    """Under a plate at h moving at v_p, a sphere at height z moving with the press's
+    uniform compression (v_z = v_p z / h) carries no non-affine energy; one that also
+    moves sideways at u, or spins at w, carries m u² / 2 and (2/5) m R² w² / 2."""
+    sim = make_sim(make_law(), gravity=0.0)
+    h, v_p, u, w = 30 * R, -0.02, 0.003, 7.0
+    z = np.array([5 * R, 15 * R])
+    sim.add([[10 * R, 10 * R, z[0]], [25 * R, 25 * R, z[1]]], [R, R], [R / 1.06] * 2,
+            [[0.0, 0.0, v_p * z[0] / h], [u, 0.0, v_p * z[1] / h]])
+    sim.set_plate(h, v_p)
+    sim.w[0] = [0.0, 0.0, w]
+    m = RHO * 4.0 / 3.0 * np.pi * R ** 3
+    want = 0.5 * m * u ** 2 + 0.5 * 0.4 * m * R ** 2 * w ** 2
+    assert sim.non_affine_kinetic_energy() == pytest.approx(want, rel=1e-12)
+    assert sim.kinetic_energy() > want  # the affine motion is kinetic energy too
+    sim.set_plate(None)
+    assert sim.non_affine_kinetic_energy() == pytest.approx(sim.kinetic_energy(), rel=1e-15)
+
+
 def _settling_pile(rng, fire_fraction):
     sim = make_sim(make_law(), gravity=9.81, fire_time_step_fraction=fire_fraction)
     pts = lattice(4, 2.05 * R, [3 * R, 3 * R, 1.05 * R], rng, jitter=0.02)

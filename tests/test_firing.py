@@ -1,4 +1,4 @@
-"""Firing (MODEL.md §6, §7): the neck law, the mass balance, the bonding force."""
+"""Firing (docs/model.md §6, §7): the neck law, the mass balance, the bonding force."""
 
 import numpy as np
 import pytest
@@ -30,7 +30,7 @@ def test_growth_factor_is_equation_2():
 
 
 def test_six_necks_shrink_as_model_md_says():
-    # MODEL.md §7: six necks of a0 = 0.2 R give R'/R = 0.9987 after growth by 1.538
+    # docs/model.md §7: six necks of a0 = 0.2 R give R'/R = 0.9987 after growth by 1.538
     fired = fire(cluster(AXES, 0.2))
     assert len(fired.necks) == 6
     assert fired.radii[0] / R == pytest.approx(0.9987, abs=1e-4)
@@ -74,7 +74,7 @@ def test_mass_balance_closes_on_a_random_bed(rng):
 
 
 def test_twelve_wide_necks_have_their_growth_limited():
-    # MODEL.md §7: twelve necks of a0 = 0.4 R have no root at full growth
+    # docs/model.md §7: twelve necks of a0 = 0.4 R have no root at full growth
     fcc = np.array([[1, 1, 0], [1, -1, 0], [-1, 1, 0], [-1, -1, 0], [1, 0, 1], [1, 0, -1],
                     [-1, 0, 1], [-1, 0, -1], [0, 1, 1], [0, 1, -1], [0, -1, 1],
                     [0, -1, -1]], float) / np.sqrt(2)
@@ -99,3 +99,35 @@ def test_initial_neck_radius_is_the_same_from_either_side():
     di = (r * r + ri * ri - rj * rj) / (2 * r)
     assert initial_neck_radii(np.array([ri]), np.array([di]))[0] == pytest.approx(
         initial_neck_radii(np.array([rj]), np.array([r - di]))[0], rel=1e-14)
+
+
+def _pair(gap_ratio, radius=R):
+    """Two equal spheres whose gap is gap_ratio R (negative: an overlap)."""
+    pos = np.array([[0.0, 0.0, 0.0], [(2.0 + gap_ratio) * radius, 0.0, 0.0]])
+    return make_snapshot("t", None, None, 0.0, 0.0, 1.0, 1.0, np.arange(2), pos,
+                         np.full(2, radius), np.full(2, radius / 1.0639))
+
+
+def test_a_bond_bridge_joins_a_gap_below_its_reach_with_the_neck_of_that_overlap():
+    tol = 0.01
+    # an overlap t R between equal spheres: plane at R - t R / 2, a_t² = R² - (R - t R / 2)²
+    a_t = np.sqrt(R ** 2 - (R - 0.5 * tol * R) ** 2)
+    bridged = fire(_pair(0.5 * tol), FiringSettings(bridge_tolerance=tol))
+    assert bridged.necks.tolist() == [[0, 1]] and bridged.bridged_necks == 1
+    assert bridged.initial_neck_radii[0] == pytest.approx(a_t, rel=1e-12)
+    assert bridged.neck_radii[0] == pytest.approx(a_t * bridged.growth_factor, rel=1e-12)
+    # the bridge's bond comes out of the particles' mass: the balance closes, they shrink
+    assert bridged.mass_balance_residual < BALANCE_TOL
+    assert np.all(bridged.radii < R)
+    # beyond the reach no neck; without a bridge a gap has none (the paper's model)
+    assert len(fire(_pair(1.5 * tol), FiringSettings(bridge_tolerance=tol)).necks) == 0
+    assert len(fire(_pair(0.5 * tol)).necks) == 0
+    # a shallow contact starts at the bridge's size, a deep one keeps its own neck
+    shallow = fire(_pair(-0.1 * tol), FiringSettings(bridge_tolerance=tol))
+    assert shallow.raised_necks == 1 and shallow.bridged_necks == 0
+    assert shallow.initial_neck_radii[0] == pytest.approx(a_t, rel=1e-12)
+    deep_snap = _pair(-4.0 * tol)
+    deep = fire(deep_snap, FiringSettings(bridge_tolerance=tol))
+    assert deep.raised_necks == 0
+    assert deep.initial_neck_radii[0] == pytest.approx(fire(deep_snap).initial_neck_radii[0],
+                                                       rel=1e-15)

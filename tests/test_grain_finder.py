@@ -111,7 +111,7 @@ def test_measure_command_on_measured_files(tmp_path):
         assert (out / "grains.csv").exists() and (out / "abbott.csv").exists()
     a, b = got.values()
     assert a["grains_found"] == b["grains_found"] == 54
-    for lay in ("standard", "alternative"):
+    for lay in ("standard", "alternative", "alternative_35"):
         assert a[lay]["static_grain_count_per_cm2"] == b[lay]["static_grain_count_per_cm2"]
         assert a[lay]["mean_protrusion_mm"] == pytest.approx(b[lay]["mean_protrusion_mm"],
                                                              abs=1e-5)

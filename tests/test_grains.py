@@ -29,7 +29,7 @@ def test_log_log_interpolation_between_rows():
 def test_extrapolation_warns_and_follows_the_power_law():
     with pytest.warns(GritExtrapolationWarning):
         d = grain_distribution(120)
-    # MODEL.md §2: d_mean ~ 0.85 mm (M/20)^-1.18
+    # the power law fitted to Table 2: d_mean ~ 0.85 mm (M/20)^-1.18
     assert d.d_mean / MM == pytest.approx(0.85 * (120 / 20) ** -1.18, rel=0.05)
     assert d.d_min < d.d_mean < d.d_max
 
@@ -57,7 +57,7 @@ def test_user_distribution_is_checked():
 
 def test_equation_1_composite_radius_and_density():
     r = Recipe()
-    assert r.shell_factor == pytest.approx(1.0639, abs=1e-4)  # MODEL.md §3
+    assert r.shell_factor == pytest.approx(1.0639, abs=1e-4)  # docs/model.md §3
     assert composite_radius(1.0, r) == pytest.approx((1 + 10 / 49) ** (1 / 3))
     # volume-weighted: 49 parts grain, 10 parts bond
     assert composite_density(3950.0, 2400.0, r) == pytest.approx((49 * 3950 + 10 * 2400) / 59)

@@ -98,6 +98,8 @@ def _wheel(rng):
 
 
 def test_fired_and_dressed_files_round_trip(tmp_path, rng):
+    from virtualwheel.compression import make_snapshot
+    from virtualwheel.firing import FiringSettings, fire
     from virtualwheel.io.stages import load_dressed, load_fired, load_stage, save_dressed, save_fired
 
     d = _wheel(rng)
@@ -111,6 +113,18 @@ def test_fired_and_dressed_files_round_trip(tmp_path, rng):
     d2 = load_dressed(tmp_path / "d.npz")
     assert np.array_equal(d2.state, d.state) and d2.cut_height == d.cut_height
     assert np.array_equal(d2.bonding_force, d.bonding_force) and d2.settings == d.settings
+    # with a bond bridge the necks are more than the snapshot's contacts: kept with them
+    s = d.fired.snapshot
+    apart = make_snapshot(s.label, None, 100.0, 3.0, 1e6, s.plate_height, s.side, s.ids,
+                          s.positions * 2.02 / 1.9, s.radii, s.grain_radii)  # gaps ~0.02 r
+    bridged = fire(apart, FiringSettings(bridge_tolerance=0.05))
+    assert bridged.bridged_necks > 0 and len(bridged.necks) > len(apart.contacts)
+    save_fired(tmp_path / "b.npz", bridged)
+    b2 = load_fired(tmp_path / "b.npz")
+    assert np.array_equal(b2.necks, bridged.necks) and np.array_equal(b2.neck_radii,
+                                                                      bridged.neck_radii)
+    assert np.array_equal(b2.neck_plane_distances, bridged.neck_plane_distances)
+    assert (b2.bridged_necks, b2.raised_necks) == (bridged.bridged_necks, bridged.raised_necks)
 
 
 def test_stage_files_refuse_the_wrong_stage_and_damage(tmp_path, rng):

@@ -49,10 +49,10 @@ def tiny(tmp_path_factory):
 def test_tiny_study_table(tiny):
     out, res = tiny
     t = res.table
-    assert len(t) == 2 * 3 * 2 * 2  # grits x levels x dressings x surface depths
+    assert len(t) == 2 * 3 * 2 * 3  # grits x levels x dressings x surface depths
     assert res.computed == 6 and res.cached == 0
     assert set(t.dressing) == {"10 %", "0.1 mm"}
-    assert set(t.surface_depth_definition) == {"standard", "alternative"}
+    assert set(t.surface_depth_definition) == {"standard", "alternative", "alternative_35"}
     for col in ("static_grain_count_per_cm2", "mean_protrusion_mm", "mean_pore_volume_mm3",
                 "total_pore_volume_mm3_per_mm2", "mean_bonding_strength_n", "pressure_psi"):
         assert col in t and t[col].notna().all(), col

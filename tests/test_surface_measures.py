@@ -130,7 +130,7 @@ def test_body_fractions_and_structure_number_by_hand():
     from virtualwheel.compression import make_snapshot
     from virtualwheel.dressing import dress
     from virtualwheel.evaluation import measure
-    from virtualwheel.firing import fire
+    from virtualwheel.firing import FiringSettings, fire
 
     n, side = 5, 10 * R
     c = R + 2 * R * np.arange(n)
@@ -139,7 +139,7 @@ def test_body_fractions_and_structure_number_by_hand():
     rg = R / 1.0639
     snap = make_snapshot("t", None, None, 0.0, 0.0, 6 * R, side, np.arange(len(pos)), pos,
                          np.full(len(pos), R), np.full(len(pos), rg))
-    m = measure(dress(fire(snap)))
+    m = measure(dress(fire(snap, FiringSettings(bridge_tolerance=0.0))))
     volume = side * side * 6 * R
     grain = len(pos) * 4 / 3 * np.pi * rg ** 3 / volume
     bond = len(pos) * 4 / 3 * np.pi * (R ** 3 - rg ** 3) / volume
@@ -147,5 +147,13 @@ def test_body_fractions_and_structure_number_by_hand():
     assert m.fractions.bond == pytest.approx(bond, rel=1e-12)
     assert m.fractions.pore == pytest.approx(1 - grain - bond, rel=1e-12)
     assert m.fractions.structure_number == pytest.approx(32 - 50 * grain, rel=1e-12)
-    # spheres that touch without overlap form no necks: no bonding strength
+    # spheres that touch without overlap form no necks (the paper's model): no bonding
     assert m.mean_bonding_strength == 0.0
+    # with the bond bridge every touching pair is joined by the neck of an overlap
+    # t R (Equation 2 grows it): 170 lattice bonds over 75 particles, each on two
+    fired = fire(snap)
+    t = fired.settings.bridge_tolerance
+    a = np.sqrt(R ** 2 - (R - 0.5 * t * R) ** 2) * fired.growth_factor
+    assert len(fired.necks) == 4 * 5 * 3 * 2 + 5 * 5 * 2
+    assert measure(dress(fired)).mean_bonding_strength == pytest.approx(
+        fired.settings.specific_bonding_force * np.pi * a * a * 2 * 170 / 75, rel=1e-9)

@@ -2,7 +2,7 @@
 
 Heights z (m) on a regular grid of spacing h; the parameters are computed on the
 heights relative to their mean (the reference plane of a simulated surface is
-flat by construction; measured data are levelled before, issue 7). Gradients are
+flat by construction; measured data are levelled before). Gradients are
 central differences (one-sided at the borders), as ``numpy.gradient``.
 
 - Sa = mean |z|, Sq = sqrt(mean z²), Sp = max z, Sv = -min z, Sz = Sp + Sv,

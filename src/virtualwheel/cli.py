@@ -26,6 +26,7 @@ from .dem.backends import ENGINES, engine_factory
 from .dem.engine import EngineSettings
 from .dem.errors import DemError
 from .dem.lammps_engine import LammpsUnavailableError, finish_ranks, is_root
+from .evaluation import SURFACE_DEPTHS
 from .grains import GrainSizeDistribution, GrainSizeError
 from .io.atomic import write_text
 from .mix import UnmodelledBondError, mix_of
@@ -622,9 +623,9 @@ def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, s
         _fail(exc, EXIT_USAGE, debug)
     for st in m.steps:
         click.echo(f"{st.name}: {st.detail}")
-    for name in ("standard", "alternative"):
+    for name in SURFACE_DEPTHS:
         lay = summary[name]
-        click.echo(f"{name:11s} depth {lay['surface_depth_mm']:.4f} mm: "
+        click.echo(f"{name:14s} depth {lay['surface_depth_mm']:.4f} mm: "
                    f"{lay['static_grain_count_per_cm2']:.1f} grains/cm², mean protrusion "
                    f"{lay['mean_protrusion_mm']:.4f} mm, mean pore volume "
                    f"{lay['mean_pore_volume_mm3']:.3e} mm³")

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluation import MeasureSettings
+from .evaluation import SURFACE_DEPTHS, MeasureSettings
 from .io.measured_files import measured_summary
 from .io.tables import to_jsonable
 from .io.topography import FORMATS, read_surface
@@ -54,8 +54,7 @@ _AREAL = (("Sa_um", "µm"), ("Sq_um", "µm"), ("Sp_um", "µm"), ("Sv_um", "µm")
           ("Spk_um", "µm"), ("Svk_um", "µm"), ("Smr1_percent", "%"), ("Smr2_percent", "%"))
 COMPARED_MEASURES: tuple[tuple[str, str, str, str], ...] = (
     (("", "grain_diameter_mm", "grain diameter d", "mm"),)
-    + tuple(("standard", k, f"standard: {n}", u) for k, n, u in _LAYER)
-    + tuple(("alternative", k, f"alternative: {n}", u) for k, n, u in _LAYER)
+    + tuple((layer, k, f"{layer}: {n}", u) for layer in SURFACE_DEPTHS for k, n, u in _LAYER)
     + tuple(("areal", k, f"areal: {k.split('_')[0]}", u) for k, u in _AREAL))
 """The rows of the comparison: (summary section, key, name, unit); section "" is
 the grain diameter, which the two kinds of summary keep in different places."""

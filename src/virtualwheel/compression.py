@@ -1,8 +1,8 @@
-"""Compression: the press (MODEL.md §5, the paper's Figure 8).
+"""Compression: the press (docs/model.md, the paper's Figure 8).
 
 A horizontal plate, a frictional wall under the same contact law, starts just
 above the drained bed and moves down, quasi-statically: its speed follows the
-pressure so that the inertial number stays at a target (MODEL.md §5 asks for a
+pressure so that the inertial number stays at a target (the model asks for a
 constant speed with I < 1e-3; a constant speed slow enough at low pressure would
 be needlessly slow at high pressure, where I falls as 1/sqrt(p)). At every
 record the plate height h, the mean plate and floor forces over the interval, the
@@ -21,12 +21,14 @@ given in absolute % or in % of the maximum feasible compression; for the latter
 the press keeps candidate states every ``keep_every_percent`` of compression and
 picks, once the maximum is known, the first state at or beyond each level.
 
-A snapshot taken while the press is not quasi-static (inertial number above
-1e-3, MODEL.md §5: at the start, where the plate meets the loose top of the bed
-at its approach speed and throws top particles into flight) is not a state a
-slow press would pass through. It is relaxed first: the particles, from rest, at
-the held plate, by FIRE until the bed is at rest (the drain's criterion); its
-pressure stays the press curve's, and it records the steps this took.
+A snapshot taken while the bed moves (at the start, where the plate meets the
+loose top of the bed at its approach speed and throws top particles into flight)
+is not a state a slow press would pass through. The bed moves when its non-affine
+kinetic energy (the motion beyond the press's uniform compression) exceeds a small
+share of the elastic energy in its contacts; every record notes that ratio. Such a
+snapshot is relaxed first: the particles, from rest, at the held plate, by FIRE
+until the bed is at rest (the drain's criterion); its pressure stays the press
+curve's, and it records the steps this took.
 """
 
 from __future__ import annotations
@@ -68,12 +70,15 @@ DEFAULT_CORE_SHARE_LIMIT = 0.005
 MIN_RECORD_STEPS = 20
 """Fewest steps between records (the record's contact analysis costs about one step)."""
 INERTIAL_NUMBER_LIMIT = 1e-3
-"""Quasi-static when the inertial number stays below this (MODEL.md §5)."""
-RECORD_FIELDS = 11
+"""Quasi-static when the inertial number stays below this (docs/model.md)."""
+RECORD_FIELDS = 12
 """Values per record: the fields of :class:`CompressionRecord`."""
 CORE_CRITERIA = ("all", "pairs")
 """Contacts that count for the maximum feasible compression: every contact (particle
 pairs, floor, side walls, plate), or particle pairs only."""
+
+RELAX_CRITERIA = ("kinetic", "inertial")
+"""What marks a kept state as unsteady (CompressionSettings.relax_criterion)."""
 
 
 class CompressionError(RuntimeError):
@@ -87,7 +92,7 @@ class CompressionSettings:
     inertial_number: float = 5e-4
     """Target inertial number I = (v/h) d sqrt(rho/p) of the plate: the plate speed
     follows the pressure, v = I h sqrt(p/rho) / d, within the bounds below. Half
-    the quasi-static limit 1e-3 (MODEL.md §5). Measured (benchmarks/RESULTS.md,
+    the quasi-static limit 1e-3. Measured (benchmarks/RESULTS.md,
     "How fast may the plate go"): one A46K5V bed pressed at I = 1e-4 ... 8e-4 gives
     curves within 0.7 % at fixed pressures and a maximum feasible compression within
     1.2 %; 5e-4 takes ~30 % fewer steps than the earlier 2e-4."""
@@ -134,10 +139,22 @@ class CompressionSettings:
     frame_every_percent: float = 0.25
     """Compression between frames of the ParaView series of the press (%)."""
     relax_unsteady_snapshots: bool = True
-    """Relax a snapshot taken above the quasi-static inertial number at the held plate
+    """Relax a snapshot taken while the bed moves (relax_criterion) at the held plate
     before it is kept (module docstring). Measured on A46K5V (n_edge 25): at 10 % of
     the maximum (0.54 %, I = 4.8e-3) 2232 particles had no contact in the moving bed,
     213 after relaxing (199 in the drained bed before the press)."""
+    relax_criterion: str = "kinetic"
+    """What marks a state as unsteady: "kinetic", the bed's non-affine kinetic energy
+    above ``relax_kinetic_ratio`` of its contacts' elastic energy (the bed's own motion,
+    whatever the plate does), or "inertial", the plate's inertial number above 1e-3
+    (the criterion before: it says how fast the plate goes, not whether the bed moves)."""
+    relax_kinetic_ratio: float = 3e-3
+    """Unsteady above this ratio of non-affine kinetic to elastic energy. Measured on
+    C80K5V (n_edge 25, seed 0, every kept level relaxed to compare): at 20 % of the
+    maximum (ratio 6.9e-3) relaxing changed the state (contact-less particles 1359 ->
+    907, alternative grain count +8 %); at 30 % (1.1e-3) and beyond it did not (free
+    particles within 12 %, counts within 4 %), the press there at 1e-3 ... 4e-5. The
+    limit lies between the two; 3e-3 is their geometric middle."""
     relax_energy_ratio: float = 1e-5
     """Relaxed when the kinetic energy stays below this share of sum(m g d_p,mean) at
     two consecutive checks (the drain's criterion, PackingSettings.drain_energy_ratio)."""
@@ -149,7 +166,8 @@ class CompressionSettings:
             raise ValueError(f"strain rates must satisfy 0 < min_strain_rate <= max_strain_rate, "
                              f"got {self.min_strain_rate!r}, {self.max_strain_rate!r} 1/s")
         for name in ("inertial_number", "record_every_percent", "keep_every_percent", "pressure_limit",
-                     "core_share_limit", "time_step_fraction", "relax_energy_ratio"):
+                     "core_share_limit", "time_step_fraction", "relax_energy_ratio",
+                     "relax_kinetic_ratio"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} {v!r} must be positive")
@@ -159,6 +177,9 @@ class CompressionSettings:
         for lv in self.levels_of_max_percent:
             if not 0.0 <= lv <= 100.0:
                 raise ValueError(f"level {lv!r} % of the maximum must lie in [0, 100]")
+        if self.relax_criterion not in RELAX_CRITERIA:
+            raise ValueError(f"relax_criterion {self.relax_criterion!r}: expected one of "
+                             f"{', '.join(RELAX_CRITERIA)}")
         if self.core_criterion not in CORE_CRITERIA:
             raise ValueError(f"core_criterion {self.core_criterion!r}: expected one of "
                              f"{', '.join(CORE_CRITERIA)}")
@@ -184,6 +205,7 @@ class CompressionRecord:
     core_share: np.ndarray  # share of particles with a contact in the grain core
     max_overlap_ratio: np.ndarray  # largest overlap / particle radius
     pair_core_share: np.ndarray  # the share counting particle-pair contacts only
+    kinetic_ratio: np.ndarray  # non-affine kinetic energy / contacts' elastic energy
 
 
 @dataclass(frozen=True)
@@ -205,6 +227,7 @@ class Snapshot:
     contacts: np.ndarray  # (M, 2) int
     plane_distances: np.ndarray  # (M, 2) m: centre of i / of j to the contact plane
     inertial_number: float = math.nan  # of the press when the state was taken
+    kinetic_ratio: float = math.nan  # non-affine kinetic / elastic energy, taken then
     relaxation_steps: int = 0  # steps of relaxation at the held plate (0: none)
 
     @property
@@ -242,7 +265,7 @@ class CompressionResult:
 def contact_plane_distances(r: np.ndarray, ri: np.ndarray, rj: np.ndarray) -> np.ndarray:
     """Distances of the two centres from the radical plane of their contact (m).
 
-    d_i = (r² + R_i² - R_j²) / (2 r), d_j = r - d_i (MODEL.md §6).
+    d_i = (r² + R_i² - R_j²) / (2 r), d_j = r - d_i (docs/model.md).
     """
     d_i = (r * r + ri * ri - rj * rj) / (2.0 * r)
     return np.stack([d_i, r - d_i], axis=1)
@@ -283,7 +306,7 @@ class CoreContacts:
 def core_contacts(sim: Simulation) -> CoreContacts:
     """The contacts of ``sim`` now that lie inside a particle's grain core.
 
-    A pair's contact plane is the radical plane of the two spheres (MODEL.md §6);
+    A pair's contact plane is the radical plane of the two spheres (docs/model.md);
     it reaches particle i's core when it lies closer to i's centre than i's grain
     radius. Against a wall, the particle's own surface gives way by its share s of
     the approach delta (Hertz between two materials, ContactLaw.
@@ -314,16 +337,19 @@ def core_contacts(sim: Simulation) -> CoreContacts:
                         plate=int(by_wall[:, 2].sum()), max_overlap_ratio=worst)
 
 
-def touching_pairs(positions: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (M, 2), i < j, of overlapping spheres and their centre distances (m)."""
+def touching_pairs(positions: np.ndarray, radii: np.ndarray, reach: float = 0.0
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (M, 2), i < j, of overlapping spheres and their centre distances (m); with
+    ``reach`` > 0, of spheres whose gap is below ``reach`` x their mean radius."""
     from scipy.spatial import cKDTree
 
     if len(radii) < 2:
         return np.zeros((0, 2), np.int64), np.zeros(0)
     tree = cKDTree(positions)
-    pairs = tree.query_pairs(2.0 * float(radii.max()), output_type="ndarray").astype(np.int64)
+    pairs = tree.query_pairs((2.0 + reach) * float(radii.max()),
+                             output_type="ndarray").astype(np.int64)
     r = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
-    touch = r < radii[pairs[:, 0]] + radii[pairs[:, 1]]
+    touch = r < (radii[pairs[:, 0]] + radii[pairs[:, 1]]) * (1.0 + 0.5 * reach)
     pairs, r = pairs[touch], r[touch]
     o = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return pairs[o], r[o]
@@ -337,6 +363,7 @@ class _Kept:
     pressure: float
     plate_height: float
     inertial_number: float
+    kinetic_ratio: float
     positions: np.ndarray
 
 
@@ -348,7 +375,7 @@ def level_of_max_label(level: float) -> str:
 def make_snapshot(label: str, req: float | None, req_max: float | None, c: float, p: float,
                   plate_height: float, side: float, ids: np.ndarray, positions: np.ndarray,
                   radii: np.ndarray, grain_radii: np.ndarray, inertial_number: float = math.nan,
-                  relaxation_steps: int = 0) -> Snapshot:
+                  relaxation_steps: int = 0, kinetic_ratio: float = math.nan) -> Snapshot:
     """A :class:`Snapshot`, its contacts found from the geometry."""
     pairs, r = touching_pairs(positions, radii)
     d = contact_plane_distances(r, radii[pairs[:, 0]], radii[pairs[:, 1]])
@@ -357,7 +384,15 @@ def make_snapshot(label: str, req: float | None, req_max: float | None, c: float
         compression_percent=c, pressure=p, plate_height=plate_height, side=side,
         ids=ids, positions=positions, radii=radii, grain_radii=grain_radii,
         contacts=pairs, plane_distances=d, inertial_number=inertial_number,
-        relaxation_steps=relaxation_steps)
+        kinetic_ratio=kinetic_ratio, relaxation_steps=relaxation_steps)
+
+
+def kinetic_ratio(sim: Simulation) -> float:
+    """The bed's non-affine kinetic energy over the elastic energy of its contacts
+    (inf when no contact is loaded): far below 1 in a bed that is pressed, not hit."""
+    elastic = sim.elastic_energy()
+    kinetic = sim.non_affine_kinetic_energy()
+    return kinetic / elastic if elastic > 0 else math.inf
 
 
 def relax_at_plate(sim: Simulation, plate_height: float, energy_ratio: float,
@@ -468,19 +503,26 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         return h * min(max(settings.inertial_number * math.sqrt(p / rho) / d_p,
                            settings.min_strain_rate), settings.max_strain_rate)
 
-    def snap(label, req, req_max, c, p, h, inertial, positions):
+    def unsteady(inertial: float, kinetic: float) -> bool:
+        if not settings.relax_unsteady_snapshots:
+            return False
+        if settings.relax_criterion == "inertial":
+            return not inertial <= INERTIAL_NUMBER_LIMIT
+        return not kinetic <= settings.relax_kinetic_ratio
+
+    def snap(label, req, req_max, c, p, h, inertial, kinetic, positions):
         steps_ = 0
-        if settings.relax_unsteady_snapshots and not inertial <= INERTIAL_NUMBER_LIMIT:
+        if unsteady(inertial, kinetic):
             still = engine(box, law, rho, dt, sim.settings)
             still.add(positions, ref.radii, ref.core_radii)
             steps_ = relax_at_plate(still, h, settings.relax_energy_ratio,
                                     settings.max_relax_steps, d_p)
             positions = still.state().positions
             progress("press", min(c / (target or 20.0), 0.999),
-                     f"{label}: taken at I = {inertial:.1e} > "
-                     f"{INERTIAL_NUMBER_LIMIT:g}, relaxed at the held plate in {steps_} steps")
+                     f"{label}: taken at I = {inertial:.1e}, kinetic/elastic energy "
+                     f"{kinetic:.1e}, relaxed at the held plate in {steps_} steps")
         return make_snapshot(label, req, req_max, c, p, h, side, ref.ids, positions,
-                             ref.radii, ref.core_radii, inertial, steps_)
+                             ref.radii, ref.core_radii, inertial, steps_, kinetic)
 
     rows, snaps, kept, frames, levels = (state.rows, state.snaps, state.kept, state.frames,
                                          state.levels)
@@ -499,14 +541,16 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         core = core_contacts(sim)
         share = core.share_of(settings.core_criterion)
         inertial = speed / h * d_p * math.sqrt(rho / p) if p > 0 else math.inf
+        kinetic = kinetic_ratio(sim)
         rows.append((state.t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial,
-                     share, core.max_overlap_ratio, core.pair_share))
+                     share, core.max_overlap_ratio, core.pair_share, kinetic))
         if c >= state.next_keep and levels_max:
-            kept.append(_Kept(c, p, h, inertial, sim.state().positions))
+            kept.append(_Kept(c, p, h, inertial, kinetic, sim.state().positions))
             state.next_keep = c + settings.keep_every_percent
         while levels and c >= levels[0]:
             lv = levels.pop(0)
-            snaps.append(snap(f"c{lv:g}", lv, None, c, p, h, inertial, sim.state().positions))
+            snaps.append(snap(f"c{lv:g}", lv, None, c, p, h, inertial, kinetic,
+                              sim.state().positions))
         if c >= state.next_frame:
             frames.append(sim.frame())
             state.next_frame = c + settings.frame_every_percent
@@ -531,7 +575,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                 f"compression passed {settings.max_compression_percent:g} % without reaching "
                 "the maximum feasible compression or the pressure limit")
     final = snap("max" if max_c is not None else "final", None,
-                 100.0 if max_c is not None else None, c, p, h, inertial, sim.state().positions)
+                 100.0 if max_c is not None else None, c, p, h, inertial, kinetic,
+                 sim.state().positions)
     for lv in levels:
         progress("press", 1.0, f"level {lv:g} % not reached: the press stopped at {c:.3f} % "
                  f"({stop})")
@@ -549,7 +594,7 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                 else:
                     snaps.append(snap(level_of_max_label(lv), None, lv, k.compression_percent,
                                       k.pressure, k.plate_height, k.inertial_number,
-                                      k.positions))
+                                      k.kinetic_ratio, k.positions))
     frames.append(sim.frame())
     arr = np.array(rows, dtype=float).reshape(-1, RECORD_FIELDS)
     record = CompressionRecord(*[arr[:, k].copy() for k in range(RECORD_FIELDS)])

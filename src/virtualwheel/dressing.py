@@ -1,4 +1,4 @@
-"""Dressing: a diamond cuts the fired wheel flat (MODEL.md §8, the paper's Figure 11).
+"""Dressing: a diamond cuts the fired wheel flat (docs/model.md §8, the paper's Figure 11).
 
 Conventions: SI units inside; the empirical dresser force (Equation 5) takes the
 dressing depth in mm and the dresser's travel speed in mm/min, as fitted. The

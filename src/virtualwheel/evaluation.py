@@ -1,10 +1,14 @@
 """Measuring a dressed wheel sample: every measure of the paper (docs/model.md).
 
 Builds the height map of the dressed surface, the grain tips of the remaining
-particles, and the measures for the two surface depths side by side:
+particles, and the measures for three surface depths side by side:
 
 - standard: s = 0.1 mm (the older studies);
-- alternative: s = the mean radius of the compressed and fired particles (the paper).
+- alternative: s = the mean radius of the compressed and fired particles (the
+  paper's "average radius of the compressed and sintered particles");
+- alternative_35: s = 35 % of their mean diameter (the paper's other statement of
+  the same depth, "35 % of the particle diameter", after its reference on
+  protrusion heights). The paper gives both; which matches its figures is measured.
 
 Also: bonding strength over the whole body and over the surface layer, the
 achieved grain, bond and pore fractions with the structure number they match,
@@ -27,10 +31,16 @@ from .spec import structure_for_grain_fraction
 from .surface import DEFAULT_SPACING_FRACTION, HeightMap, height_map
 from .units import MM
 
-__all__ = ["MeasureSettings", "BodyFractions", "WheelMeasures", "measure", "grain_tips"]
+__all__ = ["MeasureSettings", "BodyFractions", "WheelMeasures", "measure", "grain_tips",
+           "SURFACE_DEPTHS", "SurfaceLayers"]
 
 STANDARD_SURFACE_DEPTH = 0.1 * MM
 """The older studies' surface depth (the paper's [16]: 0.1 mm)."""
+ALTERNATIVE_DIAMETER_SHARE = 0.35
+"""The second alternative depth as a share of the mean fired particle diameter (the
+paper: "35 % of the particle diameter")."""
+SURFACE_DEPTHS = ("standard", "alternative", "alternative_35")
+"""The surface depth definitions, in the order of every table (module docstring)."""
 DEPTH_CURVE_DIAMETERS = 2.0
 """The cumulative grain count is tabled to this many mean grain diameters below the top."""
 DEPTH_CURVE_POINTS = 81
@@ -49,6 +59,8 @@ class MeasureSettings:
     """Standard surface depth s, m."""
     alternative_depth: float | None = None
     """Alternative surface depth, m; None: the mean fired particle radius (the paper)."""
+    alternative_diameter_share: float = ALTERNATIVE_DIAMETER_SHARE
+    """The alternative_35 depth / the mean fired particle diameter."""
     grid_spacing_fraction: float = DEFAULT_SPACING_FRACTION
     """Height map spacing / mean grain diameter."""
     depth_curve_diameters: float = DEPTH_CURVE_DIAMETERS
@@ -58,7 +70,8 @@ class MeasureSettings:
     diameters (the grain measures use the whole face, as the paper)."""
 
     def __post_init__(self) -> None:
-        for name in ("standard_depth", "grid_spacing_fraction", "depth_curve_diameters"):
+        for name in ("standard_depth", "grid_spacing_fraction", "depth_curve_diameters",
+                     "alternative_diameter_share"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"measure {name} {v!r} must be positive")
@@ -80,8 +93,17 @@ class BodyFractions:
     body_volume: float  # m³
 
 
+class SurfaceLayers:
+    """What has a ``standard``, an ``alternative`` and an ``alternative_35`` layer."""
+
+    @property
+    def layers(self) -> dict[str, LayerMeasures]:
+        """The surface layers by definition name, in the order of SURFACE_DEPTHS."""
+        return {name: getattr(self, name) for name in SURFACE_DEPTHS}
+
+
 @dataclass(frozen=True)
-class WheelMeasures:
+class WheelMeasures(SurfaceLayers):
     """All the measures of one dressed sample."""
 
     settings: MeasureSettings
@@ -90,6 +112,7 @@ class WheelMeasures:
     tip_particles: np.ndarray  # (G,) particle index of each tip
     standard: LayerMeasures
     alternative: LayerMeasures
+    alternative_35: LayerMeasures
     mean_bonding_strength: float  # N, over every particle of the fired body
     surface_bonding_strength: dict[str, float]  # N, over each surface layer (after dressing)
     fractions: BodyFractions
@@ -146,15 +169,17 @@ def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings())
     tips, idx = grain_tips(dressed)
     area = snap.side ** 2
     alt_depth = settings.alternative_depth if settings.alternative_depth is not None else r_fired
-    std = layer_measures(hm, tips, settings.standard_depth, area)
-    alt = layer_measures(hm, tips, alt_depth, area)
+    layers = {
+        "standard": layer_measures(hm, tips, settings.standard_depth, area),
+        "alternative": layer_measures(hm, tips, alt_depth, area),
+        "alternative_35": layer_measures(
+            hm, tips, settings.alternative_diameter_share * 2.0 * r_fired, area)}
     depths = np.linspace(0.0, settings.depth_curve_diameters * d_grain, DEPTH_CURVE_POINTS)
     surf_bond = {name: float(np.mean(dressed.bonding_force[idx[lay.in_layer]]))
-                 if lay.grain_count else float("nan")
-                 for name, lay in (("standard", std), ("alternative", alt))}
+                 if lay.grain_count else float("nan") for name, lay in layers.items()}
     return WheelMeasures(
-        settings=settings, height_map=hm, tips=tips, tip_particles=idx, standard=std,
-        alternative=alt, mean_bonding_strength=float(np.mean(dressed.fired.bonding_force)),
+        settings=settings, height_map=hm, tips=tips, tip_particles=idx, **layers,
+        mean_bonding_strength=float(np.mean(dressed.fired.bonding_force)),
         surface_bonding_strength=surf_bond, fractions=_fractions(dressed),
         areal=areal_parameters(_interior(hm, settings.areal_wall_margin * 2.0 * r_fired),
                                hm.spacing),

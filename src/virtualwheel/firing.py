@@ -1,15 +1,22 @@
-"""Firing: contacts become bond necks that grow, particles shrink (MODEL.md §6, §7).
+"""Firing: contacts become bond necks that grow, particles shrink (docs/model.md).
 
 Conventions: SI units; arrays over particles have length N, arrays over necks
 length M; a neck joins particles ``pairs[k] = (i, j)`` whose centres lie
 ``plane_distances[k] = (d_i, d_j)`` from their radical plane.
 
 1. Each contact becomes a neck of initial radius a0 = sqrt(R_i² - d_i²).
+   With a bond bridge (``bridge_tolerance`` t > 0; Beyond the paper): the glassy
+   bond flows when fired, so a neck also joins two particles whose gap is below
+   t x their mean radius R_m, and no neck starts smaller than the neck of an
+   overlap t R_m (the bridge's size), a0 = max(sqrt(R_i² - d_i²), a_t). The
+   radical plane of a bridged gap lies outside the spheres; its neck is the
+   cylinder of bond out to that plane, paid for by the particles' mass as any neck.
 2. Necks grow by grain-boundary diffusion (Equation 2): a = a0 (192 t / tau_g)^(1/6).
    A neck cannot be wider than the smaller of its particles: it is clipped there
    and counted.
-3. Each particle shrinks to the radius R' that keeps its mass (Equation 4 as
-   corrected in MODEL.md §7): (4/3) pi R³ = (4/3) pi R'³ + sum_j V_neck(R', a_j, d_j).
+3. Each particle shrinks to the radius R' that keeps its mass (Equation 4, whose
+   printed form has a misplaced cube):
+   (4/3) pi R³ = (4/3) pi R'³ + sum_j V_neck(R', a_j, d_j).
    The root continuous with R' = R at zero growth is the largest in
    [max_j a_j, R]; it is bracketed on a grid and bisected, for all particles at
    once. A particle whose balance has no root (many wide necks whose cylinders
@@ -25,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compression import Snapshot
+from .compression import Snapshot, contact_plane_distances, touching_pairs
 from .geometry import sphere_volume
 from .units import HOUR, N_PER_MM2
 
@@ -53,6 +60,19 @@ LIMIT_BISECTION_STEPS = 40
 """Bisection steps for a particle's largest feasible growth factor (to ~1e-12 of it)."""
 LIMIT_ROUNDS = 3
 """Rounds of limiting: a limited neck only helps its other particle, so one or two do."""
+DEFAULT_BRIDGE_TOLERANCE = 0.003
+"""The bond bridge's reach, in mean particle radii (Beyond the paper). Chosen from a
+measured curve (C80K5V, n_edge 25, seed 0, dressing 10 %; docs/model.md): t = 0,
+0.001, 0.003, 0.01 gives alternative grain counts at 20 % of the maximum of 883,
+924, 976, 1090 /cm² (loose grains 243, 191, 148, 86) and raises the body's bonding
+strength at the maximum by 0, 0.04, 0.2 and 2.6 %. The curve has no plateau; 0.003
+is the largest reach that leaves the well-pressed body within its seed spread
+(1.5 %), so bridges act where contacts are weak, not on the body whose necks
+Table 1's specific bonding force belongs to. Its bridge neck starts at
+a_t ~ sqrt(t) R = 0.055 R (0.084 R once grown)."""
+MAX_BRIDGE_TOLERANCE = 0.5
+"""A bridge reaching further than half a radius would join particles that a bond
+shell of a few % of the radius cannot span."""
 LIMITED_TOLERANCE = 1e-12
 """A neck counts as limited when it is this much (relative) below its unlimited radius."""
 
@@ -75,12 +95,21 @@ class FiringSettings:
     """Grid points per particle on which the largest root of the mass balance is bracketed."""
     bisection_steps: int = 64
     """Bisection steps after bracketing (64 halvings reach double precision)."""
+    bridge_tolerance: float = DEFAULT_BRIDGE_TOLERANCE
+    """Bond bridge reach t, in mean particle radii R_m of the pair: a neck also joins
+    particles whose gap is below t R_m, and none starts smaller than the neck of an
+    overlap t R_m (the glassy bond flows when fired; docs/model.md, chosen there from
+    a measured curve). 0: necks at contacts only, with their contact area (the paper)."""
 
     def __post_init__(self) -> None:
         for name in ("diffusion_time", "specific_bonding_force"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise FiringError(f"firing {name} {v!r} must be positive")
+        if not (math.isfinite(self.bridge_tolerance) and 0 <= self.bridge_tolerance
+                < MAX_BRIDGE_TOLERANCE):
+            raise FiringError(f"bridge_tolerance {self.bridge_tolerance!r} must lie in "
+                              f"[0, {MAX_BRIDGE_TOLERANCE:g}) mean particle radii")
         if not (math.isfinite(self.time) and self.time >= 0):
             raise FiringError(f"firing time {self.time!r} s must be zero or positive")
         if self.bracket_points < 4 or self.bisection_steps < 1:
@@ -99,8 +128,24 @@ def growth_factor(time: float, diffusion_time: float) -> float:
 
 
 def initial_neck_radii(radii_i: np.ndarray, d_i: np.ndarray) -> np.ndarray:
-    """a0 = sqrt(R_i² - d_i²) (MODEL.md §6); equal seen from either particle."""
+    """a0 = sqrt(R_i² - d_i²); equal seen from either particle."""
     return np.sqrt(np.maximum(radii_i * radii_i - d_i * d_i, 0.0))
+
+
+def bridge_neck_radii(radii_i: np.ndarray, radii_j: np.ndarray, tolerance: float
+                      ) -> np.ndarray:
+    """a_t: the initial neck radius of an overlap t (R_i + R_j) / 2 (module docstring)."""
+    r = (radii_i + radii_j) * (1.0 - 0.5 * tolerance)
+    d_i = contact_plane_distances(r, radii_i, radii_j)[:, 0]
+    return initial_neck_radii(radii_i, d_i)
+
+
+def bridged_pairs(snapshot: Snapshot, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+    """The snapshot's contacts and its gaps below ``tolerance`` mean radii: pairs (M, 2),
+    i < j, and their plane distances (M, 2)."""
+    radii = np.asarray(snapshot.radii, dtype=float)
+    pairs, r = touching_pairs(np.asarray(snapshot.positions, dtype=float), radii, tolerance)
+    return pairs, contact_plane_distances(r, radii[pairs[:, 0]], radii[pairs[:, 1]])
 
 
 def neck_volume(r_new: np.ndarray, a: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -235,6 +280,8 @@ class FiredBody:
     limited_particles: int  # particles whose neck growth had to be limited
     limited_necks: int  # necks grown by less than the growth factor for that reason
     mass_balance_residual: float  # max |relative residual| over particles
+    bridged_necks: int = 0  # necks across a gap (bond bridge; 0 without)
+    raised_necks: int = 0  # contacts whose neck starts at the bridge size a_t (bond bridge)
 
     @property
     def count(self) -> int:
@@ -266,7 +313,16 @@ def fire(snapshot: Snapshot, settings: FiringSettings = FiringSettings()) -> Fir
     if np.any(d <= 0):
         raise FiringError("a contact plane lies at or behind a particle centre: the bed is "
                           "overlapped beyond what the neck model covers")
+    tol = settings.bridge_tolerance
+    if tol > 0:
+        pairs, d = bridged_pairs(snapshot, tol)
     a0 = initial_neck_radii(radii[pairs[:, 0]], d[:, 0])
+    gap = d[:, 0] >= radii[pairs[:, 0]]
+    raised = np.zeros(len(a0), dtype=bool)
+    if tol > 0:
+        a_t = bridge_neck_radii(radii[pairs[:, 0]], radii[pairs[:, 1]], tol)
+        raised = a0 < a_t
+        a0 = np.maximum(a0, a_t)
     factor = settings.growth_factor
     cap = np.minimum(radii[pairs[:, 0]], radii[pairs[:, 1]])
     grown = a0 * factor
@@ -294,4 +350,5 @@ def fire(snapshot: Snapshot, settings: FiringSettings = FiringSettings()) -> Fir
         growth_factor=factor, clipped_necks=int(clipped.sum()),
         limited_particles=int(limited.sum()),
         limited_necks=int(np.sum(a < np.minimum(grown, cap) * (1 - LIMITED_TOLERANCE))),
+        bridged_necks=int(gap.sum()), raised_necks=int(np.sum(raised & ~gap)),
         mass_balance_residual=float(np.max(np.abs(resid))) if len(resid) else 0.0)

@@ -1,5 +1,5 @@
-"""Finding the grains of a measured surface (issue 7): the tips that the measures
-of MODEL.md §9 need, from a prepared height map alone.
+"""Finding the grains of a measured surface: the tips that the measures
+of docs/model.md §9 need, from a prepared height map alone.
 
 A grain is a peak that stands out of its surroundings: a local maximum of the
 lightly smoothed map (Gaussian, ``smooth_nodes``) whose topographic prominence

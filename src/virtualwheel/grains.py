@@ -1,4 +1,4 @@
-"""Grain sizes (MODEL.md §2) and composite particles (§3).
+"""Grain sizes (docs/model.md §2) and composite particles (§3).
 
 Conventions: diameters and radii in metres inside; the table is written in mm,
 as printed in the paper's Table 2, and converted once below.
@@ -26,7 +26,7 @@ __all__ = [
 ]
 
 GRIT_TABLE_MM: dict[int, tuple[float, float, float, float]] = {
-    # grit: (d_mean, d_max, d_min, sigma) in mm -- the paper's Table 2 (MODEL.md §2)
+    # grit: (d_mean, d_max, d_min, sigma) in mm -- the paper's Table 2 (docs/model.md §2)
     20: (0.850, 0.938, 0.762, 0.0440),
     24: (0.676, 0.762, 0.589, 0.0432),
     30: (0.532, 0.589, 0.476, 0.0282),
@@ -110,7 +110,7 @@ def _power_law_fit() -> tuple[float, float]:
 
 
 def grain_distribution(grit: int | float) -> GrainSizeDistribution:
-    """The grain size distribution of a grit (MODEL.md §2).
+    """The grain size distribution of a grit (docs/model.md §2).
 
     Table rows are used as printed; between rows every column is interpolated
     linearly in log(size) against log(grit). Outside 20-80 the mean follows the
@@ -145,7 +145,7 @@ def grain_distribution(grit: int | float) -> GrainSizeDistribution:
 
 @dataclass(frozen=True)
 class Recipe:
-    """Volume fractions of the mix (MODEL.md §1, the paper's Table 1)."""
+    """Volume fractions of the mix (docs/model.md §1, the paper's Table 1)."""
 
     grain_fraction: float = DEFAULT_GRAIN_FRACTION
     bond_fraction: float = DEFAULT_BOND_FRACTION
@@ -171,6 +171,6 @@ def composite_radius(grain_radius: np.ndarray | float, recipe: Recipe) -> np.nda
 
 
 def composite_density(grain_density: float, bond_density: float, recipe: Recipe) -> float:
-    """Volume-weighted mean density of grain core and bond shell (kg/m³), MODEL.md §3."""
+    """Volume-weighted mean density of grain core and bond shell (kg/m³), docs/model.md §3."""
     fg, fb = recipe.grain_fraction, recipe.bond_fraction
     return (grain_density * fg + bond_density * fb) / (fg + fb)

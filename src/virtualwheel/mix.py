@@ -72,6 +72,7 @@ class Mix:
     def law(self) -> ContactLaw:
         return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
                           self.wall_friction)
+
     def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""
         grain_r = 0.5 * self.grains.sample(n, rng)

@@ -1,4 +1,4 @@
-"""Mould, mixing and packing (MODEL.md §4, the paper's Figure 6).
+"""Mould, mixing and packing (docs/model.md §4, the paper's Figure 6).
 
 The mould is a box of inner side L = n_edge d_p,mean and fill height L. Particles
 are inserted at random, non-overlapping positions in batches, one batch per check,
@@ -60,7 +60,7 @@ class PackingSettings:
     """Pour modulus / real modulus. Gravity overlaps stay below 1 % of R at 1e-3 for a
     25-particle bed; the convergence test shows the pressed curve does not depend on it."""
     time_step_fraction: float = DEFAULT_TIME_STEP_FRACTION
-    """Time step / Rayleigh time of the smallest particle (MODEL.md §4)."""
+    """Time step / Rayleigh time of the smallest particle (docs/model.md §4)."""
     skin_fraction: float = 0.2
     """Verlet skin during the pour, in mean particle diameters (fast-moving particles)."""
     batch_solid_fraction: float = 0.25
@@ -363,7 +363,7 @@ class _Pour:
                     "raise max_pour_time")
 
     def fill(self) -> None:
-        """Pour and settle; top up until the mould is full (MODEL.md §4, T = 0 ... 5)."""
+        """Pour and settle; top up until the mould is full (docs/model.md §4, T = 0 ... 5)."""
         while True:
             if self.settling:
                 self.settle("pour" if self.top_ups == 0 else "top-up")

@@ -130,11 +130,12 @@ def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent
     """Fire, dress and measure a pressed bed."""
     times = dict(wall_seconds or {})
     t0 = time.perf_counter()
-    progress("fire", 0.0, f"{snapshot.count} particles, {len(snapshot.contacts)} necks")
+    progress("fire", 0.0, f"{snapshot.count} particles, {len(snapshot.contacts)} contacts")
     fired = fire(snapshot, cfg.firing)
     t1 = time.perf_counter()
-    progress("fire", 1.0, f"neck growth x{fired.growth_factor:.4f}, mass balance "
-             f"{fired.mass_balance_residual:.1e}")
+    progress("fire", 1.0, f"{len(fired.necks)} necks ({fired.bridged_necks} bridging a gap, "
+             f"{fired.raised_necks} raised to the bridge's size), neck growth "
+             f"x{fired.growth_factor:.4f}, mass balance {fired.mass_balance_residual:.1e}")
     dressed = dress(fired, cfg.dressing)
     t2 = time.perf_counter()
     progress("dress", 1.0, f"depth {dressed.depth / MM:.4f} mm, dresser force "

@@ -1,4 +1,4 @@
-"""Preparing a measured surface for the measures (issue 7): what a height map from
+"""Preparing a measured surface for the measures: what a height map from
 a microscope needs before it can be compared with a simulated one.
 
 In order, each step optional and reported:

@@ -1,7 +1,7 @@
 """Wheel specification: an ISO 525 marking -> a typed, frozen :class:`WheelSpec`.
 
 A marking reads ``[prefix] abrasive grit grade [structure] bond [suffix]``
-(MODEL.md §1), e.g. ``A46K5V``, ``C30L5V``, ``51A46K5VBE``, ``40A 60 K 7 V A1``.
+(docs/model.md §1), e.g. ``A46K5V``, ``C30L5V``, ``51A46K5VBE``, ``40A 60 K 7 V A1``.
 Spaces between fields are allowed and ignored; letters may be given in lower case.
 
 Material defaults carry their source. All values are SI (Pa, kg/m³).
@@ -28,7 +28,7 @@ GRIT_RANGE = (8, 1200)
 """Sieve numbers ISO 525 / FEPA F and ANSI B74.12 define for bonded abrasives."""
 
 STRUCTURE_RANGE = (0, 18)
-"""Structure numbers in use: 0 (dense) ... 18 (open), MODEL.md §1."""
+"""Structure numbers in use: 0 (dense) ... 18 (open), docs/model.md §1."""
 
 
 class MarkingError(ValueError):
@@ -65,22 +65,22 @@ class Bond:
 
 _CORUNDUM = Abrasive(
     "A", "aluminium oxide (corundum)", 3950.0, 400e9, 0.3,
-    "density: typical handbook value for fused alumina (3.95 g/cm³, MODEL.md §1); modulus and Poisson ratio: the paper's Table 1 "
+    "density: typical handbook value for fused alumina (3.95 g/cm³, docs/model.md §1); modulus and Poisson ratio: the paper's Table 1 "
     "(400 GPa, 0.3; the paper's value for the grain)",
 )
 _SIC = Abrasive(
     "C", "silicon carbide", 3210.0, 400e9, 0.3,
-    "density: handbook value (3.21 g/cm³, MODEL.md §1); modulus: the paper's "
+    "density: handbook value (3.21 g/cm³, docs/model.md §1); modulus: the paper's "
     "Table 1 (400 GPa, SiC)",
 )
 _CBN = Abrasive(
     "CBN", "cubic boron nitride", 3480.0, 909e9, 0.12,
-    "density: handbook value (3.48 g/cm³, MODEL.md §1); modulus 909 GPa and "
+    "density: handbook value (3.48 g/cm³, docs/model.md §1); modulus 909 GPa and "
     "Poisson ratio 0.12: typical published values for polycrystalline cBN grains",
 )
 _DIAMOND = Abrasive(
     "D", "diamond", 3520.0, 1050e9, 0.1,
-    "density: handbook value (3.52 g/cm³, MODEL.md §1); modulus 1050 GPa, "
+    "density: handbook value (3.52 g/cm³, docs/model.md §1); modulus 1050 GPa, "
     "Poisson ratio 0.1: the usual values for single-crystal diamond",
 )
 _ZIRCONIA_ALUMINA = Abrasive(
@@ -106,7 +106,7 @@ ABRASIVES: dict[str, Abrasive] = {
 _VITRIFIED = Bond(
     "V", "vitrified", 2400.0, 6.2e9, 0.3,
     "modulus 6.2 GPa and Poisson ratio 0.3: the paper's Table 1 (clay, its ref. [29]); "
-    "density 2.4 g/cm³: typical vitrified bond glass, MODEL.md §1 (a setting)",
+    "density 2.4 g/cm³: typical vitrified bond glass, docs/model.md §1 (a setting)",
 )
 
 BONDS: dict[str, Bond] = {

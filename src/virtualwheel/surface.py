@@ -1,4 +1,4 @@
-"""The height map of a dressed wheel surface (MODEL.md §10, the paper's Figure 14).
+"""The height map of a dressed wheel surface (docs/model.md §10, the paper's Figure 14).
 
 A regular grid over the sample's top face, nodes at the cell centres
 x_i = x0 + (i + 1/2) h, y_j = y0 + (j + 1/2) h; ``heights[j, i]`` is the highest
@@ -19,7 +19,7 @@ import numpy as np
 __all__ = ["HeightMap", "height_map", "DEFAULT_SPACING_FRACTION"]
 
 DEFAULT_SPACING_FRACTION = 1.0 / 25.0
-"""Grid spacing / mean grain diameter (MODEL.md §10)."""
+"""Grid spacing / mean grain diameter (docs/model.md §10)."""
 
 
 @dataclass(frozen=True)

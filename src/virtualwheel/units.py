@@ -7,11 +7,11 @@ CM = 1.0e-2
 UM = 1.0e-6
 """One micrometre in metres."""
 PSI = 6894.757
-"""One pound-force per square inch in pascals (MODEL.md, units)."""
+"""One pound-force per square inch in pascals (docs/model.md)."""
 N_PER_MM2 = 1.0e6
 """One N/mm² in pascals (= 1 MPa)."""
 STANDARD_GRAVITY = 9.81
-"""Gravitational acceleration, m/s² (MODEL.md §4)."""
+"""Gravitational acceleration, m/s² (docs/model.md §4)."""
 MINUTE = 60.0
 """One minute in seconds."""
 HOUR = 3600.0

@@ -1,7 +1,7 @@
 """Make the synthetic, measurement-like wheel surfaces of tests/validation/.
 
 A surface of known truth: grains of a grit-80 silicon carbide wheel (sizes drawn
-from the project's Table 2 row, MODEL.md §2) as spheres standing out of a flat
+from the project's Table 2 row, docs/model.md §2) as spheres standing out of a flat
 bond level at random, non-overlapping places, each protruding by a known height;
 then what a digital microscope adds to it: a tilt of the sample, measurement
 noise, points not measured (at random and where the flank is too steep for the
@@ -29,14 +29,14 @@ from virtualwheel.units import MM
 
 SEED = 2026
 MARKING = "C80K5V"
-"""The paper measured SiC wheels of grit 60 and 80 (MODEL.md §11)."""
+"""The paper measured SiC wheels of grit 60 and 80 (its study)."""
 SIZE_X, SIZE_Y = 2.0 * MM, 1.5 * MM
 """Measured field (m)."""
 SPACING = 10e-6
 """Grid spacing (m): ~d_mean / 16 for grit 80, a 10x objective's lateral sampling."""
 GRAINS_PER_MM2 = 18.0
 """Grains standing out of the bond: the order of the paper's static grain counts
-for grit 80 (~1000-2000 per cm², MODEL.md §9)."""
+for grit 80 (~1000-2000 per cm², docs/model.md §9)."""
 PROTRUSION_OF_D = (0.05, 0.45)
 """Protrusion heights above the bond level, uniform in this range of d (-)."""
 BOND_ROUGHNESS = 1.5e-6

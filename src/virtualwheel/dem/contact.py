@@ -1,4 +1,4 @@
-"""The contact law for one pair, on scalars (MODEL.md §4).
+"""The contact law for one pair, on scalars (docs/model.md §4).
 
 Hertz normal force, Mindlin tangential spring with history and a Coulomb limit,
 Tsuji-form viscous damping calibrated to a coefficient of restitution. The same
@@ -44,9 +44,9 @@ __all__ = [
 ]
 
 DEFAULT_FRICTION = 0.5
-"""Coulomb friction coefficient, MODEL.md §4 (LIGGGHTS' usual default)."""
+"""Coulomb friction coefficient, docs/model.md §4 (LIGGGHTS' usual default)."""
 DEFAULT_RESTITUTION = 0.5
-"""Coefficient of restitution, MODEL.md §4."""
+"""Coefficient of restitution, docs/model.md §4."""
 
 FASTMATH = {"contract", "arcp", "nsz", "afn", "reassoc"}
 """LLVM fast-math flags of the force loop: fused multiply-add, reciprocals,
@@ -125,13 +125,13 @@ class ContactLaw:
         return c_p / (c_p + c_w)
 
     def with_modulus_factor(self, factor: float) -> "ContactLaw":
-        """Both materials' moduli scaled by ``factor`` (the fast pour of MODEL.md §4)."""
+        """Both materials' moduli scaled by ``factor`` (the fast pour of docs/model.md §4)."""
         return ContactLaw(self.particle.scaled(factor), self.wall.scaled(factor),
                           self.restitution, self.friction, self.wall_friction)
 
 
 def rayleigh_time(radius: float, density: float, material: ContactMaterial) -> float:
-    """T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), MODEL.md §4 (s)."""
+    """T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), docs/model.md §4 (s)."""
     nu = material.poisson_ratio
     return math.pi * radius * math.sqrt(density / material.shear_modulus) / (0.1631 * nu + 0.8766)
 

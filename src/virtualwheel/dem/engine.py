@@ -38,7 +38,7 @@ SIDE_WALLS = (2, 3, 4, 5)
 the floor, the plate, then the side walls at x = 0, x = Lx, y = 0, y = Ly."""
 
 DEFAULT_TIME_STEP_FRACTION = 0.2
-"""Time step as a fraction of the smallest particle's Rayleigh time, MODEL.md §4."""
+"""Time step as a fraction of the smallest particle's Rayleigh time, docs/model.md §4."""
 MAX_TIME_STEP_FRACTION = 0.5
 """Above this fraction of the Rayleigh time the engine refuses to run."""
 DEFAULT_FIRE_TIME_STEP_FRACTION = MAX_TIME_STEP_FRACTION
@@ -215,8 +215,8 @@ class SimulationMeasures:
 
     A subclass provides ``ids``, ``x``, ``v``, ``w``, ``radius``, ``core_radius``,
     ``count``, ``density``, ``box``, ``settings``, ``time``, ``plate_height``,
-    ``contact_pairs()`` and keeps its law and time step in ``_law``, ``_dt``:
-    :class:`Simulation` here, ``LammpsSimulation`` on LAMMPS.
+    ``plate_velocity``, ``contact_pairs()`` and keeps its law and time step in
+    ``_law``, ``_dt``: :class:`Simulation` here, ``LammpsSimulation`` on LAMMPS.
     """
 
     @property
@@ -245,12 +245,40 @@ class SimulationMeasures:
                      contact_counts=counts[order].astype(np.int32),
                      plate_height=self.plate_height)
 
-    def kinetic_energy(self) -> float:
-        """Translational plus rotational kinetic energy (J)."""
+    def _kinetic_energy(self, v: np.ndarray) -> float:
         m = self.mass
-        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", self.v, self.v)))
+        trans = 0.5 * float(np.sum(m * np.einsum("ij,ij->i", v, v)))
         rot = 0.5 * float(np.sum(0.4 * m * self.radius ** 2 * np.einsum("ij,ij->i", self.w, self.w)))
         return trans + rot
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy (J)."""
+        return self._kinetic_energy(self.v)
+
+    def non_affine_kinetic_energy(self) -> float:
+        """Kinetic energy (J) of the motion that is not the press's uniform compression:
+        the translational velocities less the affine field v_z = v_plate z / h between
+        the fixed floor (z = 0) and the plate at h, plus all the rotational energy.
+        Without a plate, the whole kinetic energy."""
+        v = self.v
+        if self.plate_height is not None and self.plate_height > 0:
+            v = v.copy()
+            v[:, 2] -= self.plate_velocity * self.x[:, 2] / self.plate_height
+        return self._kinetic_energy(v)
+
+    def elastic_energy(self) -> float:
+        """Hertz normal elastic energy of all contacts, 8/15 E* sqrt(R*) delta^2.5 (J)."""
+        law = self._law
+        e_star, _ = effective_moduli(law.particle, law.particle)
+        e_star_w, _ = effective_moduli(law.particle, law.wall)
+        i, j, d = self.contact_pairs()
+        ri, rj = self.radius[i], self.radius[j]
+        delta = ri + rj - d
+        energy = float(np.sum(8.0 / 15.0 * e_star * np.sqrt(ri * rj / (ri + rj)) * delta ** 2.5))
+        p, _, dist = self.wall_contacts()
+        delta_w = self.radius[p] - dist
+        energy += float(np.sum(8.0 / 15.0 * e_star_w * np.sqrt(self.radius[p]) * delta_w ** 2.5))
+        return energy
 
     def potential_energy(self) -> float:
         """Gravitational potential energy above the floor (J)."""
@@ -745,20 +773,6 @@ class Simulation(SimulationMeasures):
     def contact_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Touching pairs (i, j, centre distance) in the engine's current order."""
         return touching_pairs(self.x, self.radius, self._nbr_start, self._nbr)
-
-    def elastic_energy(self) -> float:
-        """Hertz normal elastic energy of all contacts, 8/15 E* sqrt(R*) delta^2.5 (J)."""
-        law = self._law
-        e_star, _ = effective_moduli(law.particle, law.particle)
-        e_star_w, _ = effective_moduli(law.particle, law.wall)
-        i, j, d = self.contact_pairs()
-        ri, rj = self.radius[i], self.radius[j]
-        delta = ri + rj - d
-        energy = float(np.sum(8.0 / 15.0 * e_star * np.sqrt(ri * rj / (ri + rj)) * delta ** 2.5))
-        p, _, dist = self.wall_contacts()
-        delta_w = self.radius[p] - dist
-        energy += float(np.sum(8.0 / 15.0 * e_star_w * np.sqrt(self.radius[p]) * delta_w ** 2.5))
-        return energy
 
 
 EngineFactory = Callable[[Box, ContactLaw, float, float, EngineSettings], Simulation]

@@ -30,8 +30,7 @@ def measured_summary(m: SurfaceMeasures) -> dict:
         "grains_found": m.tips.count,
         "height_map": {"spacing_mm": hm.spacing / MM, "nodes_x": hm.shape[1],
                        "nodes_y": hm.shape[0], "area_mm2": hm.area / MM ** 2},
-        "standard": layer_summary(m.standard, m.grain_diameter, None),
-        "alternative": layer_summary(m.alternative, m.grain_diameter, None),
+        **{name: layer_summary(lay, m.grain_diameter, None) for name, lay in m.layers.items()},
         "areal": areal_summary(m.areal),
         "grain_count_against_depth": {"depth_mm": m.depth_curve[0] / MM,
                                       "grains_per_cm2": m.depth_curve[1] * CM ** 2},
@@ -47,8 +46,7 @@ def write_measured_files(m: SurfaceMeasures, out: str | os.PathLike) -> dict:
     write_csv(out / "grains.csv", {
         "x_mm": t.x / MM, "y_mm": t.y / MM, "tip_above_bond_mm": t.tip / MM,
         "radius_mm": t.radius / MM,
-        "in_standard_layer": m.standard.in_layer.astype(int),
-        "in_alternative_layer": m.alternative.in_layer.astype(int)})
+        **{f"in_{name}_layer": lay.in_layer.astype(int) for name, lay in m.layers.items()}})
     mr, z = m.material_ratio
     write_csv(out / "abbott.csv", {"material_ratio_percent": mr, "height_mm": z / MM})
     hm = m.height_map

@@ -78,6 +78,7 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
         "core_contact_share_percent": 100.0 * rec.core_share,
         "pair_core_contact_share_percent": 100.0 * rec.pair_core_share,
         "max_overlap_ratio": rec.max_overlap_ratio,
+        "kinetic_to_elastic_energy": rec.kinetic_ratio,
     })
     snap_dir = out / "snapshots"
     snaps = []
@@ -94,6 +95,7 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "grain_fraction_percent": 100.0 * grain_volume / (s.side ** 2 * s.plate_height),
             "contacts": int(len(s.contacts)),
             "inertial_number": s.inertial_number,
+            "kinetic_to_elastic_energy": s.kinetic_ratio,
             "relaxation_steps": s.relaxation_steps,
         })
     marks = [(f"max {comp.max_feasible_percent:.2f} %", comp.max_feasible_percent,

@@ -15,8 +15,8 @@ array               shape     dtype  meaning
 ``plane_distances`` (M, 2)    f8     centre of i / of j to the radical plane, m
 ``meta``            ()        str    JSON: label, compression_percent, pressure_pa,
                                      plate_height_m, side_m, requested levels,
-                                     inertial_number (null: infinite),
-                                     relaxation_steps, ...
+                                     inertial_number and kinetic_ratio
+                                     (null: infinite), relaxation_steps, ...
 ==================  ========  =====  =============================================
 
 Contacts are geometric (overlapping spheres) and can be recomputed from the
@@ -58,6 +58,7 @@ def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = 
         "plate_height_m": snap.plate_height,
         "side_m": snap.side,
         "inertial_number": snap.inertial_number,
+        "kinetic_ratio": snap.kinetic_ratio,
         "relaxation_steps": snap.relaxation_steps,
         **(extra or {}),
     }
@@ -70,12 +71,13 @@ def save_snapshot(path: str | os.PathLike, snap: Snapshot, extra: dict | None = 
                 meta=np.array(json.dumps(to_jsonable(meta))), **(arrays or {}))
 
 
-def _inertial_number(meta: dict) -> float:
-    """The metadata's inertial number: absent (older files) NaN; null infinite (the
-    plate carried no load: JSON has no infinity)."""
-    if "inertial_number" not in meta:
+def _ratio(meta: dict, key: str) -> float:
+    """A ratio of the metadata that may be infinite (the inertial number of an unloaded
+    plate, the kinetic ratio of a bed with no loaded contact): absent (older files) NaN;
+    null infinite (JSON has no infinity)."""
+    if key not in meta:
         return float("nan")
-    v = meta["inertial_number"]
+    v = meta[key]
     return float("inf") if v is None else float(v)
 
 
@@ -128,6 +130,7 @@ def load_snapshot(path: str | os.PathLike, with_arrays: bool = False):
         side=_float(meta, "side_m"),
         ids=data["ids"], positions=data["positions"], radii=data["radii"],
         grain_radii=data["grain_radii"], contacts=c, plane_distances=data["plane_distances"],
-        inertial_number=_inertial_number(meta),
+        inertial_number=_ratio(meta, "inertial_number"),
+        kinetic_ratio=_ratio(meta, "kinetic_ratio"),
         relaxation_steps=int(meta.get("relaxation_steps", 0)))
     return (snap, meta, data) if with_arrays else (snap, meta)

@@ -33,13 +33,16 @@ from .snapshot import SnapshotFormatError, load_snapshot, save_snapshot
 __all__ = ["save_fired", "load_fired", "save_dressed", "load_dressed", "load_stage"]
 
 _FIRED_SCALARS = ("growth_factor", "clipped_necks", "limited_particles", "limited_necks",
-                  "mass_balance_residual")
+                  "mass_balance_residual", "bridged_necks", "raised_necks")
+_FIRED_SINCE_BRIDGE = ("bridged_necks", "raised_necks")
+"""Scalars that files written before the bond bridge lack (0 there: no bridge)."""
 _DRESSED_SCALARS = ("depth", "dresser_force", "top_height", "cut_height")
 
 
 def _fired_arrays(f: FiredBody) -> dict:
     return {"fired_radii": f.radii, "initial_neck_radii": f.initial_neck_radii,
-            "neck_radii": f.neck_radii, "bonding_force": f.bonding_force}
+            "neck_radii": f.neck_radii, "bonding_force": f.bonding_force,
+            "necks": f.necks, "neck_plane_distances": f.neck_plane_distances}
 
 
 def _fired_meta(f: FiredBody) -> dict:
@@ -76,15 +79,24 @@ def load_fired(path: str | os.PathLike) -> FiredBody:
     if meta.get("stage") not in ("fired", "dressed"):
         raise SnapshotFormatError(f"{path}: a {meta.get('stage', 'pressed')} snapshot, not a "
                                   "fired one (run virtualwheel fire on it first)")
+    # necks: the snapshot's contacts, unless a bond bridge added gaps (files of
+    # earlier versions have only the contacts)
+    necks = arrays.get("necks", snap.contacts)
+    planes = arrays.get("neck_plane_distances", snap.plane_distances)
+    if necks.shape != planes.shape or necks.ndim != 2 or necks.shape[1:] != (2,) \
+            or (len(necks) and not 0 <= necks.min() <= necks.max() < snap.count):
+        raise SnapshotFormatError(f"{path}: necks of shape {necks.shape} with plane distances "
+                                  f"of shape {planes.shape} do not fit {snap.count} particles")
     _need(path, arrays, ("fired_radii", "initial_neck_radii", "neck_radii", "bonding_force"),
-          snap.count, len(snap.contacts))
+          snap.count, len(necks))
     try:
         settings = FiringSettings(**meta["firing_settings"])
-        scalars = {k: meta[k] for k in _FIRED_SCALARS}
+        scalars = {k: meta.get(k, 0) if k in _FIRED_SINCE_BRIDGE else meta[k]
+                   for k in _FIRED_SCALARS}
     except (KeyError, TypeError, ValueError) as exc:
         raise SnapshotFormatError(f"{path}: unreadable firing metadata ({exc})") from None
     return FiredBody(snapshot=snap, settings=settings, radii=arrays["fired_radii"],
-                     necks=snap.contacts, neck_plane_distances=snap.plane_distances,
+                     necks=necks.astype(np.int64), neck_plane_distances=planes,
                      initial_neck_radii=arrays["initial_neck_radii"],
                      neck_radii=arrays["neck_radii"], bonding_force=arrays["bonding_force"],
                      **scalars)

@@ -1,4 +1,4 @@
-"""Measured wheel surfaces in: height maps from metrology files (issue 7).
+"""Measured wheel surfaces in: height maps from metrology files.
 
 Every reader returns a :class:`MeasuredSurface`: heights on a regular grid in m,
 NaN where the instrument measured nothing, and the grid spacing. Formats:

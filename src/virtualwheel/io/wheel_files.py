@@ -25,7 +25,7 @@ import numpy as np
 from .. import __version__
 from ..config import RunConfig, settings_table
 from ..dressing import ParticleState
-from ..evaluation import WheelMeasures, count_states
+from ..evaluation import SURFACE_DEPTHS, WheelMeasures, count_states
 from ..measures import LayerMeasures
 from ..pipeline import WheelOutcome
 from ..report.contours import plot_surface_map
@@ -99,6 +99,7 @@ def _measures_summary(o: WheelOutcome) -> dict:
             "particle_count": snap.count,
             "mould_side_mm": snap.side / MM,
             "inertial_number": snap.inertial_number,
+            "kinetic_to_elastic_energy": snap.kinetic_ratio,
             "relaxation_steps": snap.relaxation_steps,
         },
         "firing": {
@@ -113,6 +114,8 @@ def _measures_summary(o: WheelOutcome) -> dict:
             "clipped_necks": f.clipped_necks,
             "limited_particles": f.limited_particles,
             "limited_necks": f.limited_necks,
+            "bridged_necks": f.bridged_necks,
+            "raised_necks": f.raised_necks,
             "mass_balance_residual": f.mass_balance_residual,
             "mean_radius_change_percent": 100.0 * float(np.mean(f.radii / snap.radii - 1.0)),
             "mean_fired_radius_mm": m.mean_fired_radius / MM,
@@ -126,10 +129,8 @@ def _measures_summary(o: WheelOutcome) -> dict:
             "particles": count_states(d),
         },
         "body": body_summary(m),
-        "standard": layer_summary(m.standard, m.mean_grain_diameter,
-                                  m.surface_bonding_strength["standard"]),
-        "alternative": layer_summary(m.alternative, m.mean_grain_diameter,
-                                     m.surface_bonding_strength["alternative"]),
+        **{name: layer_summary(lay, m.mean_grain_diameter, m.surface_bonding_strength[name])
+           for name, lay in m.layers.items()},
         "areal": areal_summary(a),
         "height_map": {"spacing_mm": m.height_map.spacing / MM,
                        "nodes_x": m.height_map.shape[1], "nodes_y": m.height_map.shape[0],
@@ -189,25 +190,22 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
                      "alternative protrusion height (mm)", f"{title}: protrusion", cmap="magma")
     plot_surface_map(out / "surface_bonding.png", hm, bond_map, "bonding force (N)",
                      f"{title}: bonding force", cmap="cividis")
-    rows = np.flatnonzero(m.standard.in_layer | m.alternative.in_layer)
+    rows = np.flatnonzero(np.logical_or.reduce([lay.in_layer for lay in m.layers.values()]))
     p = m.tip_particles[rows]
-    std = {k: _per_particle_layer(m, m.standard, v, n)[p] for k, v in
-           (("prot", m.standard.protrusion), ("pore", m.standard.pore_volume))}
-    alt = {k: _per_particle_layer(m, m.alternative, v, n)[p] for k, v in
-           (("prot", m.alternative.protrusion), ("pore", m.alternative.pore_volume))}
+    layers = m.layers.items()
+    per_layer = {
+        **{f"in_{k}_layer": lay.in_layer[rows].astype(int) for k, lay in layers},
+        **{f"protrusion_{k}_mm": _per_particle_layer(m, lay, lay.protrusion, n)[p] / MM
+           for k, lay in layers},
+        **{f"pore_volume_{k}_mm3": _per_particle_layer(m, lay, lay.pore_volume, n)[p] / MM ** 3
+           for k, lay in layers}}
     names = np.array([s.name.lower() for s in ParticleState])
     write_csv(out / "grains.csv", {
         "particle": p, "id": snap.ids[p],
         "x_mm": snap.positions[p, 0] / MM, "y_mm": snap.positions[p, 1] / MM,
         "z_mm": snap.positions[p, 2] / MM, "radius_mm": f.radii[p] / MM,
         "grain_radius_mm": snap.grain_radii[p] / MM, "tip_mm": m.tips.tip[rows] / MM,
-        "state": names[d.state[p]], "bonding_force_n": d.bonding_force[p],
-        "in_standard_layer": m.standard.in_layer[rows].astype(int),
-        "in_alternative_layer": m.alternative.in_layer[rows].astype(int),
-        "protrusion_standard_mm": std["prot"] / MM,
-        "protrusion_alternative_mm": alt["prot"] / MM,
-        "pore_volume_standard_mm3": std["pore"] / MM ** 3,
-        "pore_volume_alternative_mm3": alt["pore"] / MM ** 3,
+        "state": names[d.state[p]], "bonding_force_n": d.bonding_force[p], **per_layer,
     })
     write_csv(out / "grain_count_vs_depth.csv", {
         "depth_mm": m.depth_curve[0] / MM, "grains_per_cm2": m.depth_curve[1] * CM ** 2})
@@ -228,26 +226,21 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
 
 def print_table(summary: dict) -> str:
     """The short table of the measures that ``virtualwheel run`` prints."""
-    s, a, b = summary["standard"], summary["alternative"], summary["body"]
-    rows = [
-        ("surface depth (mm)", s["surface_depth_mm"], a["surface_depth_mm"], "{:.4f}"),
-        ("static grain count (1/cm²)", s["static_grain_count_per_cm2"],
-         a["static_grain_count_per_cm2"], "{:.1f}"),
-        ("mean protrusion (mm)", s["mean_protrusion_mm"], a["mean_protrusion_mm"], "{:.4f}"),
-        ("mean protrusion / d_mean", s["mean_protrusion_of_d_mean"],
-         a["mean_protrusion_of_d_mean"], "{:.3f}"),
-        ("mean pore volume (mm³)", s["mean_pore_volume_mm3"], a["mean_pore_volume_mm3"],
-         "{:.3e}"),
-        ("total pore volume (mm³/mm²)", s["total_pore_volume_mm3_per_mm2"],
-         a["total_pore_volume_mm3_per_mm2"], "{:.4f}"),
-        ("surface bonding strength (N)", s["mean_bonding_strength_n"],
-         a["mean_bonding_strength_n"], "{:.2f}"),
-    ]
+    b = summary["body"]
+    rows = (("surface depth (mm)", "surface_depth_mm", "{:.4f}"),
+            ("static grain count (1/cm²)", "static_grain_count_per_cm2", "{:.1f}"),
+            ("mean protrusion (mm)", "mean_protrusion_mm", "{:.4f}"),
+            ("mean protrusion / d_mean", "mean_protrusion_of_d_mean", "{:.3f}"),
+            ("mean pore volume (mm³)", "mean_pore_volume_mm3", "{:.3e}"),
+            ("total pore volume (mm³/mm²)", "total_pore_volume_mm3_per_mm2", "{:.4f}"),
+            ("surface bonding strength (N)", "mean_bonding_strength_n", "{:.2f}"))
 
     def fmt(spec, v):
         return "-" if v is None else spec.format(v)
-    lines = [f"{'measure':<30} {'standard':>12} {'alternative':>12}"]
-    lines += [f"{name:<30} {fmt(spec, x):>12} {fmt(spec, y):>12}" for name, x, y, spec in rows]
+    lines = [f"{'measure':<30}" + "".join(f" {name:>14}" for name in SURFACE_DEPTHS)]
+    lines += [f"{label:<30}" + "".join(f" {fmt(spec, summary[name][key]):>14}"
+                                       for name in SURFACE_DEPTHS)
+              for label, key, spec in rows]
     c, dr = summary["compression"], summary["dressing"]
     lines.append(f"{'body bonding strength (N)':<30} {b['mean_bonding_strength_n']:>12.2f}")
     lines.append(f"{'grain / bond / pore (%)':<30} {b['grain_fraction_percent']:>6.1f} / "

@@ -1,4 +1,4 @@
-"""The paper's findings (MODEL.md §11, last paragraph), checked against a study's table.
+"""The paper's findings (the paper's conclusions), checked against a study's table.
 
 Each finding is a trend the paper reports. It is judged from the numbers by a
 rule stated here, so that the verdict cannot be chosen to please:
@@ -256,7 +256,7 @@ def _dressing_trend(t: pd.DataFrame, column: str, statement: str, sign: int,
 
 
 def check_findings(table: pd.DataFrame) -> list[Finding]:
-    """Every finding of MODEL.md §11 with its verdict and evidence."""
+    """Every finding of the paper with its verdict and evidence."""
     t = table
     return [
         _pressure(t),

@@ -1,4 +1,4 @@
-"""The figures of the paper's study (MODEL.md §11), drawn from a study's tables.
+"""The figures of the paper's study (its Figures 17-44), drawn from a study's tables.
 
 Every figure takes the results table (one row per grit, seed, level, dressing and
 surface depth definition) or the press curves, averages over seeds (error bars: the
@@ -22,6 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..evaluation import SURFACE_DEPTHS  # noqa: E402
 from ..io.atomic import atomic_path  # noqa: E402
 from ..io.npz import NPZ_READ_ERRORS, read_npz  # noqa: E402
 from ..study.spec import FIXED_DRESSING, MAX_LEVEL  # noqa: E402
@@ -323,10 +324,10 @@ FIGURES = [
     FigureSpec("29", "Static grain count against grit at the maximum compression",
                lambda t, c, k, p: _vs_grit(t, "static_grain_count_per_cm2",
                                            "static grain count (1/cm²)", p,
-                                           layers=("standard", "alternative"))),
+                                           layers=SURFACE_DEPTHS)),
     FigureSpec("30", "Protrusion height against grit at the maximum compression",
                lambda t, c, k, p: _vs_grit(t, "mean_protrusion_mm", "mean protrusion (mm)", p,
-                                           layers=("standard", "alternative"))),
+                                           layers=SURFACE_DEPTHS)),
     FigureSpec("31", "Surface bonding strength against the percentual dressing depth",
                lambda t, c, k, p: _sweep(t, "surface_bonding_strength_n",
                                          "surface bonding strength (N)", p)),

@@ -1,5 +1,5 @@
-"""What a parameter study covers (MODEL.md §11): grits x compression levels x dressing
-depths x seeds, on top of one run configuration.
+"""What a parameter study covers (the paper's Figures 17-44): grits x compression
+levels x dressing depths x seeds, on top of one run configuration.
 
 A study is a set of *presses*, one per (grit, seed), each pressed once with a
 snapshot at every compression level, and of *points*, one per (grit, seed,
@@ -157,7 +157,7 @@ def _quick(base: RunConfig) -> StudySpec:
 
 
 PRESETS = {"paper": _paper, "quick": _quick}
-"""Named studies: ``paper`` is the paper's whole study (MODEL.md §11; the paper's
+"""Named studies: ``paper`` is the paper's whole study (the paper's
 wheels are silicon carbide, C); ``quick`` a small one that runs in minutes."""
 
 

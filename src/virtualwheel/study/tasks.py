@@ -50,6 +50,9 @@ CACHE = "cache"
 """The cache folder inside a study's output folder."""
 CHECKPOINT_SUFFIX = ".checkpoint"
 """``cache/press-<hash>.checkpoint/``: the checkpoint of a press under way."""
+MAP_LAYERS = ("standard", "alternative")
+"""Surface layers whose protrusion maps a point keeps: those the contour figures draw
+(the paper's Figures 38-43)."""
 
 
 def _digest(obj) -> str:
@@ -173,6 +176,7 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
             **body_summary(m),
             "mean_fired_radius_mm": m.mean_fired_radius / MM,
             "necks_per_particle": float(np.mean(fired.neck_counts())),
+            "bridged_necks": fired.bridged_necks,
             "mass_balance_residual": fired.mass_balance_residual,
             "limited_particles": fired.limited_particles,
             **{f"particles_{k}": v for k, v in count_states(dressed).items()},
@@ -184,7 +188,7 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
         if maps:
             maps_file = f"maps-{key}-{dcfg.describe().replace(' ', '')}.npz"
             _save_maps(cache / maps_file, m, dressed)
-        for name, lay in (("standard", m.standard), ("alternative", m.alternative)):
+        for name, lay in m.layers.items():
             s = layer_summary(lay, m.mean_grain_diameter, m.surface_bonding_strength[name])
             s.pop("protrusion_histogram")
             s["surface_bonding_strength_n"] = s.pop("mean_bonding_strength_n")
@@ -202,7 +206,8 @@ def _save_maps(path: Path, m, dressed) -> None:
     maps = {"height": hm.heights.astype(np.float32),
             "bonding_force": np.where(has, dressed.bonding_force[idx], np.nan).astype(np.float32),
             "spacing": np.array(hm.spacing), "origin": np.array(hm.origin)}
-    for name, lay in (("standard", m.standard), ("alternative", m.alternative)):
+    for name in MAP_LAYERS:
+        lay = m.layers[name]
         inlayer = np.zeros(dressed.fired.count, dtype=bool)
         inlayer[m.tip_particles[lay.in_layer]] = True
         above = hm.heights - lay.bond_level
