@@ -83,7 +83,7 @@ def test_run_writes_every_file(run_out):
         assert (out / name).stat().st_size > 0, name
     s = json.loads((out / "summary.json").read_text())
     for layer in ("standard", "alternative", "alternative_35"):
-        for key in ("static_grain_count_per_cm2", "mean_protrusion_mm", "mean_bonding_strength_n",
+        for key in ("static_grain_count_per_cm2", "mean_protrusion_mm", "surface_bonding_strength_n",
                     "mean_pore_volume_mm3", "total_pore_volume_mm3_per_mm2"):
             assert s[layer][key] is not None and s[layer][key] > 0, (layer, key)
     assert s["standard"]["surface_depth_mm"] == 0.1
@@ -96,7 +96,7 @@ def test_run_writes_every_file(run_out):
     assert s["alternative_35"]["static_grain_count"] <= s["alternative"]["static_grain_count"]
     assert s["settings"]["dressing"]["depth"] == "20 %"
     assert s["settings"]["firing"]["time"] == "20 h"
-    assert s["dressing"]["depth_of_d_mean_percent"] == pytest.approx(20.0)
+    assert s["dressing"]["dressing_depth_of_d_mean_percent"] == pytest.approx(20.0)
     assert s["firing"]["mass_balance_residual"] < 1e-12
     with open(out / "grains.csv") as fh:
         rows = list(csv.DictReader(fh))
@@ -159,7 +159,7 @@ def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
         assert row["b"] == file[layer]["static_grain_count_per_cm2"]
         assert row["b_minus_a"] == pytest.approx(row["b"] - row["a"])
     assert rows["areal: Sq"]["a"] == run["areal"]["Sq_um"]
-    assert rows["standard: mean bonding strength (simulated only)"]["b"] is None
+    assert rows["standard: surface bonding strength"]["b"] is None
     # the measure folder is a surface too, and gives what its file gives
     res = r.invoke(main, ["compare", str(tmp_path / "m"), str(measured), "--grain-diameter",
                           str(d), "--out", str(tmp_path / "same")])

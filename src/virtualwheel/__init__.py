@@ -1,11 +1,61 @@
-"""virtualwheel: a virtual vitrified grinding wheel."""
+"""virtualwheel: a virtual vitrified grinding wheel.
 
-from pathlib import Path as _Path
+The stages are functions on typed, frozen results (SI units inside)::
 
-from ._kernel_cache import drop_stale_kernel_caches as _drop_stale_kernel_caches
+    import numpy as np
+    import virtualwheel as vw
+
+    spec = vw.parse_marking("A46K5V")                     # marking -> WheelSpec
+    mix = vw.mix_of(spec)                                 # -> Mix: grains, bond, mould
+    bed = vw.pour(mix, np.random.default_rng(0), vw.PackingSettings(n_edge=8))
+    pressed = vw.press(bed, vw.CompressionSettings())     # -> CompressionResult
+    fired = vw.fire(pressed.snapshots[-1])                # -> FiredBody
+    dressed = vw.dress(fired)                             # -> DressedBody
+    measures = vw.measure(dressed)                        # -> WheelMeasures
+
+or the whole chain in one call: ``vw.run("A46K5V", n_edge=8)`` -> WheelOutcome, with
+``.to_dict()`` (the summary's sections) and ``.to_frame()`` (a table row per surface
+depth). A measured surface: ``vw.measure_surface(vw.read_surface(path), d)``.
+
+Names are loaded on first use, so ``import virtualwheel`` itself does no work.
+"""
+
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-# before any compiled kernel is loaded: numba's cache does not see a change in a
-# module that a kernel calls into (see _kernel_cache.py)
-_drop_stale_kernel_caches(_Path(__file__).resolve().parent)
+_EXPORTS = {
+    "parse_marking": "spec", "WheelSpec": "spec",
+    "mix_of": "mix", "Mix": "mix", "MouldSettings": "mix",
+    "Recipe": "grains", "GrainSizeDistribution": "grains",
+    "pour": "packing", "PackingSettings": "packing", "PackingResult": "packing",
+    "press": "compression", "CompressionSettings": "compression",
+    "CompressionResult": "compression", "Snapshot": "compression",
+    "fire": "firing", "FiringSettings": "firing", "FiredBody": "firing",
+    "dress": "dressing", "DressingSettings": "dressing", "DressedBody": "dressing",
+    "measure": "evaluation", "MeasureSettings": "evaluation", "WheelMeasures": "evaluation",
+    "read_surface": "io.topography", "MeasuredSurface": "io.topography",
+    "measure_surface": "measured", "SurfaceMeasures": "measured",
+    "run": "pipeline", "run_press": "pipeline", "PressJob": "pipeline",
+    "PressOutcome": "pipeline", "WheelOutcome": "pipeline",
+    "RunConfig": "config", "load_config": "config", "with_overrides": "config",
+    "measured_summary": "schema",
+}
+"""Each public name and the module it lives in."""
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'virtualwheel' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

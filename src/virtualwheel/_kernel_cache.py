@@ -5,10 +5,13 @@ defines it. A kernel that calls a compiled function of another module (the force
 loop of ``dem/kernels.py`` inlines the contact law of ``dem/contact.py``) keeps the
 callee's old code after the callee's file alone has changed: a silently stale
 kernel, found on 2026-12-14 when an edited and then restored contact law went on
-running in the force loop. So at import the package hashes all of its Python
-sources and, where the hash differs from the one its caches were built with,
-removes the caches (numba recompiles on the next call; a removed file is a cache
-miss for a process that still holds the index, not an error).
+running in the force loop. So before the engine's first simulation in a process
+(:func:`ensure_current_kernel_caches`, called by ``dem.engine.Simulation``; nothing is
+done at import) the package hashes all of its Python sources and, where the hash
+differs from the one its caches were built with, removes the caches (numba
+recompiles on the next call; a removed file is a cache miss for a process that still
+holds the index, not an error). Only the engine's kernels call into another module;
+the others are checked by numba against their own file.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ import hashlib
 import os
 from pathlib import Path
 
+PACKAGE_ROOT = Path(__file__).resolve().parent
+"""The package's folder, whose sources and caches are checked."""
 STAMP_NAME = "numba-sources.sha1"
 """File in the package's top ``__pycache__`` holding the hash the caches belong to."""
 
@@ -54,3 +59,13 @@ def drop_stale_kernel_caches(root: Path) -> bool:
     except OSError:
         return False
     return True
+
+
+_checked: set[Path] = set()
+
+
+def ensure_current_kernel_caches(root: Path = PACKAGE_ROOT) -> None:
+    """:func:`drop_stale_kernel_caches` once per process and folder."""
+    if root not in _checked:
+        drop_stale_kernel_caches(root)
+        _checked.add(root)

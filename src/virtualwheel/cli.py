@@ -21,9 +21,9 @@ import click
 from . import __version__
 from .checkpoints import DEFAULT_INTERVAL_S, Checkpoints
 from .compression import CompressionError, CompressionSettings
-from .config import RunConfig, dressing_depth, load_config, show_config
+from .config import RunConfig, dressing_depth, load_config, show_config, with_overrides
 from .dem.backends import ENGINES, engine_factory
-from .dem.engine import EngineSettings
+from .dem.engine import check_thread_count
 from .dem.errors import DemError
 from .dem.lammps_engine import LammpsUnavailableError, finish_ranks, is_root
 from .evaluation import SURFACE_DEPTHS
@@ -231,7 +231,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
                        compression=CompressionSettings(levels_percent=lv, levels_of_max_percent=lvm),
                        engine=engine)
         mix_of(parse_marking(marking), grains=dist)  # check the input before any work
-        EngineSettings(skin=1.0, threads=threads)  # a thread count this machine has
+        check_thread_count(threads)
         _check_engine(engine, ranks)
         _relaunch_under_mpi(ranks)
         ckpt = _checkpoints_for(out, job_digest(job), DEFAULT_INTERVAL_S
@@ -269,32 +269,11 @@ def _config(config_file: str | None) -> RunConfig:
     return load_config(config_file) if config_file else RunConfig()
 
 
-def _with_options(cfg: RunConfig, *, marking=None, seed=None, threads=None, n_edge=None,
-                  compression=None, compression_of_max=None, dressing=None,
-                  engine=None) -> RunConfig:
+def _with_options(cfg: RunConfig, *, compression=None, compression_of_max=None,
+                  **options) -> RunConfig:
     """The configuration with the command line's options laid over it."""
-    if compression is not None and compression_of_max is not None:
-        raise click.UsageError("give --compression or --compression-of-max, not both")
-    sample = replace(cfg.sample, **{k: v for k, v in (("marking", marking), ("seed", seed))
-                                    if v is not None})
-    run = cfg.run
-    if threads is not None:
-        run = replace(run, threads=threads)
-    if engine is not None:
-        run = replace(run, engine=engine)
-    if compression is not None:
-        run = replace(run, compression_percent=compression, compression_of_max_percent=None)
-    if compression_of_max is not None:
-        run = replace(run, compression_percent=None, compression_of_max_percent=compression_of_max)
-    packing = cfg.packing if n_edge is None else replace(cfg.packing, n_edge=n_edge)
-    dressing_cfg = cfg.dressing
-    if dressing is not None:
-        dressing_cfg = replace(cfg.dressing, **dressing_depth(dressing, "--dressing"))
-    out = replace(cfg, sample=sample, run=run, packing=packing, dressing=dressing_cfg)
-    parse_marking(out.sample.marking)
-    mix_of(parse_marking(out.sample.marking), recipe=out.recipe, grains=out.grains.distribution())
-    EngineSettings(skin=1.0, threads=out.run.threads)  # a thread count this machine has
-    return out
+    return with_overrides(cfg, compression_percent=compression,
+                          compression_of_max_percent=compression_of_max, where="--", **options)
 
 
 def _stage_options(f):
@@ -458,6 +437,7 @@ def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out,
     from .io.stages import save_fired
     from .io.tables import write_json
     from .io.vtk import write_vtp
+    from .schema import firing_record
 
     try:
         if (snapshot is None) == (from_dump is None):
@@ -478,10 +458,7 @@ def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out,
     save_fired(Path(out) / "fired.npz", fired, {"source": str(snapshot)})
     write_vtp(Path(out) / "necks.vtp", snap.positions, None, fired.necks,
               {"neck_radius": fired.neck_radii, "initial_neck_radius": fired.initial_neck_radii})
-    info = {"source": str(snapshot), "particles": fired.count, "necks": int(len(fired.necks)),
-            "neck_growth_factor": fired.growth_factor, "clipped_necks": fired.clipped_necks,
-            "limited_particles": fired.limited_particles,
-            "mass_balance_residual": fired.mass_balance_residual,
+    info = {"source": str(snapshot), "particles": fired.count, **firing_record(fired),
             "mean_bonding_strength_n": float(fired.bonding_force.mean())}
     write_json(Path(out) / "fire.json", info)
     click.echo(f"fired {fired.count} particles, {len(fired.necks)} necks grown x"
@@ -498,10 +475,10 @@ def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out,
 def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
     """Dress SNAPSHOT (fired, or pressed: then fired first) and write DIR/dressed.npz."""
     from .dressing import dress
-    from .evaluation import count_states
     from .firing import fire
     from .io.stages import save_dressed
     from .io.tables import write_json
+    from .schema import dressing_record
 
     try:
         cfg = _config(config_file)
@@ -515,14 +492,12 @@ def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
         _fail(exc, EXIT_USAGE, debug)
     Path(out).mkdir(parents=True, exist_ok=True)
     save_dressed(Path(out) / "dressed.npz", dressed, {"source": str(snapshot)})
-    counts = count_states(dressed)
-    write_json(Path(out) / "dress.json", {
-        "source": str(snapshot), "depth_mm": dressed.depth / MM,
-        "dresser_force_n": dressed.dresser_force, "cut_height_mm": dressed.cut_height / MM,
-        "particles": counts})
+    info = {"source": str(snapshot), **dressing_record(dressed)}
+    write_json(Path(out) / "dress.json", info)
     click.echo(f"dressed {dressed.depth / MM:.4f} mm (F_t {dressed.dresser_force:.2f} N): "
-               f"{counts['cut']} cut, {counts['pulled_out']} pulled out, {counts['removed']} "
-               f"removed, {counts['loose']} loose; {out}/dressed.npz")
+               f"{info['particles_cut']} cut, {info['particles_pulled_out']} pulled out, "
+               f"{info['particles_removed']} removed, {info['particles_loose']} loose; "
+               f"{out}/dressed.npz")
 
 
 def _surface_file_options(f):

@@ -29,33 +29,27 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .evaluation import SURFACE_DEPTHS, MeasureSettings
-from .io.measured_files import measured_summary
 from .io.tables import to_jsonable
 from .io.topography import FORMATS, read_surface
 from .measured import measure_surface
 from .preprocess import PreprocessSettings
+from .schema import AREAL_FIELDS, LAYER_FIELDS, measured_summary
 from .units import CM, MM
 
 __all__ = ["COMPARED_MEASURES", "ComparedSurface", "ComparisonRow", "is_surface_file",
            "surface_from_file", "surface_from_output", "compare_surfaces"]
 
-_LAYER = (
-    ("surface_depth_mm", "surface depth", "mm"),
-    ("static_grain_count_per_cm2", "static grain count", "1/cm²"),
-    ("mean_protrusion_mm", "mean protrusion height", "mm"),
-    ("median_protrusion_mm", "median protrusion height", "mm"),
-    ("mean_pore_volume_mm3", "mean effective pore volume", "mm³"),
-    ("total_pore_volume_mm3_per_mm2", "total effective pore volume", "mm³/mm²"),
-    ("mean_bonding_strength_n", "mean bonding strength (simulated only)", "N"),
-)
-_AREAL = (("Sa_um", "µm"), ("Sq_um", "µm"), ("Sp_um", "µm"), ("Sv_um", "µm"), ("Sz_um", "µm"),
-          ("Ssk", "1"), ("Sku", "1"), ("Sdq", "1"), ("Sdr_percent", "%"), ("Sk_um", "µm"),
-          ("Spk_um", "µm"), ("Svk_um", "µm"), ("Smr1_percent", "%"), ("Smr2_percent", "%"))
+UNCOMPARED_LAYER_KEYS = ("surface_height_mm", "bond_level_mm", "static_grain_count")
+"""Layer fields not compared: a layer's levels and its raw count depend on where the
+heights start and on the sample's area, which differ between two surfaces by
+construction (the count per area is compared)."""
 COMPARED_MEASURES: tuple[tuple[str, str, str, str], ...] = (
     (("", "grain_diameter_mm", "grain diameter d", "mm"),)
-    + tuple((layer, k, f"{layer}: {n}", u) for layer in SURFACE_DEPTHS for k, n, u in _LAYER)
-    + tuple(("areal", k, f"areal: {k.split('_')[0]}", u) for k, u in _AREAL))
+    + tuple((layer, f.key, f"{layer}: {f.name}", f.unit) for layer in SURFACE_DEPTHS
+            for f in LAYER_FIELDS if f.key not in UNCOMPARED_LAYER_KEYS)
+    + tuple(("areal", f.key, f"areal: {f.name}", f.unit) for f in AREAL_FIELDS))
 """The rows of the comparison: (summary section, key, name, unit); section "" is
 the grain diameter, which the two kinds of summary keep in different places."""
 
@@ -145,7 +139,8 @@ def surface_from_file(path: str | os.PathLike, grain_diameter: float,
     """A surface file, measured as ``measure FILE`` does, for grains of ``grain_diameter`` (m)."""
     m = measure_surface(read_surface(path, spacing), grain_diameter, measures, prep)
     # as measure FILE would write it: the same summary either way
-    return _surface(Path(path).name, to_jsonable(measured_summary(m)), m.height_map.heights)
+    return _surface(Path(path).name, to_jsonable(measured_summary(m, __version__)),
+                    m.height_map.heights)
 
 
 def is_surface_file(path: str | os.PathLike) -> bool:

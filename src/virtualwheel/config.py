@@ -28,17 +28,18 @@ from typing import Any
 from .checkpoints import DEFAULT_INTERVAL_S
 from .compression import CompressionSettings
 from .dem.backends import ENGINES
+from .dem.engine import check_thread_count
 from .dressing import DressingSettings
 from .evaluation import MeasureSettings
 from .firing import FiringSettings
 from .grains import GrainSizeDistribution, Recipe
-from .mix import MouldSettings
+from .mix import MouldSettings, mix_of
 from .packing import PackingSettings
 from .quantities import QuantityError, format_quantity, parse_quantity
 from .spec import parse_marking
 
 __all__ = ["RunConfig", "ConfigError", "load_config", "show_config", "config_from_dict",
-           "settings_table", "dressing_depth"]
+           "settings_table", "dressing_depth", "with_overrides"]
 
 
 class ConfigError(ValueError):
@@ -344,3 +345,41 @@ def settings_table(cfg: RunConfig) -> dict[str, dict[str, Any]]:
             rows[_key(section, f.name)] = value
         table[section] = rows
     return table
+
+
+def with_overrides(cfg: RunConfig, *, marking: str | None = None, seed: int | None = None,
+                   threads: int | None = None, n_edge: int | None = None,
+                   compression_percent: float | None = None,
+                   compression_of_max_percent: float | None = None,
+                   dressing: str | float | None = None, engine: str | None = None,
+                   where: str = "") -> RunConfig:
+    """``cfg`` with the settings a command line or a Python call names (None: keep),
+    checked: the marking, the recipe's mix and the thread count. ``dressing`` is a
+    depth text ("10 %", "0.1 mm") or a percentage; ``where`` prefixes option names
+    in messages (the command line gives ``"--"``)."""
+    if compression_percent is not None and compression_of_max_percent is not None:
+        raise ConfigError(f"give {where}compression or {where}compression-of-max, not both"
+                          if where else "give compression_percent or "
+                          "compression_of_max_percent, not both")
+    sample = replace(cfg.sample, **{k: v for k, v in (("marking", marking), ("seed", seed))
+                                    if v is not None})
+    run = cfg.run
+    if threads is not None:
+        run = replace(run, threads=threads)
+    if engine is not None:
+        run = replace(run, engine=engine)
+    if compression_percent is not None:
+        run = replace(run, compression_percent=compression_percent,
+                      compression_of_max_percent=None)
+    if compression_of_max_percent is not None:
+        run = replace(run, compression_percent=None,
+                      compression_of_max_percent=compression_of_max_percent)
+    packing = cfg.packing if n_edge is None else replace(cfg.packing, n_edge=n_edge)
+    dressing_cfg = cfg.dressing
+    if dressing is not None:
+        text = f"{dressing:g} %" if isinstance(dressing, (int, float)) else dressing
+        dressing_cfg = replace(cfg.dressing, **dressing_depth(text, f"{where}dressing"))
+    out = replace(cfg, sample=sample, run=run, packing=packing, dressing=dressing_cfg)
+    mix_of(parse_marking(out.sample.marking), recipe=out.recipe, grains=out.grains.distribution())
+    check_thread_count(out.run.threads)
+    return out

@@ -1,5 +1,6 @@
 """One wheel sample through the stages: marking -> mix -> pour -> press -> fire ->
-dress -> measure. Each stage lives in its own module; this one only chains them.
+dress -> measure. Each stage lives in its own module; this one only chains them,
+and :func:`run` is the chain in one call for Python users.
 """
 
 from __future__ import annotations
@@ -9,6 +10,8 @@ import hashlib
 import json
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,13 +27,17 @@ from .mix import Mix, MouldSettings, mix_of
 from .io.tables import to_jsonable
 from .packing import PackingResult, PackingSettings, packing_from_arrays, pour
 from .progress import Progress, silent
-from .config import RunConfig
+from .schema import wheel_rows, wheel_summary
+from .config import RunConfig, load_config, with_overrides
 from .dem.backends import engine_factory
 from .spec import WheelSpec, parse_marking
-from .units import MM
+from .units import MM, N_PER_MM2, PSI
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job_of",
-           "finish_wheel", "run_wheel"]
+           "finish_wheel", "run_wheel", "run"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,27 @@ class PressOutcome:
     packing: PackingResult
     compression: CompressionResult
     wall_seconds: dict[str, float]
+
+    def to_dict(self) -> dict:
+        """The press's results in the paper's units (what ``press.json`` reports)."""
+        c = self.compression
+        return {"marking": self.spec.marking, "seed": self.job.seed,
+                "particle_count": c.particle_count, "mould_side_mm": c.side / MM,
+                "poured_packing_fraction": self.packing.packing_fraction,
+                "stop_reason": c.stop_reason,
+                "max_feasible_compression_percent": c.max_feasible_percent,
+                "pressure_at_max_psi": None if c.max_feasible_pressure is None
+                else c.max_feasible_pressure / PSI,
+                "snapshots": [s.label for s in c.snapshots], "wall_seconds": self.wall_seconds}
+
+    def to_frame(self) -> pd.DataFrame:
+        """The press curve: one row per record, pressure against compression."""
+        import pandas as pd
+
+        rec = self.compression.record
+        return pd.DataFrame({"compression_percent": rec.compression_percent,
+                             "pressure_psi": rec.pressure / PSI,
+                             "pressure_n_mm2": rec.pressure / N_PER_MM2})
 
 
 def job_digest(job: PressJob) -> str:
@@ -109,6 +137,18 @@ class WheelOutcome:
     press: PressOutcome | None = None
     """The pour and press, when this run made the bed (None: from a snapshot file)."""
 
+    def to_dict(self) -> dict:
+        """Every measure by section, as ``summary.json`` holds them (the results schema,
+        :mod:`virtualwheel.schema`)."""
+        return wheel_summary(self.snapshot, self.fired, self.dressed, self.measures)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The measures as a table, one row per surface depth definition (the columns of
+        a study's table)."""
+        import pandas as pd
+
+        return pd.DataFrame(wheel_rows(self.snapshot, self.fired, self.dressed, self.measures))
+
 
 def press_job_of(cfg: RunConfig) -> PressJob:
     """The pour-and-press a run configuration asks for: to the compression it fires."""
@@ -158,3 +198,24 @@ def run_wheel(cfg: RunConfig, progress: Progress = silent,
     if not snaps:
         raise CompressionError("the press took no snapshot at the level asked for")
     return finish_wheel(snaps[0], cfg, progress, outcome, dict(outcome.wall_seconds))
+
+
+def run(marking: str | None = None, *, config: RunConfig | str | Path | None = None,
+        seed: int | None = None, n_edge: int | None = None, threads: int | None = None,
+        compression_percent: float | None = None,
+        compression_of_max_percent: float | None = None, dressing: str | float | None = None,
+        engine: str | None = None, progress: Progress = silent) -> WheelOutcome:
+    """Make one sample of ``marking`` from its pour to its measured surface, as
+    ``virtualwheel run`` does (without writing files).
+
+    ``config`` is a :class:`RunConfig` or a TOML file (default: the defaults); the
+    other arguments override it (None: keep). ``dressing`` is a depth text ("10 %",
+    "0.1 mm") or a percentage of the mean grain diameter. Bad input raises a
+    ValueError whose message names it."""
+    cfg = config if isinstance(config, RunConfig) else (
+        load_config(config) if config is not None else RunConfig())
+    cfg = with_overrides(cfg, marking=marking, seed=seed, threads=threads, n_edge=n_edge,
+                         compression_percent=compression_percent,
+                         compression_of_max_percent=compression_of_max_percent,
+                         dressing=dressing, engine=engine)
+    return run_wheel(cfg, progress)

@@ -20,6 +20,7 @@ from typing import Callable
 import numba
 import numpy as np
 
+from .._kernel_cache import ensure_current_kernel_caches
 from ..units import STANDARD_GRAVITY
 from . import kernels as K
 from .contact import ContactLaw, effective_moduli, rayleigh_time
@@ -116,11 +117,16 @@ class EngineSettings:
                 and 1 <= self.max_neighbours <= MAX_NEIGHBOURS_LIMIT):
             raise ValueError(f"max_neighbours {self.max_neighbours!r}: expected an integer "
                              f"1-{MAX_NEIGHBOURS_LIMIT}")
-        if not (isinstance(self.threads, int) and 1 <= self.threads <= 256):
-            raise ValueError(f"threads {self.threads!r}: expected an integer 1-256")
-        if self.threads > numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(f"threads {self.threads}: this machine allows at most "
-                             f"{numba.config.NUMBA_NUM_THREADS}")
+        check_thread_count(self.threads)
+
+
+def check_thread_count(threads: int) -> None:
+    """A ValueError unless ``threads`` is a thread count the engine can run here."""
+    if not (isinstance(threads, int) and 1 <= threads <= 256):
+        raise ValueError(f"threads {threads!r}: expected an integer 1-256")
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"threads {threads}: this machine allows at most "
+                         f"{numba.config.NUMBA_NUM_THREADS}")
 
 
 @dataclass(frozen=True)
@@ -329,6 +335,7 @@ class Simulation(SimulationMeasures):
                  settings: EngineSettings):
         if not (math.isfinite(density) and density > 0):
             raise ValueError(f"density {density!r} kg/m³ must be positive")
+        ensure_current_kernel_caches()  # before a kernel of this process loads its cache
         self.box = box
         self.settings = settings
         self.density = float(density)

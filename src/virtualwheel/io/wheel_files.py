@@ -25,120 +25,20 @@ import numpy as np
 from .. import __version__
 from ..config import RunConfig, settings_table
 from ..dressing import ParticleState
-from ..evaluation import SURFACE_DEPTHS, WheelMeasures, count_states
+from ..evaluation import SURFACE_DEPTHS, WheelMeasures
 from ..measures import LayerMeasures
 from ..pipeline import WheelOutcome
 from ..report.contours import plot_surface_map
+from ..schema import wheel_summary
 from ..units import CM, MM
 from .tables import write_csv, write_json
 from .topography import write_x3p
 from .vtk import write_vti, write_vtp
 
-__all__ = ["write_wheel_files", "body_summary", "layer_summary", "print_table"]
+__all__ = ["write_wheel_files", "print_table"]
 
 HEIGHT_MAP_LOW_PERCENTILE = 2.0
 """The height map's colour scale starts at this percentile (deep holes go below it)."""
-PROTRUSION_BINS = 20
-"""Bins of the protrusion height histogram in the summary, over 0 ... surface depth."""
-
-
-def body_summary(m: WheelMeasures) -> dict:
-    """The whole body's measures: bonding strength, fractions, structure number."""
-    return {
-        "mean_bonding_strength_n": m.mean_bonding_strength,
-        "grain_fraction_percent": 100.0 * m.fractions.grain,
-        "bond_fraction_percent": 100.0 * m.fractions.bond,
-        "pore_fraction_percent": 100.0 * m.fractions.pore,
-        "structure_number": m.fractions.structure_number,
-        "mean_grain_diameter_mm": m.mean_grain_diameter / MM,
-    }
-
-
-def areal_summary(a) -> dict:
-    """ISO 25178-2 parameters in µm, % and m/m."""
-    return {"Sa_um": a.Sa * 1e6, "Sq_um": a.Sq * 1e6, "Sp_um": a.Sp * 1e6,
-            "Sv_um": a.Sv * 1e6, "Sz_um": a.Sz * 1e6, "Ssk": a.Ssk, "Sku": a.Sku,
-            "Sdq": a.Sdq, "Sdr_percent": a.Sdr, "Sk_um": a.Sk * 1e6,
-            "Spk_um": a.Spk * 1e6, "Svk_um": a.Svk * 1e6, "Smr1_percent": a.Smr1,
-            "Smr2_percent": a.Smr2}
-
-
-def layer_summary(lay: LayerMeasures, d: float, surface_bonding: float | None) -> dict:
-    """One surface layer's measures in the paper's units; ``d`` the mean grain
-    diameter (m), ``surface_bonding`` the layer's mean bonding force (N) if known."""
-    counts, edges = np.histogram(lay.protrusion, bins=PROTRUSION_BINS,
-                                 range=(0.0, lay.surface_depth))
-    return {
-        "surface_depth_mm": lay.surface_depth / MM,
-        "surface_height_mm": lay.surface_height / MM,
-        "bond_level_mm": lay.bond_level / MM,
-        "static_grain_count": lay.grain_count,
-        "static_grain_count_per_cm2": lay.grains_per_area * CM ** 2,
-        "mean_protrusion_mm": lay.mean_protrusion / MM,
-        "mean_protrusion_of_d_mean": lay.mean_protrusion / d,
-        "median_protrusion_mm": float(np.median(lay.protrusion)) / MM if lay.grain_count
-        else None,
-        "protrusion_histogram": {"edges_mm": edges / MM, "counts": counts},
-        "mean_pore_volume_mm3": lay.mean_pore_volume / MM ** 3,
-        "total_pore_volume_mm3_per_mm2": lay.total_pore_volume_per_area / MM,
-        "mean_bonding_strength_n": surface_bonding,
-    }
-
-
-def _measures_summary(o: WheelOutcome) -> dict:
-    m, f, d = o.measures, o.fired, o.dressed
-    a = m.areal
-    snap = o.snapshot
-    return {
-        "compression": {
-            "label": snap.label,
-            "compression_percent": snap.compression_percent,
-            "requested_of_max_percent": snap.requested_of_max_percent,
-            "pressure_n_mm2": snap.pressure / 1e6,
-            "pressure_psi": snap.pressure / 6894.757,
-            "particle_count": snap.count,
-            "mould_side_mm": snap.side / MM,
-            "inertial_number": snap.inertial_number,
-            "kinetic_to_elastic_energy": snap.kinetic_ratio,
-            "relaxation_steps": snap.relaxation_steps,
-        },
-        "firing": {
-            "neck_growth_factor": f.growth_factor,
-            "necks": int(len(f.necks)),
-            "mean_necks_per_particle": float(np.mean(f.neck_counts())),
-            "mean_initial_neck_radius_of_r": float(np.mean(
-                f.initial_neck_radii / np.minimum(snap.radii[f.necks[:, 0]],
-                                                  snap.radii[f.necks[:, 1]]))) if len(f.necks)
-            else None,
-            "mean_neck_radius_mm": float(np.mean(f.neck_radii)) / MM if len(f.necks) else None,
-            "clipped_necks": f.clipped_necks,
-            "limited_particles": f.limited_particles,
-            "limited_necks": f.limited_necks,
-            "bridged_necks": f.bridged_necks,
-            "raised_necks": f.raised_necks,
-            "mass_balance_residual": f.mass_balance_residual,
-            "mean_radius_change_percent": 100.0 * float(np.mean(f.radii / snap.radii - 1.0)),
-            "mean_fired_radius_mm": m.mean_fired_radius / MM,
-        },
-        "dressing": {
-            "depth_mm": d.depth / MM,
-            "depth_of_d_mean_percent": 100.0 * d.depth / m.mean_grain_diameter,
-            "dresser_force_n": d.dresser_force,
-            "top_height_mm": d.top_height / MM,
-            "cut_height_mm": d.cut_height / MM,
-            "particles": count_states(d),
-        },
-        "body": body_summary(m),
-        **{name: layer_summary(lay, m.mean_grain_diameter, m.surface_bonding_strength[name])
-           for name, lay in m.layers.items()},
-        "areal": areal_summary(a),
-        "height_map": {"spacing_mm": m.height_map.spacing / MM,
-                       "nodes_x": m.height_map.shape[1], "nodes_y": m.height_map.shape[0],
-                       "uncovered_nodes": m.uncovered_nodes},
-        "grain_count_against_depth": {
-            "depth_mm": m.depth_curve[0] / MM,
-            "grains_per_cm2": m.depth_curve[1] * CM ** 2},
-    }
 
 
 def _per_particle_layer(m: WheelMeasures, lay: LayerMeasures, values: np.ndarray, n: int):
@@ -216,7 +116,7 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
         "seed": cfg.sample.seed,
         "threads": cfg.run.threads,
         "settings": settings_table(cfg),
-        **_measures_summary(o),
+        **wheel_summary(o.snapshot, o.fired, o.dressed, o.measures),
         **(extra or {}),
         "wall_seconds": o.wall_seconds,
     }
@@ -233,7 +133,7 @@ def print_table(summary: dict) -> str:
             ("mean protrusion / d_mean", "mean_protrusion_of_d_mean", "{:.3f}"),
             ("mean pore volume (mm³)", "mean_pore_volume_mm3", "{:.3e}"),
             ("total pore volume (mm³/mm²)", "total_pore_volume_mm3_per_mm2", "{:.4f}"),
-            ("surface bonding strength (N)", "mean_bonding_strength_n", "{:.2f}"))
+            ("surface bonding strength (N)", "surface_bonding_strength_n", "{:.2f}"))
 
     def fmt(spec, v):
         return "-" if v is None else spec.format(v)
@@ -250,10 +150,10 @@ def print_table(summary: dict) -> str:
     lines.append(f"{'compression, pressure':<30} " + (
         f"{c['compression_percent']:.2f} % at {c['pressure_psi']:.0f} PSI" if known
         else "not known (a bed from a file)"))
-    p = dr["particles"]
-    lines.append(f"{'dressing':<30} {dr['depth_mm']:.4f} mm, F_t {dr['dresser_force_n']:.2f} N: "
-                 f"{p['cut']} cut, {p['pulled_out']} pulled out, {p['removed']} removed, "
-                 f"{p['loose']} loose")
+    lines.append(f"{'dressing':<30} {dr['dressing_depth_mm']:.4f} mm, F_t "
+                 f"{dr['dresser_force_n']:.2f} N: {dr['particles_cut']} cut, "
+                 f"{dr['particles_pulled_out']} pulled out, {dr['particles_removed']} removed, "
+                 f"{dr['particles_loose']} loose")
     ar = summary["areal"]
     lines.append(f"{'Sa / Sq / Sz (um)':<30} {ar['Sa_um']:.1f} / {ar['Sq_um']:.1f} / "
                  f"{ar['Sz_um']:.1f}, Ssk {ar['Ssk']:.2f}, Sku {ar['Sku']:.1f}")

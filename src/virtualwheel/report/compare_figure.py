@@ -6,16 +6,13 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..areal import material_ratio_curve  # noqa: E402
-from ..compare import ComparedSurface  # noqa: E402
-from ..io.atomic import atomic_path  # noqa: E402
-from ..units import CM, UM  # noqa: E402
+from ..areal import material_ratio_curve
+from ..compare import ComparedSurface
+from ..io.atomic import atomic_path
+from ..units import CM, UM
+from .figures import subplots
 
 __all__ = ["plot_comparison"]
 
@@ -27,7 +24,7 @@ def plot_comparison(path: str | os.PathLike, a: ComparedSurface, b: ComparedSurf
     """Three panels, A and B in each: the share of the map per µm of depth, the
     Abbott-Firestone curve, the grains per cm² within each depth."""
     reach = max(a.depth_curve[0][-1], b.depth_curve[0][-1])  # the grain count curves' range
-    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.2), dpi=120)
+    fig, axes = subplots(1, 3, figsize=(13.5, 4.2), dpi=120)
     hist, abbott, count = axes
     for s, colour in ((a, "C0"), (b, "C3")):
         label = f"{'A' if s is a else 'B'}: {s.label}, {s.kind}"
@@ -58,4 +55,3 @@ def plot_comparison(path: str | os.PathLike, a: ComparedSurface, b: ComparedSurf
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)

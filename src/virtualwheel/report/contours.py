@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import os
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..io.atomic import atomic_path  # noqa: E402
-from ..surface import HeightMap  # noqa: E402
-from ..units import MM  # noqa: E402
+from ..io.atomic import atomic_path
+from ..surface import HeightMap
+from ..units import MM
+from .figures import subplots
 
 __all__ = ["plot_surface_map"]
 
@@ -25,7 +22,7 @@ def plot_surface_map(path: str | os.PathLike, hmap: HeightMap, values: np.ndarra
     x0, y0 = hmap.origin
     extent = (x0 / MM, (x0 + hmap.shape[1] * hmap.spacing) / MM,
               y0 / MM, (y0 + hmap.shape[0] * hmap.spacing) / MM)
-    fig, ax = plt.subplots(figsize=(5.6, 4.8), dpi=130)
+    fig, ax = subplots(figsize=(5.6, 4.8), dpi=130)
     finite = values[np.isfinite(values)]
     vmin = float(np.percentile(finite, low_percentile)) if finite.size else None
     im = ax.imshow(np.ma.masked_invalid(values), origin="lower", extent=extent, cmap=cmap,
@@ -37,4 +34,3 @@ def plot_surface_map(path: str | os.PathLike, hmap: HeightMap, values: np.ndarra
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)

@@ -1,22 +1,28 @@
-"""Figures drawn with matplotlib's Agg backend (no display needed)."""
+"""Figures drawn with matplotlib's object-oriented API: a figure is a
+``matplotlib.figure.Figure`` saved to PNG, outside pyplot, so no backend is chosen
+and no display is needed (nothing is set at import)."""
 
 from __future__ import annotations
 
 import os
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..io.atomic import atomic_path
+from ..units import N_PER_MM2, PSI
 
-from ..io.atomic import atomic_path  # noqa: E402
-from ..units import N_PER_MM2, PSI  # noqa: E402
-
-__all__ = ["plot_compression"]
+__all__ = ["plot_compression", "subplots"]
 
 PAPER_MAX_PRESSURE_PSI = (2500.0, 3000.0)
 """The paper's range of pressures at the maximum feasible compression (Figure 17)."""
+
+
+def subplots(nrows: int = 1, ncols: int = 1, squeeze: bool = True, **figure):
+    """A figure and its axes, as ``pyplot.subplots`` gives them, kept out of pyplot's
+    global state (``figure``: ``Figure``'s arguments, e.g. figsize and dpi)."""
+    fig = Figure(**figure)
+    return fig, fig.subplots(nrows, ncols, squeeze=squeeze)
 
 
 def plot_compression(path: str | os.PathLike, curves: list[tuple[str, np.ndarray, np.ndarray]],
@@ -26,7 +32,7 @@ def plot_compression(path: str | os.PathLike, curves: list[tuple[str, np.ndarray
 
     ``curves``: (label, compression %, pressure Pa); ``marks``: (label, c %, p Pa).
     """
-    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=120)
+    fig, ax = subplots(figsize=(6.4, 4.4), dpi=120)
     for label, c, p in curves:
         ax.plot(c, np.asarray(p) / PSI, lw=1.6, label=label)
     for label, c, p in marks:
@@ -49,4 +55,3 @@ def plot_compression(path: str | os.PathLike, curves: list[tuple[str, np.ndarray
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)

@@ -15,19 +15,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ..evaluation import SURFACE_DEPTHS  # noqa: E402
-from ..io.atomic import atomic_path  # noqa: E402
-from ..io.npz import NPZ_READ_ERRORS, read_npz  # noqa: E402
-from ..study.spec import FIXED_DRESSING, MAX_LEVEL  # noqa: E402
-from ..units import MM  # noqa: E402
-from .figures import PAPER_MAX_PRESSURE_PSI  # noqa: E402
+from ..evaluation import SURFACE_DEPTHS
+from ..io.atomic import atomic_path
+from ..io.npz import NPZ_READ_ERRORS, read_npz
+from ..study.spec import FIXED_DRESSING, MAX_LEVEL
+from ..units import MM
+from .figures import PAPER_MAX_PRESSURE_PSI, subplots
 
 __all__ = ["FigureSpec", "FIGURES", "draw_all", "nominal_percent", "primary_dressing"]
 
@@ -48,7 +45,6 @@ def _save(fig, path: Path) -> None:
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
 
 
 def primary_dressing(t: pd.DataFrame) -> str:
@@ -93,19 +89,17 @@ def _levels(t, y, xlabel, ylabel, path, x="compression_percent", layer="alternat
         ref = d.set_index(["grit", "seed"]).index.map(top.to_dict())
         d["bonding_of_max_percent"] = 100.0 * d["mean_bonding_strength_n"] / np.asarray(ref)
         x = "bonding_of_max_percent"
-    fig, ax = plt.subplots(figsize=(6.0, 4.2), dpi=110)
+    fig, ax = subplots(figsize=(6.0, 4.2), dpi=110)
     ok = _by_grit(ax, d, x, y, scale, key="level_of_max_percent")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if ok:
         _save(fig, path)
-    else:
-        plt.close(fig)
     return ok
 
 
 def _fig17(t, c, cache, path):
-    fig, ax = plt.subplots(figsize=(6.0, 4.2), dpi=110)
+    fig, ax = subplots(figsize=(6.0, 4.2), dpi=110)
     for (grit, seed), g in c.groupby(["grit", "seed"]):
         ax.plot(g.compression_percent, g.pressure_psi, lw=1.0,
                 label=f"grit {grit}" if seed == c.seed.min() else None)
@@ -137,7 +131,7 @@ def _sweep(t, y, ylabel, path, scale=1.0):
     d = d[swept].assign(depth_percent=lambda x: nominal_percent(x.dressing))
     if d.empty:
         return False
-    fig, ax = plt.subplots(figsize=(6.0, 4.2), dpi=110)
+    fig, ax = subplots(figsize=(6.0, 4.2), dpi=110)
     _by_grit(ax, d, "depth_percent", y, scale)
     ax.set_xlabel("percentual dressing depth (% of d_mean)")
     ax.set_ylabel(ylabel)
@@ -146,7 +140,7 @@ def _sweep(t, y, ylabel, path, scale=1.0):
 
 
 def _vs_grit(t, y, ylabel, path, dressing=None, layers=("alternative",), scale=1.0):
-    fig, ax = plt.subplots(figsize=(6.0, 4.2), dpi=110)
+    fig, ax = subplots(figsize=(6.0, 4.2), dpi=110)
     drawn = False
     for layer in layers:
         d = _at_max(t, layer)
@@ -158,7 +152,6 @@ def _vs_grit(t, y, ylabel, path, dressing=None, layers=("alternative",), scale=1
                     label=f"{layer} ({d.dressing.iloc[0]} dressing)")
         drawn = True
     if not drawn:
-        plt.close(fig)
         return False
     ax.set_xlabel("grit")
     ax.set_ylabel(ylabel)
@@ -187,7 +180,7 @@ def _maps(panels, cache, path, field, label, cmap):
         data.append((title, z[field].astype(float) * scale, float(z["spacing"])))
     vals = np.concatenate([d[1][np.isfinite(d[1])] for d in data]) if data else np.zeros(1)
     vmin, vmax = (np.percentile(vals, [1, 99]) if vals.size else (0, 1))
-    fig, axes = plt.subplots(1, len(data), figsize=(4.0 * len(data), 3.8), dpi=100,
+    fig, axes = subplots(1, len(data), figsize=(4.0 * len(data), 3.8), dpi=100,
                              squeeze=False)
     for ax, (title, z, h) in zip(axes[0], data):
         ext = (0, z.shape[1] * h / MM, 0, z.shape[0] * h / MM)
@@ -199,7 +192,6 @@ def _maps(panels, cache, path, field, label, cmap):
     fig.colorbar(im, ax=list(axes[0]), label=label, shrink=0.85)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return True
 
 
@@ -246,7 +238,7 @@ def _read_maps(cache, f) -> dict[str, np.ndarray]:
 def _maps_two(cache, f, path, grit):
     z = _read_maps(cache, f)
     a, b, h = z["protrusion_standard"], z["protrusion_alternative"], float(z["spacing"])
-    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.8), dpi=100)
+    fig, axes = subplots(1, 2, figsize=(8.0, 3.8), dpi=100)
     for ax, (title, m) in zip(axes, (("(a) protrusion height (0.1 mm)", a),
                                      ("(b) alternative protrusion height", b))):
         ext = (0, m.shape[1] * h / MM, 0, m.shape[0] * h / MM)
@@ -256,7 +248,6 @@ def _maps_two(cache, f, path, grit):
         ax.set_title(f"grit {grit}: {title}", fontsize=9)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
-    plt.close(fig)
     return True
 
 
@@ -272,7 +263,7 @@ def _fig44(t, c, cache, path):
     m = d.groupby("grit")[[k for k, _ in measures]].mean()
     pct = 100.0 * m / m.max()
     ang = np.linspace(0, 2 * np.pi, len(measures), endpoint=False)
-    fig = plt.figure(figsize=(5.4, 5.0), dpi=110)
+    fig = Figure(figsize=(5.4, 5.0), dpi=110)
     ax = fig.add_subplot(projection="polar")
     for grit, row in pct.iterrows():
         vals = np.r_[row.values, row.values[:1]]

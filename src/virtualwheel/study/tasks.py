@@ -34,14 +34,14 @@ from .. import __version__
 from ..compression import level_of_max_label
 from ..config import RunConfig, dressing_depth, settings_table
 from ..dressing import dress
-from ..evaluation import count_states, measure
+from ..evaluation import measure
 from ..firing import fire
 from ..io.atomic import atomic_path
 from ..io.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
-from ..io.wheel_files import body_summary, layer_summary
 from ..checkpoints import Checkpoints
 from ..pipeline import PressJob, job_digest, run_press
+from ..schema import ALL_FIELDS, wheel_rows
 from ..units import MM, N_PER_MM2, PSI
 
 __all__ = ["press_hash", "point_hash", "run_press_task", "run_point_task", "CACHE"]
@@ -87,7 +87,9 @@ def point_hash(cfg: RunConfig, level: float, dressings: tuple[str, ...], maps: b
     return _digest({"press": _press_inputs(cfg), "level_of_max": level,
                     "dressings": list(dressings), "firing": t["firing"],
                     "dressing": {k: v for k, v in t["dressing"].items() if k != "depth"},
-                    "measures": t["measures"], "maps": maps})
+                    "measures": t["measures"], "maps": maps,
+                    # a row cached under another schema is not reused
+                    "fields": sorted(ALL_FIELDS)})
 
 
 def run_press_task(cfg: RunConfig, out: str) -> dict:
@@ -165,35 +167,19 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
         dcfg = replace(cfg.dressing, **dressing_depth(d, f"dressing {d!r}"))
         dressed = dress(fired, dcfg)
         m = measure(dressed, cfg.measures)
-        common = {
-            "grit": grit, "seed": cfg.sample.seed, "marking": cfg.sample.marking,
-            "level_of_max_percent": level, "compression_percent": snap.compression_percent,
-            "pressure_psi": snap.pressure / PSI, "pressure_n_mm2": snap.pressure / N_PER_MM2,
-            "max_feasible_compression_percent": press["max_feasible_compression_percent"],
-            "dressing": dcfg.describe(), "dressing_depth_mm": dressed.depth / MM,
-            "dressing_depth_of_d_mean_percent": 100.0 * dressed.depth / m.mean_grain_diameter,
-            "dresser_force_n": dressed.dresser_force,
-            **body_summary(m),
-            "mean_fired_radius_mm": m.mean_fired_radius / MM,
-            "necks_per_particle": float(np.mean(fired.neck_counts())),
-            "bridged_necks": fired.bridged_necks,
-            "mass_balance_residual": fired.mass_balance_residual,
-            "limited_particles": fired.limited_particles,
-            **{f"particles_{k}": v for k, v in count_states(dressed).items()},
-            "Sa_um": m.areal.Sa * 1e6, "Sq_um": m.areal.Sq * 1e6, "Sz_um": m.areal.Sz * 1e6,
-            "Ssk": m.areal.Ssk, "Sku": m.areal.Sku, "Sdq": m.areal.Sdq,
-            "Sdr_percent": m.areal.Sdr,
-        }
         maps_file = None
         if maps:
             maps_file = f"maps-{key}-{dcfg.describe().replace(' ', '')}.npz"
             _save_maps(cache / maps_file, m, dressed)
-        for name, lay in m.layers.items():
-            s = layer_summary(lay, m.mean_grain_diameter, m.surface_bonding_strength[name])
-            s.pop("protrusion_histogram")
-            s["surface_bonding_strength_n"] = s.pop("mean_bonding_strength_n")
-            rows.append({**common, "surface_depth_definition": name, **s, "maps_file": maps_file})
-    result = {"rows": rows, "wall_seconds": time.perf_counter() - t0}
+        point = {"grit": grit, "seed": cfg.sample.seed, "marking": cfg.sample.marking,
+                 "level_of_max_percent": level,
+                 "max_feasible_compression_percent": press["max_feasible_compression_percent"],
+                 "dressing": dcfg.describe()}
+        rows += [{**point, **row, "maps_file": maps_file}
+                 for row in wheel_rows(snap, fired, dressed, m)]
+    # the rows as the cache gives them back (non-finite as None), so that a study run
+    # from the cache and one computed now give the same table
+    result = to_jsonable({"rows": rows, "wall_seconds": time.perf_counter() - t0})
     write_json(target, result)
     return {**result, "cached": False}
 

@@ -1,0 +1,297 @@
+"""The results schema: every result of a stage as a named field with its unit.
+
+One table of fields per kind of result. A field has a key (the unit is its suffix:
+``_mm``, ``_n``, ``_psi``, ``_percent``, ``_per_cm2``; none for a pure number), a
+name for people, the unit, and how it is read off the typed result (SI inside, the
+paper's units here). Everything that writes or reads results by name goes through
+this module: ``summary.json`` of ``run`` and ``measure`` (:func:`wheel_summary`,
+:func:`measured_summary`), the study's table (:func:`wheel_rows`), ``fire`` and
+``dress`` (:func:`firing_record`, :func:`dressing_record`), ``compare``
+(:data:`LAYER_FIELDS`, :data:`AREAL_FIELDS`) and the findings (the keys).
+
+A key means one thing everywhere: the summary groups the fields by section
+(``compression``, ``firing``, ``dressing``, ``body``, each surface depth, ``areal``),
+a table row holds them side by side, and no key is in two sections.
+
+Adding a measure: compute it in its stage (a property of the result), add a field
+here, test it; the summary, the study table, ``compare`` and the Python API's
+``to_dict`` / ``to_frame`` then carry it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from .areal import ArealParameters
+from .compression import Snapshot
+from .dressing import DressedBody, ParticleState
+from .evaluation import WheelMeasures
+from .firing import FiredBody
+from .measured import SurfaceMeasures
+from .measures import LayerMeasures
+from .units import CM, MM, N_PER_MM2, PSI
+
+__all__ = ["Field", "LayerView", "COMPRESSION_FIELDS", "FIRING_FIELDS", "DRESSING_FIELDS",
+           "BODY_FIELDS", "LAYER_FIELDS", "AREAL_FIELDS", "SECTIONS", "ALL_FIELDS",
+           "PROTRUSION_BINS", "record", "compression_record", "firing_record",
+           "dressing_record", "body_record", "layer_record", "areal_record", "wheel_summary",
+           "wheel_rows", "measured_summary", "field", "fields_table"]
+
+PROTRUSION_BINS = 20
+"""Bins of the protrusion height histogram in the summary, over 0 ... surface depth."""
+M_TO_UM = 1e6
+"""Micrometres in a metre (the areal parameters' unit)."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One named result: ``get`` reads it (in ``unit``) off the typed result."""
+
+    key: str
+    name: str
+    unit: str  # the paper's unit; "1" for a pure number, "" for a text
+    get: Callable[[Any], Any]
+
+
+@dataclass(frozen=True)
+class LayerView:
+    """What a surface layer's fields read: the layer, the sample's mean grain
+    diameter (m) and the layer's mean bonding force (N; None for a measured surface)."""
+
+    layer: LayerMeasures
+    grain_diameter: float
+    bonding: float | None = None
+
+
+def _mean_diameter(snap: Snapshot) -> float:
+    """The sample's mean grain diameter, as the measures compute it (m)."""
+    return 2.0 * float(np.mean(snap.grain_radii))
+
+
+def _initial_neck_share(f: FiredBody) -> float | None:
+    if not len(f.necks):
+        return None
+    r = f.snapshot.radii
+    return float(np.mean(f.initial_neck_radii / np.minimum(r[f.necks[:, 0]], r[f.necks[:, 1]])))
+
+
+COMPRESSION_FIELDS: tuple[Field, ...] = (
+    Field("label", "snapshot", "", lambda s: s.label),
+    Field("compression_percent", "compression", "%", lambda s: s.compression_percent),
+    Field("requested_of_max_percent", "level asked for, of the maximum", "%",
+          lambda s: s.requested_of_max_percent),
+    Field("pressure_n_mm2", "pressure", "N/mm²", lambda s: s.pressure / N_PER_MM2),
+    Field("pressure_psi", "pressure", "PSI", lambda s: s.pressure / PSI),
+    Field("particle_count", "particles", "1", lambda s: s.count),
+    Field("mould_side_mm", "mould side", "mm", lambda s: s.side / MM),
+    Field("inertial_number", "inertial number of the press", "1", lambda s: s.inertial_number),
+    Field("kinetic_to_elastic_energy", "kinetic / elastic energy of the bed", "1",
+          lambda s: s.kinetic_ratio),
+    Field("relaxation_steps", "relaxation steps at the held plate", "1",
+          lambda s: s.relaxation_steps),
+)
+"""A pressed snapshot (:class:`~virtualwheel.compression.Snapshot`)."""
+
+FIRING_FIELDS: tuple[Field, ...] = (
+    Field("neck_growth_factor", "neck growth a/a0", "1", lambda f: f.growth_factor),
+    Field("necks", "necks", "1", lambda f: int(len(f.necks))),
+    Field("mean_necks_per_particle", "necks per particle", "1",
+          lambda f: float(np.mean(f.neck_counts()))),
+    Field("mean_initial_neck_radius_of_r", "initial neck radius / smaller radius", "1",
+          _initial_neck_share),
+    Field("mean_neck_radius_mm", "neck radius", "mm",
+          lambda f: float(np.mean(f.neck_radii)) / MM if len(f.necks) else None),
+    Field("clipped_necks", "necks clipped at the smaller radius", "1", lambda f: f.clipped_necks),
+    Field("limited_particles", "particles whose neck growth was limited", "1",
+          lambda f: f.limited_particles),
+    Field("limited_necks", "necks grown less for that", "1", lambda f: f.limited_necks),
+    Field("bridged_necks", "necks bridging a gap", "1", lambda f: f.bridged_necks),
+    Field("raised_necks", "necks raised to the bridge's size", "1", lambda f: f.raised_necks),
+    Field("mass_balance_residual", "mass balance residual", "1",
+          lambda f: f.mass_balance_residual),
+    Field("mean_radius_change_percent", "radius change in firing", "%",
+          lambda f: 100.0 * float(np.mean(f.radii / f.snapshot.radii - 1.0))),
+    Field("mean_fired_radius_mm", "fired particle radius", "mm",
+          lambda f: float(np.mean(f.radii)) / MM),
+)
+"""A fired body (:class:`~virtualwheel.firing.FiredBody`)."""
+
+DRESSING_FIELDS: tuple[Field, ...] = (
+    Field("dressing_depth_mm", "dressing depth", "mm", lambda d: d.depth / MM),
+    Field("dressing_depth_of_d_mean_percent", "dressing depth / mean grain diameter", "%",
+          lambda d: 100.0 * d.depth / _mean_diameter(d.fired.snapshot)),
+    Field("dresser_force_n", "dresser's tangential force F_t", "N", lambda d: d.dresser_force),
+    Field("top_height_mm", "top before dressing", "mm", lambda d: d.top_height / MM),
+    Field("cut_height_mm", "dresser's cut height", "mm", lambda d: d.cut_height / MM),
+) + tuple(Field(f"particles_{s.name.lower()}", f"particles {s.name.lower().replace('_', ' ')}",
+                "1", lambda d, s=s: d.count(s)) for s in ParticleState)
+"""A dressed body (:class:`~virtualwheel.dressing.DressedBody`)."""
+
+BODY_FIELDS: tuple[Field, ...] = (
+    Field("mean_bonding_strength_n", "body bonding strength", "N",
+          lambda m: m.mean_bonding_strength),
+    Field("grain_fraction_percent", "grain fraction", "%", lambda m: 100.0 * m.fractions.grain),
+    Field("bond_fraction_percent", "bond fraction", "%", lambda m: 100.0 * m.fractions.bond),
+    Field("pore_fraction_percent", "pore fraction", "%", lambda m: 100.0 * m.fractions.pore),
+    Field("structure_number", "structure number", "1", lambda m: m.fractions.structure_number),
+    Field("mean_grain_diameter_mm", "mean grain diameter", "mm",
+          lambda m: m.mean_grain_diameter / MM),
+)
+"""The whole measured body (:class:`~virtualwheel.evaluation.WheelMeasures`)."""
+
+LAYER_FIELDS: tuple[Field, ...] = (
+    Field("surface_depth_mm", "surface depth", "mm", lambda v: v.layer.surface_depth / MM),
+    Field("surface_height_mm", "surface height z_s", "mm", lambda v: v.layer.surface_height / MM),
+    Field("bond_level_mm", "bond level z_b", "mm", lambda v: v.layer.bond_level / MM),
+    Field("static_grain_count", "static grain count", "1", lambda v: v.layer.grain_count),
+    Field("static_grain_count_per_cm2", "static grain count", "1/cm²",
+          lambda v: v.layer.grains_per_area * CM ** 2),
+    Field("mean_protrusion_mm", "mean protrusion height", "mm",
+          lambda v: v.layer.mean_protrusion / MM),
+    Field("mean_protrusion_of_d_mean", "mean protrusion / mean grain diameter", "1",
+          lambda v: v.layer.mean_protrusion / v.grain_diameter),
+    Field("median_protrusion_mm", "median protrusion height", "mm",
+          lambda v: float(np.median(v.layer.protrusion)) / MM if v.layer.grain_count else None),
+    Field("mean_pore_volume_mm3", "mean effective pore volume", "mm³",
+          lambda v: v.layer.mean_pore_volume / MM ** 3),
+    Field("total_pore_volume_mm3_per_mm2", "total effective pore volume", "mm³/mm²",
+          lambda v: v.layer.total_pore_volume_per_area / MM),
+    Field("surface_bonding_strength_n", "surface bonding strength", "N", lambda v: v.bonding),
+)
+"""One surface layer (:class:`LayerView`)."""
+
+AREAL_FIELDS: tuple[Field, ...] = (
+    Field("Sa_um", "Sa", "µm", lambda a: a.Sa * M_TO_UM),
+    Field("Sq_um", "Sq", "µm", lambda a: a.Sq * M_TO_UM),
+    Field("Sp_um", "Sp", "µm", lambda a: a.Sp * M_TO_UM),
+    Field("Sv_um", "Sv", "µm", lambda a: a.Sv * M_TO_UM),
+    Field("Sz_um", "Sz", "µm", lambda a: a.Sz * M_TO_UM),
+    Field("Ssk", "Ssk", "1", lambda a: a.Ssk),
+    Field("Sku", "Sku", "1", lambda a: a.Sku),
+    Field("Sdq", "Sdq", "1", lambda a: a.Sdq),
+    Field("Sdr_percent", "Sdr", "%", lambda a: a.Sdr),
+    Field("Sk_um", "Sk", "µm", lambda a: a.Sk * M_TO_UM),
+    Field("Spk_um", "Spk", "µm", lambda a: a.Spk * M_TO_UM),
+    Field("Svk_um", "Svk", "µm", lambda a: a.Svk * M_TO_UM),
+    Field("Smr1_percent", "Smr1", "%", lambda a: a.Smr1),
+    Field("Smr2_percent", "Smr2", "%", lambda a: a.Smr2),
+)
+"""ISO 25178-2 parameters (:class:`~virtualwheel.areal.ArealParameters`)."""
+
+SECTIONS: dict[str, tuple[Field, ...]] = {
+    "compression": COMPRESSION_FIELDS, "firing": FIRING_FIELDS, "dressing": DRESSING_FIELDS,
+    "body": BODY_FIELDS, "layer": LAYER_FIELDS, "areal": AREAL_FIELDS}
+"""The schema's sections; ``layer`` is the section of each surface depth."""
+ALL_FIELDS: dict[str, Field] = {f.key: f for fields in SECTIONS.values() for f in fields}
+"""Every field by its key (the keys are unique across the sections: tested)."""
+
+
+def field(key: str) -> Field:
+    """The field of ``key``; a KeyError naming the key where the schema has none."""
+    try:
+        return ALL_FIELDS[key]
+    except KeyError:
+        raise KeyError(f"the results schema has no field {key!r}") from None
+
+
+def record(fields: tuple[Field, ...], result) -> dict:
+    """``{key: value}`` of ``fields`` read off ``result``."""
+    return {f.key: f.get(result) for f in fields}
+
+
+def compression_record(snap: Snapshot) -> dict:
+    return record(COMPRESSION_FIELDS, snap)
+
+
+def firing_record(fired: FiredBody) -> dict:
+    return record(FIRING_FIELDS, fired)
+
+
+def dressing_record(dressed: DressedBody) -> dict:
+    return record(DRESSING_FIELDS, dressed)
+
+
+def body_record(m: WheelMeasures) -> dict:
+    return record(BODY_FIELDS, m)
+
+
+def areal_record(a: ArealParameters) -> dict:
+    return record(AREAL_FIELDS, a)
+
+
+def layer_record(lay: LayerMeasures, grain_diameter: float, bonding: float | None = None,
+                 histogram: bool = False) -> dict:
+    """One surface layer's fields; with ``histogram`` also its protrusion histogram."""
+    out = record(LAYER_FIELDS, LayerView(lay, grain_diameter, bonding))
+    if histogram:
+        counts, edges = np.histogram(lay.protrusion, bins=PROTRUSION_BINS,
+                                     range=(0.0, lay.surface_depth))
+        out["protrusion_histogram"] = {"edges_mm": edges / MM, "counts": counts}
+    return out
+
+
+def _depth_curve(curve: tuple[np.ndarray, np.ndarray]) -> dict:
+    return {"depth_mm": curve[0] / MM, "grains_per_cm2": curve[1] * CM ** 2}
+
+
+def _layers(m: WheelMeasures, histogram: bool) -> dict[str, dict]:
+    return {name: layer_record(lay, m.mean_grain_diameter, m.surface_bonding_strength[name],
+                               histogram) for name, lay in m.layers.items()}
+
+
+def wheel_summary(snapshot: Snapshot, fired: FiredBody, dressed: DressedBody,
+                  m: WheelMeasures) -> dict:
+    """The measures of a simulated sample by section, as ``summary.json`` holds them."""
+    hm = m.height_map
+    return {
+        "compression": compression_record(snapshot),
+        "firing": firing_record(fired),
+        "dressing": dressing_record(dressed),
+        "body": body_record(m),
+        **_layers(m, histogram=True),
+        "areal": areal_record(m.areal),
+        "height_map": {"spacing_mm": hm.spacing / MM, "nodes_x": hm.shape[1],
+                       "nodes_y": hm.shape[0], "uncovered_nodes": m.uncovered_nodes},
+        "grain_count_against_depth": _depth_curve(m.depth_curve),
+    }
+
+
+def wheel_rows(snapshot: Snapshot, fired: FiredBody, dressed: DressedBody,
+               m: WheelMeasures) -> list[dict]:
+    """The sample as table rows, one per surface depth definition (the study's table)."""
+    common = {**compression_record(snapshot), **firing_record(fired),
+              **dressing_record(dressed), **body_record(m), **areal_record(m.areal)}
+    return [{**common, "surface_depth_definition": name, **lay}
+            for name, lay in _layers(m, histogram=False).items()]
+
+
+def measured_summary(m: SurfaceMeasures, version: str) -> dict:
+    """The measures of a measured surface, as its ``summary.json`` holds them."""
+    hm = m.height_map
+    return {
+        "virtualwheel_version": version,
+        "source": m.source,
+        "grain_diameter_mm": m.grain_diameter / MM,
+        "measured_fraction_percent": 100.0 * m.measured_fraction,
+        "preparation": [{"step": s.name, "detail": s.detail, "nodes": s.nodes_changed}
+                        for s in m.steps],
+        "grains_found": m.tips.count,
+        "height_map": {"spacing_mm": hm.spacing / MM, "nodes_x": hm.shape[1],
+                       "nodes_y": hm.shape[0], "area_mm2": hm.area / MM ** 2},
+        **{name: layer_record(lay, m.grain_diameter, None, histogram=True)
+           for name, lay in m.layers.items()},
+        "areal": areal_record(m.areal),
+        "grain_count_against_depth": _depth_curve(m.depth_curve),
+    }
+
+
+def fields_table() -> str:
+    """Every field as a Markdown table (section, key, unit, name): docs/outputs.md."""
+    lines = ["| section | key | unit | what |", "|---|---|---|---|"]
+    for section, fields in SECTIONS.items():
+        where = "each surface depth" if section == "layer" else section
+        lines += [f"| {where} | `{f.key}` | {f.unit or 'text'} | {f.name} |" for f in fields]
+    return "\n".join(lines)

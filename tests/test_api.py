@@ -1,0 +1,88 @@
+"""The Python API: what ``virtualwheel`` exports, that importing it does nothing, and the
+README's quick start as written."""
+
+import contextlib
+import io
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import virtualwheel as vw
+from virtualwheel import schema
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _quick_start() -> str:
+    text = README.read_text(encoding="utf-8")
+    section = text.split("## Python quick start", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len(blocks) == 1, "the quick start holds one python block"
+    return blocks[0]
+
+
+def test_every_exported_name_resolves():
+    for name in vw.__all__:
+        assert getattr(vw, name) is not None, name
+    with pytest.raises(AttributeError, match="no attribute 'presss'"):
+        vw.presss  # noqa: B018
+
+
+def test_import_does_no_work():
+    # no stage, no numba (nor its kernel-cache check), no matplotlib, no pandas
+    code = ("import sys, virtualwheel; "
+            "print(sorted(m for m in sys.modules if m.startswith(('virtualwheel.', 'numba', "
+            "'matplotlib', 'pandas'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]", out
+
+
+@pytest.fixture(scope="module")
+def quick_start():
+    """The README's quick start, run as written; its namespace and what it printed."""
+    ns: dict = {}
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        exec(compile(_quick_start(), str(README), "exec"), ns)  # noqa: S102
+    return ns, printed.getvalue()
+
+
+def test_the_quick_start_runs_and_prints_its_measures(quick_start):
+    ns, printed = quick_start
+    wheel = ns["wheel"]
+    assert isinstance(wheel, vw.WheelOutcome)
+    lines = printed.splitlines()
+    count = wheel.measures.alternative.grains_per_area * 1e-4
+    assert float(lines[0]) == pytest.approx(count, rel=1e-12)
+    assert lines[-1].endswith("grains after a 30 % dressing")
+    assert int(lines[-1].split()[0]) == vw.measure(ns["deeper"]).alternative.grain_count
+
+
+def test_to_frame_and_to_dict_hold_the_same_numbers(quick_start):
+    wheel = quick_start[0]["wheel"]
+    d, t = wheel.to_dict(), wheel.to_frame()
+    assert list(t.surface_depth_definition) == ["standard", "alternative", "alternative_35"]
+    for _, row in t.iterrows():
+        layer = d[row.surface_depth_definition]
+        for f in schema.LAYER_FIELDS:
+            assert row[f.key] == pytest.approx(layer[f.key], rel=0, nan_ok=True), f.key
+    for section in ("compression", "firing", "dressing", "body", "areal"):
+        for key, value in d[section].items():
+            if isinstance(value, (int, float)):
+                assert t[key].iloc[0] == pytest.approx(value, rel=0, nan_ok=True), key
+    press = wheel.press.to_dict()
+    assert press["max_feasible_compression_percent"] == pytest.approx(
+        d["compression"]["compression_percent"], rel=0)  # fired at 100 % of the maximum
+    curve = wheel.press.to_frame()
+    assert curve.pressure_psi.iloc[-1] > 0 and curve.compression_percent.is_monotonic_increasing
+
+
+def test_bad_input_raises_one_line():
+    with pytest.raises(ValueError, match=r"^marking 'Q46K5V': 'Q' is not an abrasive"):
+        vw.run("Q46K5V")
+    with pytest.raises(ValueError, match="not both"):
+        vw.run("A46K5V", compression_percent=3.0, compression_of_max_percent=50.0)

@@ -1,0 +1,79 @@
+"""The results schema: one key per quantity, its unit in its name, values read by hand."""
+
+import numpy as np
+import pytest
+
+from virtualwheel import schema
+from virtualwheel.areal import areal_parameters
+from virtualwheel.measures import GrainTips, layer_measures
+from virtualwheel.surface import height_map
+
+SUFFIX_UNITS = {"_mm": "mm", "_mm2": "mm²", "_mm3": "mm³", "_mm3_per_mm2": "mm³/mm²",
+                "_per_cm2": "1/cm²", "_um": "µm", "_n": "N", "_psi": "PSI", "_n_mm2": "N/mm²",
+                "_percent": "%"}
+"""A key's suffix and the unit it names (the longest suffix that fits decides)."""
+R = 1.0e-4
+
+
+def _suffix_unit(key: str) -> str | None:
+    fits = [s for s in SUFFIX_UNITS if key.endswith(s)]
+    return SUFFIX_UNITS[max(fits, key=len)] if fits else None
+
+
+def test_every_key_is_in_one_section_only():
+    keys = [f.key for fields in schema.SECTIONS.values() for f in fields]
+    assert len(keys) == len(set(keys)) == len(schema.ALL_FIELDS)
+
+
+@pytest.mark.parametrize("f", list(schema.ALL_FIELDS.values()), ids=lambda f: f.key)
+def test_a_key_names_its_unit(f):
+    # the suffix says the unit; a key without one is a pure number, a count or a text
+    want = _suffix_unit(f.key)
+    assert f.unit == (want if want is not None else f.unit), f.key
+    if want is None:
+        assert f.unit in ("1", ""), f.key
+
+
+def test_an_unknown_key_is_named():
+    with pytest.raises(KeyError, match="no field 'grain_count'"):
+        schema.field("grain_count")
+
+
+def _lattice_layer(n=4, depth=0.5 * R):
+    """n x n touching spheres of radius R at height 0 (tips at R), spacing 2R."""
+    c = R + 2 * R * np.arange(n)
+    X, Y = np.meshgrid(c, c)
+    pos = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+    hm = height_map(pos, np.full(len(pos), R), None, 2 * R * n, 2 * R * n, R / 40)
+    tips = GrainTips(x=pos[:, 0], y=pos[:, 1], tip=np.full(len(pos), R),
+                     centre_z=np.zeros(len(pos)), radius=np.full(len(pos), R))
+    return hm, layer_measures(hm, tips, depth, area=(2 * R * n) ** 2)
+
+
+def test_a_layer_record_in_the_papers_units_by_hand():
+    hm, lay = _lattice_layer()
+    rec = schema.layer_record(lay, 2 * R, bonding=3.5, histogram=True)
+    assert rec["surface_depth_mm"] == pytest.approx(0.05, rel=1e-12)
+    assert rec["surface_height_mm"] == pytest.approx(0.1, rel=1e-12)
+    assert rec["static_grain_count"] == 16
+    # 16 grains on (0.8 mm)² = 0.0064 cm²
+    assert rec["static_grain_count_per_cm2"] == pytest.approx(16 / 0.0064, rel=1e-12)
+    assert rec["mean_protrusion_mm"] == pytest.approx(0.05, rel=1e-12)
+    assert rec["median_protrusion_mm"] == pytest.approx(0.05, rel=1e-12)
+    assert rec["mean_protrusion_of_d_mean"] == pytest.approx(0.25, rel=1e-12)
+    assert rec["mean_pore_volume_mm3"] == pytest.approx(np.mean(lay.pore_volume) / 1e-9,
+                                                        rel=1e-12)
+    assert rec["surface_bonding_strength_n"] == 3.5
+    hist = rec["protrusion_histogram"]
+    assert hist["counts"].sum() == 16 and hist["counts"][-1] == 16  # all at the layer's top
+    assert set(rec) - {"protrusion_histogram"} == {f.key for f in schema.LAYER_FIELDS}
+
+
+def test_an_areal_record_in_micrometres():
+    x = np.linspace(0.0, 1e-3, 101)
+    z = np.tile(np.where(x < 5e-4, 1e-6, -1e-6), (11, 1))  # a step of ±1 µm
+    a = areal_parameters(z, 1e-5)
+    rec = schema.areal_record(a)
+    assert rec["Sa_um"] == pytest.approx(a.Sa * 1e6, rel=1e-15)
+    assert rec["Sz_um"] == pytest.approx(2.0, rel=1e-3)
+    assert set(rec) == {f.key for f in schema.AREAL_FIELDS}
