@@ -91,6 +91,22 @@ def test_only_tips_within_the_depth_count():
     assert curve.tolist() == [11, 11, 16]
 
 
+def test_protrusion_spread_by_hand():
+    hm, tips = square_lattice(4)
+    tip = tips.tip.copy()
+    tip[:8] -= 0.2 * R  # half the grains stand 0.2 R lower
+    tips = GrainTips(x=tips.x, y=tips.y, tip=tip, centre_z=tips.centre_z - (tips.tip - tip),
+                     radius=tips.radius)
+    lay = layer_measures(hm, tips, 0.5 * R)
+    # protrusions 0.5 R and 0.3 R, eight each: sample SD = 0.1 R sqrt(16 / 15)
+    assert lay.protrusion_spread == pytest.approx(0.1 * R * np.sqrt(16 / 15), rel=1e-12)
+    # a layer of the eight high grains alone: all at 0.1 R, no spread
+    assert layer_measures(hm, tips, 0.1 * R).protrusion_spread == pytest.approx(0.0, abs=1e-20)
+    one = GrainTips(x=tips.x[:1], y=tips.y[:1], tip=tips.tip[:1], centre_z=tips.centre_z[:1],
+                    radius=tips.radius[:1])
+    assert np.isnan(layer_measures(hm, one, 0.5 * R).protrusion_spread)  # one grain: no spread
+
+
 def test_sine_surface_sa_sq():
     # z = A sin(2 pi x / lam) over whole periods: Sa = 2A/pi, Sq = A/sqrt2, Ssk = 0, Sku = 1.5
     A, lam, n = 1e-5, 1e-3, 400

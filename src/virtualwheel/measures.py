@@ -85,6 +85,14 @@ class LayerMeasures:
         return float(np.mean(self.protrusion)) if len(self.protrusion) else float("nan")
 
     @property
+    def protrusion_spread(self) -> float:
+        """Sample standard deviation of the protrusion heights (m; NaN below two grains):
+        how unevenly the cutting edges stand, which decides how many of them a kinematic
+        grinding model finds engaged at a given depth of cut."""
+        return float(np.std(self.protrusion, ddof=1)) if len(self.protrusion) > 1 \
+            else float("nan")
+
+    @property
     def mean_pore_volume(self) -> float:
         return float(np.mean(self.pore_volume)) if len(self.pore_volume) else float("nan")
 

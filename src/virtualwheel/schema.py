@@ -155,6 +155,8 @@ LAYER_FIELDS: tuple[Field, ...] = (
           lambda v: v.layer.mean_protrusion / v.grain_diameter),
     Field("median_protrusion_mm", "median protrusion height", "mm",
           lambda v: float(np.median(v.layer.protrusion)) / MM if v.layer.grain_count else None),
+    Field("protrusion_spread_mm", "protrusion height spread (standard deviation)", "mm",
+          lambda v: v.layer.protrusion_spread / MM),
     Field("mean_pore_volume_mm3", "mean effective pore volume", "mm³",
           lambda v: v.layer.mean_pore_volume / MM ** 3),
     Field("total_pore_volume_mm3_per_mm2", "total effective pore volume", "mm³/mm²",
