@@ -27,7 +27,7 @@ import numpy as np
 
 from virtualwheel.config import RunConfig
 from virtualwheel.evaluation import MeasureSettings
-from virtualwheel.io.topography import MeasuredSurface
+from virtualwheel.states.topography import MeasuredSurface
 from virtualwheel.measured import measure_surface
 from virtualwheel.pipeline import run_wheel
 from virtualwheel.preprocess import PreprocessSettings

@@ -24,7 +24,7 @@ import numpy as np
 from virtualwheel.compression import CompressionSettings, press, relax_at_plate
 from virtualwheel.convergence import summarise
 from virtualwheel.dem.engine import Box, EngineSettings, Simulation, stable_time_step
-from virtualwheel.io.snapshot import load_snapshot
+from virtualwheel.states.snapshot import load_snapshot
 from virtualwheel.mix import mix_of
 from virtualwheel.packing import PackingSettings, pour
 from virtualwheel.spec import parse_marking

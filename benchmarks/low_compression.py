@@ -34,7 +34,7 @@ import virtualwheel.dressing as dressing
 from virtualwheel.config import RunConfig, dressing_depth
 from virtualwheel.evaluation import count_states, measure
 from virtualwheel.firing import fire
-from virtualwheel.io.snapshot import load_snapshot
+from virtualwheel.states.snapshot import load_snapshot
 from virtualwheel.units import CM
 
 DRESSING = "10%"

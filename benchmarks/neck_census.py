@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from virtualwheel.firing import FiringSettings, fire
-from virtualwheel.io.snapshot import load_snapshot
+from virtualwheel.states.snapshot import load_snapshot
 
 CHECK_NECKS = 6.5
 """Necks per particle of the scale check (six to seven)."""

@@ -45,7 +45,7 @@ from virtualwheel.compression import CompressionSettings, press
 from virtualwheel.firing import fire
 from virtualwheel.grains import GrainSizeDistribution
 from virtualwheel.io.atomic import atomic_path
-from virtualwheel.io.snapshot import load_snapshot
+from virtualwheel.states.snapshot import load_snapshot
 from virtualwheel.mix import Mix, MouldSettings, mix_of
 from virtualwheel.packing import PackingSettings, packing_arrays, packing_from_arrays, pour
 from virtualwheel.spec import parse_marking

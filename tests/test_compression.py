@@ -8,7 +8,7 @@ import pytest
 from virtualwheel.compression import (CompressionSettings, contact_plane_distances,
                                       core_contacts, press, touching_pairs)
 from virtualwheel.dem.engine import Box, EngineSettings, Simulation
-from virtualwheel.io.snapshot import SnapshotFormatError, load_snapshot, save_snapshot
+from virtualwheel.states.snapshot import SnapshotFormatError, load_snapshot, save_snapshot
 from virtualwheel.mix import mix_of
 from virtualwheel.packing import PackingSettings, pour
 from virtualwheel.spec import parse_marking

@@ -107,8 +107,8 @@ FLIP_TRIALS = 40
 def test_flipped_bytes_anywhere_in_a_stage_file(files, tmp_path, kind):
     """Flips at random places of a compressed stage file (a bad CRC, a bad deflate
     stream, a bad header...): each read gives a SnapshotFormatError or the file."""
-    from virtualwheel.io.snapshot import SnapshotFormatError
-    from virtualwheel.io.stages import load_dressed, load_fired, load_snapshot
+    from virtualwheel.states.snapshot import SnapshotFormatError
+    from virtualwheel.states.stages import load_dressed, load_fired, load_snapshot
 
     read = {"snapshot": load_snapshot, "fired": load_fired, "dressed": load_dressed}[kind]
     data = files[kind].read_bytes()

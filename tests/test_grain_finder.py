@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from virtualwheel.grain_finder import FinderSettings, find_grains
-from virtualwheel.io.topography import MeasuredSurface, read_surface
+from virtualwheel.states.topography import MeasuredSurface, read_surface
 from virtualwheel.measures import GrainTips, layer_measures
 from virtualwheel.mix import mix_of
 from virtualwheel.preprocess import preprocess

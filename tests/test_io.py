@@ -100,7 +100,7 @@ def _wheel(rng):
 def test_fired_and_dressed_files_round_trip(tmp_path, rng):
     from virtualwheel.compression import make_snapshot
     from virtualwheel.firing import FiringSettings, fire
-    from virtualwheel.io.stages import load_dressed, load_fired, load_stage, save_dressed, save_fired
+    from virtualwheel.states.stages import load_dressed, load_fired, load_stage, save_dressed, save_fired
 
     d = _wheel(rng)
     save_fired(tmp_path / "f.npz", d.fired)
@@ -128,8 +128,8 @@ def test_fired_and_dressed_files_round_trip(tmp_path, rng):
 
 
 def test_stage_files_refuse_the_wrong_stage_and_damage(tmp_path, rng):
-    from virtualwheel.io.snapshot import SnapshotFormatError, save_snapshot
-    from virtualwheel.io.stages import load_dressed, load_fired, save_fired
+    from virtualwheel.states.snapshot import SnapshotFormatError, save_snapshot
+    from virtualwheel.states.stages import load_dressed, load_fired, save_fired
 
     d = _wheel(rng)
     save_snapshot(tmp_path / "p.npz", d.fired.snapshot)
@@ -148,7 +148,7 @@ def test_x3p_reads_back_in_x3pio(tmp_path, rng):
     import x3pio
 
     from virtualwheel.evaluation import measure
-    from virtualwheel.io.topography import write_x3p
+    from virtualwheel.states.topography import write_x3p
 
     m = measure(_wheel(rng))
     write_x3p(tmp_path / "s.x3p", m.height_map.heights, m.height_map.spacing, "test",

@@ -13,9 +13,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from virtualwheel.cli import EXIT_USAGE, main
 from virtualwheel.compression import make_snapshot
-from virtualwheel.io.lammps_files import (LammpsFileError, ParticleFrame, frame_to_snapshot,
-                                          read_data, read_dump, read_particles,
-                                          snapshot_to_frame, write_data, write_dump)
+from virtualwheel.states.frames import frame_to_snapshot, snapshot_to_frame
+from virtualwheel.io.lammps_files import (LammpsFileError, ParticleFrame, read_data, read_dump,
+                                          read_particles, write_data, write_dump)
 
 DATA = Path(__file__).parent / "data"
 LIGGGHTS_DUMP = DATA / "liggghts_press.dump"

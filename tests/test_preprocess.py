@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from virtualwheel.io.topography import read_surface
+from virtualwheel.states.topography import read_surface
 from virtualwheel.preprocess import PreprocessSettings, preprocess
 
 DATA = Path(__file__).parent / "validation"
@@ -104,7 +104,7 @@ def test_envelope_levelling_finds_the_dressed_plane(rng):
     levelling finds that plane: the slopes within 1e-4 (2 % of the tilt; the tiles'
     tops are cut faces, exact but for the ~20 % of tiles with no cut grain, which
     lie below the quantile), and the faces come out level to 0.1 µm."""
-    from virtualwheel.io.topography import MeasuredSurface
+    from virtualwheel.states.topography import MeasuredSurface
 
     z, h, d = _dressed(rng, TILT)
     prep, steps = preprocess(MeasuredSurface(z, h, "dressed"),

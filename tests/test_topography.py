@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from virtualwheel.io.topography import TopographyError, read_surface
+from virtualwheel.states.topography import TopographyError, read_surface
 
 DATA = Path(__file__).parent / "validation"
 SPACING = 10e-6  # m, as tests/validation/README.md says

@@ -36,7 +36,7 @@ _EXPORTS = {
     "fire": "firing", "FiringSettings": "firing", "FiredBody": "firing",
     "dress": "dressing", "DressingSettings": "dressing", "DressedBody": "dressing",
     "measure": "evaluation", "MeasureSettings": "evaluation", "WheelMeasures": "evaluation",
-    "read_surface": "io.topography", "MeasuredSurface": "io.topography",
+    "read_surface": "states.topography", "MeasuredSurface": "surface",
     "measure_surface": "measured", "SurfaceMeasures": "measured",
     "run": "pipeline", "run_press": "pipeline", "PressJob": "pipeline",
     "PressOutcome": "pipeline", "WheelOutcome": "pipeline",

@@ -195,7 +195,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
               resume_dir, checkpoint_every, quiet, debug):
     """Pour and press a sample of MARKING (e.g. A46K5V) to its maximum feasible compression.
     The run saves checkpoints; a killed one continues with --resume DIR."""
-    from .io.press_files import write_press_files
+    from .outputs.press_files import write_press_files
     from .pipeline import PressJob, job_digest, run_press
 
     args = None
@@ -305,7 +305,8 @@ def _dump_options(f):
 
 def _imported(path: str, frame: int, length_unit: str, cfg: RunConfig):
     """The snapshot of a dumped or saved bed; grain radii by the recipe's shell factor."""
-    from .io.lammps_files import frame_to_snapshot, read_particles
+    from .states.frames import frame_to_snapshot
+    from .io.lammps_files import read_particles
 
     mix = mix_of(parse_marking(cfg.sample.marking), recipe=cfg.recipe,
                  grains=cfg.grains.distribution())
@@ -314,7 +315,7 @@ def _imported(path: str, frame: int, length_unit: str, cfg: RunConfig):
 
 
 def _echo_summary(summary: dict, out: str, seconds: float) -> None:
-    from .io.wheel_files import print_table
+    from .outputs.wheel_files import print_table
 
     click.echo(print_table(summary))
     click.echo(f"results in {out}/ ({seconds:.0f} s)")
@@ -343,8 +344,8 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
     With --from-dump, fire, dress and measure a bed pressed elsewhere (LAMMPS,
     LIGGGHTS) instead; MARKING then gives the grit, bond and recipe. The pour and
     press save checkpoints; a killed run continues with --resume DIR."""
-    from .io.press_files import write_press_files
-    from .io.wheel_files import write_wheel_files
+    from .outputs.press_files import write_press_files
+    from .outputs.wheel_files import write_wheel_files
     from .pipeline import finish_wheel, job_digest, press_job_of, run_wheel
 
     t0 = time.perf_counter()
@@ -413,8 +414,8 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
 
 def _load_stage(path: str, want: str):
     """The fired or dressed state from a file of that stage or an earlier one."""
-    from .io.snapshot import load_snapshot
-    from .io.stages import load_dressed, load_fired, load_stage
+    from .states.snapshot import load_snapshot
+    from .states.stages import load_dressed, load_fired, load_stage
 
     stage = load_stage(path)
     if stage == "pressed":
@@ -434,7 +435,7 @@ def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out,
     """Fire SNAPSHOT (a .npz of virtualwheel press), or with --from-dump a bed pressed by
     LAMMPS or LIGGGHTS, and write DIR/fired.npz and necks.vtp."""
     from .firing import fire
-    from .io.stages import save_fired
+    from .states.stages import save_fired
     from .io.tables import write_json
     from .io.vtk import write_vtp
     from .schema import firing_record
@@ -476,7 +477,7 @@ def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
     """Dress SNAPSHOT (fired, or pressed: then fired first) and write DIR/dressed.npz."""
     from .dressing import dress
     from .firing import fire
-    from .io.stages import save_dressed
+    from .states.stages import save_dressed
     from .io.tables import write_json
     from .schema import dressing_record
 
@@ -551,7 +552,7 @@ def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter,
     and dressed by the configuration) or a measured surface (.x3p, .csv, .xyz, and
     with the 'measured' extra .sur, .gwy, .vk4/6/7): prepared (levelled, spikes
     removed, holes filled), its grains found, and the same measures computed."""
-    from .io.topography import FORMATS
+    from .states.topography import FORMATS
 
     if Path(snapshot).suffix.lower() in FORMATS:
         _measure_file(snapshot, marking, grain_diameter, level, crop, no_spike_filter, spacing,
@@ -560,7 +561,7 @@ def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter,
     from .dressing import dress
     from .evaluation import measure
     from .firing import fire
-    from .io.wheel_files import write_wheel_files
+    from .outputs.wheel_files import write_wheel_files
     from .pipeline import WheelOutcome
 
     t0 = time.perf_counter()
@@ -583,8 +584,8 @@ def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter,
 def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, spacing,
                   config_file, out, debug) -> None:
     """``measure`` on a measured surface file."""
-    from .io.measured_files import write_measured_files
-    from .io.topography import read_surface
+    from .outputs.measured_files import write_measured_files
+    from .states.topography import read_surface
     from .measured import measure_surface
 
     t0 = time.perf_counter()
@@ -626,7 +627,7 @@ def compare_cmd(first, second, marking, grain_diameter, level, crop, no_spike_fi
     A surface file's expected grain size: --grain-diameter, else --marking, else the
     grain diameter of the other surface if that is a folder, else the config's marking."""
     from .compare import compare_surfaces, is_surface_file, surface_from_file, surface_from_output
-    from .io.compare_files import comparison_text, write_comparison
+    from .outputs.compare_files import comparison_text, write_comparison
 
     try:
         cfg = _with_options(_config(config_file), marking=marking)
@@ -671,8 +672,9 @@ def convert_cmd(source, target, marking, config_file, frame, length_unit, debug)
     """Convert SOURCE (a snapshot .npz, a text dump or a data file) into TARGET, by its
     suffix: .npz (snapshot), .dump (text dump: id type x y z radius grain_radius
     contacts, SI) or .data (data file, atom_style sphere, SI)."""
-    from .io.lammps_files import snapshot_to_frame, write_data, write_dump
-    from .io.snapshot import load_snapshot, save_snapshot
+    from .states.frames import snapshot_to_frame
+    from .io.lammps_files import write_data, write_dump
+    from .states.snapshot import load_snapshot, save_snapshot
 
     try:
         suffix = Path(target).suffix.lower()

@@ -32,7 +32,7 @@ import numpy as np
 from . import __version__
 from .evaluation import SURFACE_DEPTHS, MeasureSettings
 from .io.tables import to_jsonable
-from .io.topography import FORMATS, read_surface
+from .states.topography import FORMATS, read_surface
 from .measured import measure_surface
 from .preprocess import PreprocessSettings
 from .schema import AREAL_FIELDS, LAYER_FIELDS, measured_summary

@@ -43,6 +43,7 @@ from .checkpoints import Checkpoints, Saved, pack, pack_list, unpack, unpack_lis
 from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, WALL_FLOOR, WALL_PLATE, Box,
                          EngineCheckpoint, EngineFactory, EngineSettings, Frame, Simulation,
                          stable_time_step)
+from .geometry import touching_pairs
 from .packing import DRAIN_CHECK_TIME, PackingResult, packing_arrays
 from .progress import Progress, silent
 from .units import N_PER_MM2
@@ -335,24 +336,6 @@ def core_contacts(sim: Simulation) -> CoreContacts:
     return CoreContacts(particles=n, any=int(hit.sum()), pairs=int(by_pair.sum()),
                         floor=int(by_wall[:, 0].sum()), side_walls=int(by_wall[:, 1].sum()),
                         plate=int(by_wall[:, 2].sum()), max_overlap_ratio=worst)
-
-
-def touching_pairs(positions: np.ndarray, radii: np.ndarray, reach: float = 0.0
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs (M, 2), i < j, of overlapping spheres and their centre distances (m); with
-    ``reach`` > 0, of spheres whose gap is below ``reach`` x their mean radius."""
-    from scipy.spatial import cKDTree
-
-    if len(radii) < 2:
-        return np.zeros((0, 2), np.int64), np.zeros(0)
-    tree = cKDTree(positions)
-    pairs = tree.query_pairs((2.0 + reach) * float(radii.max()),
-                             output_type="ndarray").astype(np.int64)
-    r = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
-    touch = r < (radii[pairs[:, 0]] + radii[pairs[:, 1]]) * (1.0 + 0.5 * reach)
-    pairs, r = pairs[touch], r[touch]
-    o = np.lexsort((pairs[:, 1], pairs[:, 0]))
-    return pairs[o], r[o]
 
 
 @dataclass(frozen=True)

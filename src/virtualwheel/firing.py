@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compression import Snapshot, contact_plane_distances, touching_pairs
-from .geometry import sphere_volume
+from .compression import Snapshot, contact_plane_distances
+from .geometry import sphere_volume, touching_pairs
 from .units import HOUR, N_PER_MM2
 
 __all__ = [

@@ -36,7 +36,7 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from .io.topography import MeasuredSurface
+from .surface import MeasuredSurface
 from .measures import GrainTips
 
 __all__ = ["FinderSettings", "find_grains"]

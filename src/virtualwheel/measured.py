@@ -1,7 +1,7 @@
 """Measures of a measured wheel surface: the chain for a height map from a
 microscope, with the same measure code as for a simulated surface.
 
-read (io.topography) -> prepare (preprocess) -> find the grains (grain_finder) ->
+read (states.topography) -> prepare (preprocess) -> find the grains (grain_finder) ->
 the layer measures (docs/model.md) for every surface depth, the cumulative grain
 count against depth, the Abbott-Firestone curve and the ISO 25178-2 parameters.
 
@@ -22,10 +22,9 @@ import numpy as np
 from .areal import ArealParameters, areal_parameters, material_ratio_curve
 from .evaluation import DEPTH_CURVE_POINTS, MeasureSettings, SurfaceLayers
 from .grain_finder import FinderSettings, find_grains
-from .io.topography import MeasuredSurface
 from .measures import GrainTips, LayerMeasures, grain_count_against_depth, layer_measures
 from .preprocess import PreprocessSettings, PreprocessStep, preprocess
-from .surface import HeightMap
+from .surface import HeightMap, MeasuredSurface
 
 __all__ = ["SurfaceMeasures", "measure_surface"]
 

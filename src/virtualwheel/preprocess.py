@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import ndimage
 
-from .io.topography import MeasuredSurface
+from .surface import MeasuredSurface
 
 __all__ = ["PreprocessSettings", "PreprocessStep", "preprocess"]
 

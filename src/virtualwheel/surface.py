@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-__all__ = ["HeightMap", "height_map", "DEFAULT_SPACING_FRACTION"]
+__all__ = ["HeightMap", "MeasuredSurface", "height_map", "DEFAULT_SPACING_FRACTION"]
 
 DEFAULT_SPACING_FRACTION = 1.0 / 25.0
 """Grid spacing / mean grain diameter (docs/model.md §10)."""
@@ -105,3 +105,23 @@ def height_map(positions: np.ndarray, radii: np.ndarray, caps: np.ndarray | None
     heights[owner < 0] = np.nan
     return HeightMap(heights=heights, owner=owner, spacing=float(spacing),
                      origin=(float(origin[0]), float(origin[1])))
+
+
+@dataclass(frozen=True)
+class MeasuredSurface:
+    """A measured height map: ``heights`` (ny, nx) in m, NaN where not measured;
+    node (j, i) is the centre of its cell, x = (i + 1/2) spacing, y = (j + 1/2)
+    spacing (m), as on a simulated :class:`HeightMap`; read by
+    :func:`virtualwheel.states.topography.read_surface`."""
+
+    heights: np.ndarray
+    spacing: float
+    source: str
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.heights.shape
+
+    @property
+    def measured_fraction(self) -> float:
+        return float(np.isfinite(self.heights).mean())

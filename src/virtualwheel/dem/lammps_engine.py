@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import brentq
 
+from ..geometry import touching_pairs
 from ..io.lammps_files import ParticleFrame, write_data
 from .contact import ContactLaw, ContactMaterial, effective_moduli, tsuji_alpha
 from .engine import (Box, EngineCheckpoint, EngineSettings, ParticleState, RunStats,
@@ -519,8 +520,6 @@ class LammpsSimulation(SimulationMeasures):
                              time=self.time, plate_height=self.plate_height)
 
     def contact_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        from ..compression import touching_pairs  # noqa: PLC0415 (a cycle at import)
-
         pairs, r = touching_pairs(self.x, self.radius)
         return pairs[:, 0], pairs[:, 1], r
 

@@ -37,7 +37,7 @@ from ..dressing import dress
 from ..evaluation import measure
 from ..firing import fire
 from ..io.atomic import atomic_path
-from ..io.snapshot import load_snapshot, save_snapshot
+from ..states.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
 from ..checkpoints import Checkpoints
 from ..pipeline import PressJob, job_digest, run_press

@@ -9,11 +9,11 @@ import os
 from pathlib import Path
 
 from .. import __version__
+from ..io.tables import write_csv, write_json
+from ..states.topography import write_x3p
 from ..measured import SurfaceMeasures
 from ..schema import measured_summary
 from ..units import MM
-from .tables import write_csv, write_json
-from .topography import write_x3p
 
 __all__ = ["write_measured_files"]
 

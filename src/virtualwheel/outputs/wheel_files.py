@@ -26,14 +26,14 @@ from .. import __version__
 from ..config import RunConfig, settings_table
 from ..dressing import ParticleState
 from ..evaluation import SURFACE_DEPTHS, WheelMeasures
+from ..io.tables import write_csv, write_json
+from ..states.topography import write_x3p
+from ..io.vtk import write_vti, write_vtp
 from ..measures import LayerMeasures
 from ..pipeline import WheelOutcome
 from ..report.contours import plot_surface_map
 from ..schema import wheel_summary
 from ..units import CM, MM
-from .tables import write_csv, write_json
-from .topography import write_x3p
-from .vtk import write_vti, write_vtp
 
 __all__ = ["write_wheel_files", "print_table"]
 

@@ -21,12 +21,12 @@ from .. import __version__
 from ..dem.engine import Frame
 from ..dem.lammps_engine import world_size
 from ..geometry import sphere_volume
+from ..states.snapshot import save_snapshot
+from ..io.tables import write_csv, write_json
+from ..io.vtk import write_pvd, write_vtp
 from ..pipeline import PressOutcome
 from ..report.figures import plot_compression
 from ..units import MM, N_PER_MM2, PSI
-from .snapshot import save_snapshot
-from .tables import write_csv, write_json
-from .vtk import write_pvd, write_vtp
 
 __all__ = ["write_press_files", "frame_vtp"]
 

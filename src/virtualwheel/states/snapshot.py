@@ -32,9 +32,9 @@ from pathlib import Path
 import numpy as np
 
 from ..compression import Snapshot
-from .atomic import atomic_path
-from .npz import NPZ_READ_ERRORS, read_npz
-from .tables import to_jsonable
+from ..io.atomic import atomic_path
+from ..io.npz import NPZ_READ_ERRORS, read_npz
+from ..io.tables import to_jsonable
 
 __all__ = ["save_snapshot", "load_snapshot", "SnapshotFormatError"]
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..compare import ComparedSurface, ComparisonRow
+from ..io.tables import write_csv, write_json
 from ..report.compare_figure import plot_comparison
-from .tables import write_csv, write_json
 
 __all__ = ["write_comparison", "comparison_text"]
 

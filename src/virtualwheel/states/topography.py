@@ -21,13 +21,13 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..io.atomic import atomic_path
+from ..surface import MeasuredSurface
 from ..units import MM, UM
-from .atomic import atomic_path
 
 __all__ = ["MeasuredSurface", "TopographyError", "read_surface", "write_x3p", "FORMATS"]
 
@@ -39,25 +39,6 @@ GRID_TOLERANCE = 1e-3
 
 class TopographyError(ValueError):
     """A surface file that cannot be read; the message names the file."""
-
-
-@dataclass(frozen=True)
-class MeasuredSurface:
-    """A measured height map: ``heights`` (ny, nx) in m, NaN where not measured;
-    node (j, i) is the centre of its cell, x = (i + 1/2) spacing, y = (j + 1/2)
-    spacing (m), as on a simulated :class:`~virtualwheel.surface.HeightMap`."""
-
-    heights: np.ndarray
-    spacing: float
-    source: str
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.heights.shape
-
-    @property
-    def measured_fraction(self) -> float:
-        return float(np.isfinite(self.heights).mean())
 
 
 def _checked(path: Path, z: np.ndarray, spacing: float) -> MeasuredSurface:
