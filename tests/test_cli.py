@@ -21,6 +21,23 @@ def press_out(tmp_path_factory):
     return out, res.output
 
 
+def test_press_takes_a_config_and_gives_the_same_bed(press_out, tmp_path):
+    # the press of the fixture, its settings in a file instead of its options
+    out, _ = press_out
+    (tmp_path / "p.toml").write_text(
+        '[sample]\nmarking = "C30L5V"\nseed = 4\n[run]\nthreads = 1\n[packing]\nn_edge = 7\n'
+        '[compression]\nlevels = ["1 %", "2 %"]\nlevels_of_max = ["0 %", "50 %", "100 %"]\n')
+    res = CliRunner().invoke(main, ["config", "--check", str(tmp_path / "p.toml")])
+    assert res.exit_code == 0, res.output
+    res = CliRunner().invoke(main, ["press", "--config", str(tmp_path / "p.toml"), "--out",
+                                    str(tmp_path / "c"), "--quiet"])
+    assert res.exit_code == 0, res.output
+    a = json.loads((out / "press.json").read_text())["results"]
+    b = json.loads((tmp_path / "c" / "press.json").read_text())["results"]
+    for key in ("particle_count", "max_feasible_compression_percent", "pressure_at_max_psi"):
+        assert a[key] == b[key], key  # one machine, the same settings: the same bits
+
+
 def test_press_writes_every_file(press_out):
     out, text = press_out
     for name in ("compression.csv", "press.json", "compression.png", "particles.vtp",

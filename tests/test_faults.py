@@ -12,10 +12,10 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from virtualwheel.checkpoints import Checkpoints
 from virtualwheel.cli import EXIT_SIMULATION, EXIT_USAGE, main
-from virtualwheel.config import ConfigError, RunConfig, config_from_dict, load_config, show_config
+from virtualwheel.config import (ConfigError, RunConfig, config_from_dict, load_config,
+                                 show_config, with_overrides)
 from virtualwheel.dem.errors import NonFiniteStateError
-from virtualwheel.packing import PackingSettings
-from virtualwheel.pipeline import PressJob, job_digest
+from virtualwheel.pipeline import job_digest, press_job
 
 SMALL = ["--n-edge", "5", "--seed", "2", "--quiet"]
 """A tiny bed (~100 particles): files, not physics, are under test."""
@@ -142,12 +142,13 @@ def test_a_damaged_config_is_one_line(tmp_path, how):
 def test_a_damaged_checkpoint_is_one_line(tmp_path, how):
     out = tmp_path / "out"
     # what a run killed in its press leaves: its settings and its state
-    job = PressJob(marking="A46K5V", seed=2, packing=replace(PackingSettings(), n_edge=5))
-    ck = Checkpoints(out / "checkpoint", job_digest(job), 0.0)
+    cfg = with_overrides(RunConfig(), seed=2, n_edge=5)
+    cfg = replace(cfg, compression=replace(cfg.compression,
+                                           levels_of_max_percent=(0.0, 25.0, 50.0, 75.0, 100.0)))
+    ck = Checkpoints(out / "checkpoint", job_digest(press_job(cfg)), 0.0)
     ck.save("press", {}, {"x": np.zeros(4)})
-    (out / "checkpoint" / "job.json").write_text(
-        '{"command": "press", "marking": "A46K5V", "levels": null, "levels_of_max": null, '
-        '"seed": 2, "threads": 1, "n_edge": 5, "grains": null, "engine": null}')
+    (out / "checkpoint" / "run.toml").write_text(show_config(cfg))
+    (out / "checkpoint" / "job.json").write_text('{"command": "press"}')
     ck.path.write_bytes(_damaged(ck.path.read_bytes(), how))
     res = _invoke(["press", "--resume", str(out), "--quiet"])
     _assert_clean(res, how, may_succeed=False)

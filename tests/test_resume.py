@@ -211,8 +211,8 @@ def test_kill_9_then_resume(press_files, tmp_path, stage):
 def test_resume_errors_are_one_line(tmp_path):
     for args, words in [
         (["press", "--resume", str(tmp_path)], "no checkpoint to resume"),
-        (["press"], "missing MARKING"),
-        (["press", "A46K5V", "--resume", str(tmp_path)], "not both"),
+        (["press", "A46K5V", "--resume", str(tmp_path)], "give MARKING only to a new run"),
+        (["press", "--resume", str(tmp_path), "--levels", "1"], "--levels only to a new run"),
         (["run", "--resume", str(tmp_path), "--seed", "3"], "only to a new run"),
     ]:
         res = CliRunner().invoke(main, args)

@@ -20,19 +20,19 @@ import click
 
 from . import __version__
 from .checkpoints import DEFAULT_INTERVAL_S, Checkpoints
-from .compression import CompressionError, CompressionSettings
-from .config import RunConfig, dressing_depth, load_config, show_config, with_overrides
+from .compression import CompressionError
+from .config import (GrainSettings, RunConfig, dressing_depth, load_config, show_config,
+                     with_overrides)
 from .dem.backends import ENGINES, engine_factory
-from .dem.engine import check_thread_count
 from .dem.errors import DemError
 from .dem.lammps_engine import LammpsUnavailableError, finish_ranks, is_root
 from .evaluation import SURFACE_DEPTHS
-from .grains import GrainSizeDistribution, GrainSizeError
+from .grains import GrainSizeError
 from .io.atomic import write_text
-from .mix import UnmodelledBondError, mix_of
+from .mix import UnmodelledBondError
 from .packing import PackingError, PackingSettings
 from .progress import PrintProgress, silent
-from .spec import MarkingError, parse_marking
+from .spec import MarkingError
 from .units import MM
 
 EXIT_USAGE = 2
@@ -115,9 +115,10 @@ def main() -> None:
 CHECKPOINT_DIR = "checkpoint"
 """Folder of a run's checkpoint inside its output folder (removed when the run ends)."""
 JOB_FILE = "job.json"
-"""The command's settings, beside the checkpoint, for --resume."""
+"""Which command the checkpoint beside it belongs to, for --resume."""
 RUN_CONFIG_FILE = "run.toml"
-"""A run's whole configuration, beside its checkpoint (``config --show`` format)."""
+"""The run's whole configuration, beside its checkpoint (``config --show`` format): what
+--resume continues with, for every command that checkpoints."""
 
 
 def _checkpoint_options(f):
@@ -133,42 +134,54 @@ def _checkpoint_options(f):
     return f
 
 
-def _resumed_args(resume_dir: str, command: str) -> dict:
-    """The options a killed ``command`` run was started with, from its folder."""
-    path = Path(resume_dir) / CHECKPOINT_DIR / JOB_FILE
+def _resumed_config(resume_dir: str, command: str) -> RunConfig:
+    """The configuration a killed ``command`` run was started with, from its folder."""
+    folder = Path(resume_dir) / CHECKPOINT_DIR
+    path = folder / JOB_FILE
     if not path.exists():
         raise ValueError(f"{path}: no checkpoint to resume in {resume_dir} (the run "
                          "finished, was never started there, or saved none)")
     try:
-        args = json.loads(path.read_text(encoding="utf-8"))
+        job = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: unreadable ({exc})") from None
-    if not isinstance(args, dict) or args.get("command") != command:
+    if not isinstance(job, dict) or job.get("command") != command:
         raise ValueError(f"{path}: a checkpoint of 'virtualwheel "
-                         f"{args.get('command') if isinstance(args, dict) else '?'}', "
+                         f"{job.get('command') if isinstance(job, dict) else '?'}', "
                          f"not of '{command}'")
-    return args
+    return load_config(folder / RUN_CONFIG_FILE)
 
 
-def _checkpoints_for(out: str, digest: str, every: float, args: dict | None,
-                     engine: str):
-    """The run's checkpoints in ``out`` (None for an engine that cannot resume). A new
-    run (``args`` given) refuses a folder that holds a killed run's checkpoint."""
-    if engine != "embedded" or not is_root():
+def _no_options_with_resume(**given) -> None:
+    """--resume takes every setting from the run's folder: a usage error for any other."""
+    named = [("MARKING" if k == "MARKING" else f"--{k.replace('_', '-')}")
+             for k, v in given.items() if v is not None]
+    if named:
+        raise click.UsageError(f"--resume takes the run's settings from DIR: give "
+                               f"{', '.join(named)} only to a new run")
+
+
+def _checkpoints_for(out: str, digest: str, every: float, cfg: RunConfig, command: str,
+                     new: bool):
+    """The run's checkpoints in ``out`` (None for an engine that cannot resume). A
+    ``new`` run refuses a folder that holds a killed run's checkpoint and saves its
+    configuration there, for ``--resume``."""
+    if cfg.run.engine != "embedded" or not is_root():
         return None
     ckpt = Checkpoints(Path(out) / CHECKPOINT_DIR, digest, every)
-    if args is not None:
+    if new:
         if ckpt.path.exists():
             raise ValueError(f"{ckpt.path} holds the state of a killed run: continue it with "
                              f"--resume {out}, or delete {ckpt.folder}")
-        write_text(ckpt.folder / JOB_FILE, json.dumps(args, indent=1))
+        write_text(ckpt.folder / RUN_CONFIG_FILE, show_config(cfg))
+        write_text(ckpt.folder / JOB_FILE, json.dumps({"command": command}))
     return ckpt
 
 
-def _finish_checkpoints(ckpt, *also: str) -> None:
+def _finish_checkpoints(ckpt) -> None:
     """The run ended: its checkpoint, settings and folder go."""
     if ckpt is not None:
-        ckpt.clear(JOB_FILE, *also)
+        ckpt.clear(JOB_FILE, RUN_CONFIG_FILE)
 
 
 @main.command("press", short_help="Pour and press a sample of a wheel marking.")
@@ -177,65 +190,47 @@ def _finish_checkpoints(ckpt, *also: str) -> None:
               help="Snapshot levels in % compression, e.g. 1,2,5.")
 @click.option("--levels-of-max", default=None, metavar="P1,P2,...",
               help="Snapshot levels in % of the maximum feasible compression "
-                   "(default 0,25,50,75,100 when --levels is not given).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Random seed of the sample.")
-@click.option("--threads", default=1, show_default=True, type=click.IntRange(1, 256),
-              help="Engine threads (results depend on the thread count).")
-@click.option("--n-edge", default=PackingSettings.n_edge, show_default=True,
-              type=click.IntRange(3, 400), help="Particles along a mould edge.")
+                   "(default 0,25,50,75,100 when neither these nor the config's are given).")
+@click.option("--seed", default=None, type=int, help="Random seed of the sample (default 0).")
+@click.option("--threads", default=None, type=click.IntRange(1, 256),
+              help="Engine threads (results depend on the thread count; default 1).")
+@click.option("--n-edge", default=None, type=click.IntRange(3, 400),
+              help=f"Particles along a mould edge (default {PackingSettings.n_edge}).")
 @click.option("--grains", default=None, metavar="MEAN,SIGMA,MIN,MAX",
               help="Grain diameters in mm (truncated normal) instead of the grit's Table 2 row.")
+@click.option("--config", "config_file", default=None, type=click.Path(dir_okay=False),
+              help="TOML file of settings (see virtualwheel config --show).")
 @click.option("--out", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder.")
 @_engine_options
 @_checkpoint_options
 @click.option("--quiet", is_flag=True, help="No progress lines.")
 @click.option("--debug", is_flag=True, help="Show tracebacks.")
-def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out, engine, ranks,
-              resume_dir, checkpoint_every, quiet, debug):
-    """Pour and press a sample of MARKING (e.g. A46K5V) to its maximum feasible compression.
-    The run saves checkpoints; a killed one continues with --resume DIR."""
+def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, config_file, out,
+              engine, ranks, resume_dir, checkpoint_every, quiet, debug):
+    """Pour and press a sample of MARKING (e.g. A46K5V; default: the config's) to its maximum
+    feasible compression. The run saves checkpoints; a killed one continues with
+    --resume DIR."""
     from .outputs.press_files import write_press_files
-    from .pipeline import PressJob, job_digest, run_press
+    from .pipeline import job_digest, press_job, run_press
 
-    args = None
     try:
         if resume_dir is not None:
-            if marking is not None:
-                raise click.UsageError("give MARKING or --resume DIR, not both")
-            a = _resumed_args(resume_dir, "press")
-            marking, levels, levels_of_max, seed, threads, n_edge, grains, engine = (
-                a["marking"], a["levels"], a["levels_of_max"], a["seed"], a["threads"],
-                a["n_edge"], a["grains"], a["engine"])
+            _no_options_with_resume(MARKING=marking, levels=levels, levels_of_max=levels_of_max,
+                                    seed=seed, threads=threads, n_edge=n_edge, grains=grains,
+                                    config=config_file, engine=engine)
+            cfg = _resumed_config(resume_dir, "press")
             out = resume_dir
-        elif marking is None:
-            raise click.UsageError("missing MARKING (or --resume DIR)")
         else:
-            args = {"command": "press", "marking": marking, "levels": levels,
-                    "levels_of_max": levels_of_max, "seed": seed, "threads": threads,
-                    "n_edge": n_edge, "grains": grains, "engine": engine}
-        lv = _levels(levels, "--levels")
-        lvm = _levels(levels_of_max, "--levels-of-max")
-        if not lv and not lvm:
-            lvm = (0.0, 25.0, 50.0, 75.0, 100.0)
-        dist = None
-        if grains is not None:
-            vals = _levels(grains, "--grains")
-            if len(vals) != 4:
-                raise click.BadParameter("expected four sizes in mm: MEAN,SIGMA,MIN,MAX",
-                                         param_hint="--grains")
-            dist = GrainSizeDistribution(*(v * MM for v in vals), source="user (--grains)")
-        engine = engine or "embedded"
-        job = PressJob(marking=marking, seed=seed, threads=threads, grains=dist,
-                       packing=replace(PackingSettings(), n_edge=n_edge),
-                       compression=CompressionSettings(levels_percent=lv, levels_of_max_percent=lvm),
-                       engine=engine)
-        mix_of(parse_marking(marking), grains=dist)  # check the input before any work
-        check_thread_count(threads)
-        _check_engine(engine, ranks)
+            cfg = _with_options(_config(config_file), marking=marking, seed=seed,
+                                threads=threads, n_edge=n_edge, engine=engine)
+            cfg = _with_press_options(cfg, levels, levels_of_max, grains)
+        job = press_job(cfg)
+        _check_engine(cfg.run.engine, ranks)
         _relaunch_under_mpi(ranks)
-        ckpt = _checkpoints_for(out, job_digest(job), DEFAULT_INTERVAL_S
-                                if checkpoint_every is None else checkpoint_every, args, engine)
+        ckpt = _checkpoints_for(out, job_digest(job), cfg.run.checkpoint_every
+                                if checkpoint_every is None else checkpoint_every,
+                                cfg, "press", new=resume_dir is None)
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet or not is_root() else PrintProgress()
@@ -263,6 +258,30 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, out
     click.echo(f"{len(summary['snapshots'])} snapshots, results in {out}/ "
                f"({time.perf_counter() - t0:.0f} s)")
     finish_ranks()
+
+
+DEFAULT_PRESS_LEVELS_OF_MAX = (0.0, 25.0, 50.0, 75.0, 100.0)
+"""The snapshots of ``press`` where neither the options nor the config name levels."""
+
+
+def _with_press_options(cfg: RunConfig, levels, levels_of_max, grains) -> RunConfig:
+    """The press's own options laid over the configuration: snapshot levels, grains."""
+    lv = _levels(levels, "--levels")
+    lvm = _levels(levels_of_max, "--levels-of-max")
+    comp = cfg.compression
+    if lv or lvm:
+        comp = replace(comp, levels_percent=lv, levels_of_max_percent=lvm)
+    elif not (comp.levels_percent or comp.levels_of_max_percent):
+        comp = replace(comp, levels_of_max_percent=DEFAULT_PRESS_LEVELS_OF_MAX)
+    out = replace(cfg, compression=comp)
+    if grains is not None:
+        vals = _levels(grains, "--grains")
+        if len(vals) != 4:
+            raise click.BadParameter("expected four sizes in mm: MEAN,SIGMA,MIN,MAX",
+                                     param_hint="--grains")
+        out = replace(out, grains=GrainSettings(*(v * MM for v in vals)))
+        out.mix()  # the distribution checked before any work
+    return out
 
 
 def _config(config_file: str | None) -> RunConfig:
@@ -308,9 +327,7 @@ def _imported(path: str, frame: int, length_unit: str, cfg: RunConfig):
     from .states.frames import frame_to_snapshot
     from .io.lammps_files import read_particles
 
-    mix = mix_of(parse_marking(cfg.sample.marking), recipe=cfg.recipe,
-                 grains=cfg.grains.distribution())
-    return frame_to_snapshot(read_particles(path, frame), mix.recipe.shell_factor, length_unit,
+    return frame_to_snapshot(read_particles(path, frame), cfg.mix().recipe.shell_factor, length_unit,
                              label=Path(path).stem)
 
 
@@ -352,17 +369,11 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
     ckpt = None
     try:
         if resume_dir is not None:
-            given = [n for n, v in (("MARKING", marking), ("--config", config_file),
-                                    ("--from-dump", from_dump), ("--seed", seed),
-                                    ("--threads", threads), ("--n-edge", n_edge),
-                                    ("--compression", compression), ("--engine", engine),
-                                    ("--compression-of-max", compression_of_max),
-                                    ("--dressing", dressing)) if v is not None]
-            if given:
-                raise click.UsageError(f"--resume takes the run's settings from DIR: "
-                                       f"give {', '.join(given)} only to a new run")
-            _resumed_args(resume_dir, "run")
-            cfg = load_config(Path(resume_dir) / CHECKPOINT_DIR / RUN_CONFIG_FILE)
+            _no_options_with_resume(MARKING=marking, config=config_file, from_dump=from_dump,
+                                    seed=seed, threads=threads, n_edge=n_edge,
+                                    compression=compression, engine=engine,
+                                    compression_of_max=compression_of_max, dressing=dressing)
+            cfg = _resumed_config(resume_dir, "run")
             out = resume_dir
         else:
             cfg = _with_options(_config(config_file), marking=marking, seed=seed,
@@ -374,11 +385,8 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
             _check_engine(cfg.run.engine, ranks)
             _relaunch_under_mpi(ranks)
             every = cfg.run.checkpoint_every if checkpoint_every is None else checkpoint_every
-            ckpt = _checkpoints_for(out, job_digest(press_job_of(cfg)), every,
-                                    None if resume_dir else {"command": "run"},
-                                    cfg.run.engine)
-            if ckpt is not None and resume_dir is None:
-                write_text(ckpt.folder / RUN_CONFIG_FILE, show_config(cfg))
+            ckpt = _checkpoints_for(out, job_digest(press_job_of(cfg)), every, cfg, "run",
+                                    new=resume_dir is None)
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     progress = silent if quiet or not is_root() else PrintProgress()
@@ -403,7 +411,7 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
             "pressure_at_max_psi": r["pressure_at_max_psi"],
             "poured_packing_fraction": r["poured_packing_fraction"],
             "stop_reason": r["stop_reason"], "files": "press/"}})
-        _finish_checkpoints(ckpt, RUN_CONFIG_FILE)
+        _finish_checkpoints(ckpt)
     except SIM_ERRORS as exc:
         _fail(exc, EXIT_SIMULATION, debug)
     except USER_ERRORS as exc:
@@ -532,8 +540,7 @@ def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter)
             raise ValueError(f"--grain-diameter {grain_diameter:g} mm: must be positive")
         d = grain_diameter * MM
     else:
-        d = mix_of(parse_marking(cfg.sample.marking),
-                   grains=cfg.grains.distribution()).grains.d_mean
+        d = cfg.mix().grains.d_mean
     prep = PreprocessSettings(crop=crop * MM, level=level,
                               spike_mads=None if no_spike_filter else
                               PreprocessSettings().spike_mads)
@@ -691,9 +698,7 @@ def convert_cmd(source, target, marking, config_file, frame, length_unit, debug)
         elif suffix == ".dump":
             write_dump(target, [snapshot_to_frame(snap)])
         else:
-            mix = mix_of(parse_marking(cfg.sample.marking), recipe=cfg.recipe,
-                         grains=cfg.grains.distribution())
-            write_data(target, snapshot_to_frame(snap), mix.particle_density)
+            write_data(target, snapshot_to_frame(snap), cfg.mix().particle_density)
     except USER_ERRORS + (click.UsageError,) as exc:
         _fail(exc, EXIT_USAGE, debug)
     click.echo(f"{snap.count} particles: {source} -> {target}")
@@ -766,7 +771,7 @@ def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, n_edge
             changes["threads"] = threads
         spec = replace(spec, **changes)
         for g in spec.grits:
-            mix_of(parse_marking(spec.marking(g)), recipe=spec.base.recipe)
+            spec.config(g, spec.seeds[0]).mix()  # every grit's marking checked before any work
     except USER_ERRORS as exc:
         _fail(exc, EXIT_USAGE, debug)
     t0 = time.perf_counter()

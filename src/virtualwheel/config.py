@@ -33,7 +33,7 @@ from .dressing import DressingSettings
 from .evaluation import MeasureSettings
 from .firing import FiringSettings
 from .grains import GrainSizeDistribution, Recipe
-from .mix import MouldSettings, mix_of
+from .mix import Mix, MouldSettings, mix_of
 from .packing import PackingSettings
 from .quantities import QuantityError, format_quantity, parse_quantity
 from .spec import parse_marking
@@ -119,6 +119,12 @@ class RunConfig:
     firing: FiringSettings = field(default_factory=FiringSettings)
     dressing: DressingSettings = field(default_factory=DressingSettings)
     measures: MeasureSettings = field(default_factory=MeasureSettings)
+
+    def mix(self) -> Mix:
+        """The mix of the sample: its marking parsed, its recipe, grains and mould
+        (a MarkingError, GrainSizeError or UnmodelledBondError where one is bad)."""
+        return mix_of(parse_marking(self.sample.marking), recipe=self.recipe,
+                      grains=self.grains.distribution(), mould=self.mould)
 
 
 KINDS: dict[str, dict[str, str | tuple[str, str]]] = {
@@ -380,6 +386,6 @@ def with_overrides(cfg: RunConfig, *, marking: str | None = None, seed: int | No
         text = f"{dressing:g} %" if isinstance(dressing, (int, float)) else dressing
         dressing_cfg = replace(cfg.dressing, **dressing_depth(text, f"{where}dressing"))
     out = replace(cfg, sample=sample, run=run, packing=packing, dressing=dressing_cfg)
-    mix_of(parse_marking(out.sample.marking), recipe=out.recipe, grains=out.grains.distribution())
+    out.mix()
     check_thread_count(out.run.threads)
     return out

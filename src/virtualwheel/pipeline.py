@@ -36,8 +36,8 @@ from .units import MM, N_PER_MM2, PSI
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job_of",
-           "finish_wheel", "run_wheel", "run"]
+__all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job",
+           "press_job_of", "finish_wheel", "run_wheel", "run"]
 
 
 @dataclass(frozen=True)
@@ -150,6 +150,14 @@ class WheelOutcome:
         return pd.DataFrame(wheel_rows(self.snapshot, self.fired, self.dressed, self.measures))
 
 
+def press_job(cfg: RunConfig, compression: CompressionSettings | None = None) -> PressJob:
+    """The pour-and-press of a configuration (``compression``: instead of its own)."""
+    return PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=cfg.run.threads,
+                    recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
+                    compression=cfg.compression if compression is None else compression,
+                    engine=cfg.run.engine, mould=cfg.mould)
+
+
 def press_job_of(cfg: RunConfig) -> PressJob:
     """The pour-and-press a run configuration asks for: to the compression it fires."""
     run = cfg.run
@@ -159,9 +167,7 @@ def press_job_of(cfg: RunConfig) -> PressJob:
     else:
         comp = replace(cfg.compression, levels_percent=(),
                        levels_of_max_percent=(run.compression_of_max_percent,))
-    return PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=run.threads,
-                    recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
-                    compression=comp, engine=run.engine, mould=cfg.mould)
+    return press_job(cfg, comp)
 
 
 def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent,

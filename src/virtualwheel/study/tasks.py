@@ -40,7 +40,7 @@ from ..io.atomic import atomic_path
 from ..states.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
 from ..checkpoints import Checkpoints
-from ..pipeline import PressJob, job_digest, run_press
+from ..pipeline import job_digest, press_job, run_press
 from ..schema import ALL_FIELDS, wheel_rows
 from ..units import MM, N_PER_MM2, PSI
 
@@ -103,9 +103,7 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
     if final.exists():  # damaged (a finished entry is renamed into place whole): redo it
         shutil.rmtree(final, ignore_errors=True)
     t0 = time.perf_counter()
-    job = PressJob(marking=cfg.sample.marking, seed=cfg.sample.seed, threads=cfg.run.threads,
-                   recipe=cfg.recipe, grains=cfg.grains.distribution(), packing=cfg.packing,
-                   compression=cfg.compression, engine=cfg.run.engine, mould=cfg.mould)
+    job = press_job(cfg)
     # a press killed with its study resumes from its checkpoint when the study reruns
     ckpt = Checkpoints(cache / f"{final.name}{CHECKPOINT_SUFFIX}", job_digest(job),
                        cfg.run.checkpoint_every) if cfg.run.engine == "embedded" else None
