@@ -86,3 +86,32 @@ def test_bad_input_raises_one_line():
         vw.run("Q46K5V")
     with pytest.raises(ValueError, match="not both"):
         vw.run("A46K5V", compression_percent=3.0, compression_of_max_percent=50.0)
+
+
+def _readme_commands() -> list[list[str]]:
+    """Every ``virtualwheel`` command line in the README's code blocks, comments cut."""
+    import shlex
+
+    text = README.read_text(encoding="utf-8")
+    lines = [ln for block in re.findall(r"```[a-z]*\n(.*?)```", text, flags=re.S)
+             for ln in block.splitlines()]
+    out = []
+    for ln in lines:
+        ln = ln.removeprefix("$ ").split("  #")[0].strip()
+        if ln.startswith("virtualwheel "):
+            out.append(shlex.split(ln)[1:])
+    return out
+
+
+def test_every_readme_command_is_a_valid_command_line():
+    import click
+
+    from virtualwheel.cli import main
+
+    commands = _readme_commands()
+    assert len(commands) >= 8
+    parent = click.Context(main, info_name="virtualwheel")
+    for name, *rest in commands:
+        cmd = main.get_command(parent, name)
+        assert cmd is not None, name
+        cmd.make_context(name, rest, parent=parent)  # parses and checks every option
