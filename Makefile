@@ -45,16 +45,16 @@ test-other-cpu: install-lammps
 	$(OTHER_CPU) $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 validate: install
-	$(PY) benchmarks/convergence.py --n-edge 25 --seeds 0 --threads $(THREADS)
+	$(PY) benchmarks/validation/convergence.py --n-edge 25 --seeds 0 --threads $(THREADS)
 
 bench: install
-	$(PY) benchmarks/throughput.py --threads 1 2
+	$(PY) benchmarks/speed/throughput.py --threads 1 2
 
 bench-engines: install-lammps
-	$(PY) benchmarks/engines.py --out benchmarks/out/engines
+	$(PY) benchmarks/speed/engines.py --out benchmarks/out/engines
 
 bench-study: install
-	$(PY) benchmarks/paper_study.py --preset paper --out benchmarks/out/paper
+	$(PY) benchmarks/speed/paper_study.py --preset paper --out benchmarks/out/paper
 
 clean:
 	rm -rf out benchmarks/out .pytest_cache

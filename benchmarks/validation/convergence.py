@@ -1,6 +1,9 @@
 """Convergence study (docs/model.md §4) at a chosen size; prints a table for RESULTS.md.
 
-    python benchmarks/convergence.py --n-edge 25 --seeds 0 1 2 --threads 2
+    python benchmarks/validation/convergence.py --n-edge 25 --seeds 0 1 2 --threads 2
+
+Takes about 45 min on 2 cores at n_edge 25 and one seed (five variants, three of them
+twice as many steps); seconds at the test's n_edge 8.
 """
 
 import argparse

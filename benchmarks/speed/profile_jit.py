@@ -1,6 +1,6 @@
 """Where the engine's compiled code spends its time, instruction by instruction.
 
-    python benchmarks/profile_jit.py [--steps 4000] [--threads 1] [--top 12] [--listing 0]
+    python benchmarks/speed/profile_jit.py [--steps 4000] [--threads 1] [--top 12] [--listing 0]
 
 This VM has no hardware counters, but ``perf record -e cpu-clock`` samples the
 instruction pointer on a timer. The script runs itself under perf on the standard
@@ -10,6 +10,9 @@ compiled code) from /proc/self/maps. The parent then disassembles the dumps with
 objdump and prints the loops (backward jumps) with the most samples, and the
 hottest instructions in them (every instruction of a loop up to ``--listing``
 instructions long). Needs perf and objdump (binutils) on the PATH.
+
+Takes a few minutes: a press of ``--steps`` steps under the sampler, then the
+disassembly of the hot code.
 """
 
 import argparse
@@ -23,7 +26,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def child(steps: int, threads: int, out: Path) -> None:

@@ -1,6 +1,6 @@
 """Peak memory of a press against its particle count, and the largest sample that fits.
 
-    python benchmarks/memory.py [--n-edge 12 18 25] [--engine embedded] [--threads 2]
+    python benchmarks/speed/memory.py [--n-edge 12 18 25] [--engine embedded] [--threads 2]
 
 Runs ``virtualwheel press A46K5V --n-edge N`` (the default levels, 0-100 % of the
 maximum) as a child process for each size, in increasing order, and reads the
@@ -8,6 +8,9 @@ children's peak resident memory (getrusage: the largest child so far, so each ne
 size's peak is its own). A straight line through (particles, peak) gives the
 memory per particle and the fixed part; the largest sample that fits in the
 machine's memory follows from it.
+
+Takes about 5 min on 2 cores for n_edge 12, 18 and 25 (22 s, 57 s and ~3 min,
+2026-12-13).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The engine of another commit against this one, side by side in one process.
 
-    python benchmarks/ab_engine.py COMMIT [--threads 1 2] [--rounds 8] [--steps 500] [--forces]
+    python benchmarks/speed/ab_engine.py COMMIT [--threads 1 2] [--rounds 8] [--steps 500] [--forces]
                                           [--n-edge 25]
 
 COMMIT's ``src/virtualwheel`` is extracted (git archive) into a temporary folder as
@@ -15,6 +15,9 @@ run, and the rates are force computations of all particles per second. It is tim
 through ``Simulation._compute_forces``, which also copies the tangential histories
 at each call (~0.5 ms on the benchmark bed, about a third of the call): a ratio of
 the kernels themselves is larger than the one printed.
+
+Takes a few minutes: numba compiles the other commit's kernels (~2 min), then the rounds
+(8 x 500 steps of each engine, ~10 s a round).
 """
 
 import argparse
@@ -41,10 +44,10 @@ ap.add_argument("--forces", action="store_true", help="time the force computatio
 ap.add_argument("--n-edge", type=int, default=25, help="the bed of throughput.py --n-edge N")
 a = ap.parse_args()
 
-root = Path(__file__).resolve().parent.parent
+root = Path(__file__).resolve().parents[2]
 bed = root / "benchmarks" / "out" / f"bed-{a.n_edge}.npz"
 if not bed.exists():
-    sys.exit(f"{bed} is missing: run benchmarks/throughput.py once to pour it")
+    sys.exit(f"{bed} is missing: run benchmarks/speed/throughput.py once to pour it")
 old_engine = module_of_commit(a.commit, "dem.engine")
 
 mix = mix_of(parse_marking("A46K5V"))

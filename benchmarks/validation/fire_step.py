@@ -6,13 +6,16 @@ compression) and the relaxation of the levels taken above the quasi-static
 inertial number; with ``--drain-too`` the drain before it as well. Prints the steps
 each part took and what the bed and the levels came to, for RESULTS.md.
 
-    python benchmarks/fire_step.py --fire 0.2 0.5 --drain-too
-    python benchmarks/fire_step.py --top-of out/press/snapshots/m100.npz --fire 0.2 0.5
+    python benchmarks/validation/fire_step.py --fire 0.2 0.5 --drain-too
+    python benchmarks/validation/fire_step.py --top-of out/press/snapshots/m100.npz --fire 0.2 0.5
 
 ``--top-of SNAPSHOT`` instead relaxes that snapshot (the positions of a pressed
 level, put in at rest) at its held plate with each longest FIRE step: does a
 long step hold where the contacts are stiffest? Prints steps, the plate pressure
 after the relaxation and how far the variants' particles end apart.
+
+Takes about 45 min on 2 cores (one pour, then a drain per FIRE step; 2026-12-14
+03:00-03:46).
 """
 
 import argparse

@@ -1,6 +1,6 @@
 """The embedded engine and LAMMPS side by side, full size.
 
-    python benchmarks/engines.py [--out benchmarks/out/engines]
+    python benchmarks/speed/engines.py [--out benchmarks/out/engines]
 
 On the standard bed of throughput.py (A46K5V, n_edge 25, ~16 800 particles,
 benchmarks/out/bed-25.npz, poured and drained by the embedded engine), for the
@@ -12,7 +12,7 @@ embedded engine on 1 and 2 threads and LAMMPS on 1 and 2 MPI ranks:
    (the four throughputs took 48 s on 2026-12-15, the four presses 16 min on
    2026-12-13, most of it LAMMPS').
 
-LAMMPS on 2 ranks runs as ``mpirun -np 2 python benchmarks/engines.py --case
+LAMMPS on 2 ranks runs as ``mpirun -np 2 python benchmarks/speed/engines.py --case
 lammps:2``. Writes ``<out>/<case>.json`` and ``<out>/<case>-curve.csv`` per case,
 then ``<out>/engines.png`` (pressure against compression, all cases) and prints a
 table for benchmarks/RESULTS.md (with ``--throughput-only``:
@@ -20,6 +20,9 @@ table for benchmarks/RESULTS.md (with ``--throughput-only``:
 ``--plot-only`` redraws the figure; a curve ``<out>/command-lammps-2-curve.csv`` (compression_percent,pressure_n_mm2 from the
 compression.csv of ``virtualwheel press A46K5V --engine lammps --np 2``, a bed
 LAMMPS poured itself) is drawn with them where present.
+
+Takes about 17 min on 2 cores with the presses (48 s for the four throughputs alone,
+`--throughput-only`; 2026-12-15).
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CASES = ("embedded:1", "embedded:2", "lammps:1", "lammps:2")
 THROUGHPUT_STEPS = 4000
 PLATE_SPEED = 0.2  # m/s, as throughput.py

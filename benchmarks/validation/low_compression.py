@@ -4,7 +4,7 @@ so it fires and dresses only: a few seconds a level.
 
     virtualwheel study --grits 80 --levels-of-max 0,10,20,30,40,50,70,100 \\
         --dressing 10% --out benchmarks/out/low80
-    python benchmarks/low_compression.py benchmarks/out/low80 \\
+    python benchmarks/validation/low_compression.py benchmarks/out/low80 \\
         [--relaxed benchmarks/out/low80-relaxed]
 
 ``--relaxed`` names the same study run with every kept level relaxed
@@ -18,6 +18,9 @@ shows, level by level, what relaxing changes. Tables, one grit and seed per stud
    off one at a time (no pull-out: F_t = 0; loose grains stay), fired without a
    bond bridge (--tolerance for another);
 3. the bridge curve: the counts, loose grains and body bonding against the reach.
+
+Takes a few seconds a level once the one-grit study it reads has run (~5 min for its
+press).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 pressed under variants of the model, side by side; prints the table for the README
 and benchmarks/RESULTS.md (mean and sample standard deviation over the seeds).
 
-    python benchmarks/press_sensitivity.py --grits 20 46 80 --seeds 0 1 2 \\
+    python benchmarks/validation/press_sensitivity.py --grits 20 46 80 --seeds 0 1 2 \\
         --variants steel bond pairs --threads 2 --out benchmarks/out/sensitivity
 
 Variants (each a press of the same poured bed, but `bond`, whose walls are poured too):
@@ -19,12 +19,15 @@ Variants (each a press of the same poured bed, but `bond`, whose walls are poure
                `git worktree` at that commit), run as `virtualwheel press`; its
                maximum's snapshot is fired here
 
-Every row is kept in ROWS (default benchmarks/sensitivity/, kept in the repository)
+Every row is kept in ROWS (default benchmarks/validation/sensitivity/, kept in the repository)
 as it is done, with the processor that made it; the beds in OUT. A killed run rerun
 with the same ROWS goes on where it stopped. On another processor the beds poured
 again are other realisations (README, Reproducibility): the variants of one seed are
 then no longer paired on one bed, so finish a table on one machine. The body bonding strength is the mean bonding force of the
 fired maximum (every particle, firing's defaults).
+
+Takes about 5 min a press on 2 cores (n_edge 25): 9 presses, ~45 min, a variant of three
+grits and three seeds; rows already kept are not pressed again.
 """
 
 from __future__ import annotations

@@ -9,6 +9,8 @@ stolen in either. The two loops here moved with it: the compute loop from 330-39
 174-273 to 305-363 M loads/s (the caches and memory that other tenants share). Neither loop
 is the engine's work; they tell a slow minute from a slow engine
 (benchmarks/RESULTS.md, 2026-12-15 small hours).
+
+Takes about a second (the two reference loops).
 """
 
 from __future__ import annotations

@@ -2,10 +2,12 @@
 their size, against the scale check of the model (six to seven necks of a0 = 0.2 R,
 grown by Equation 2, give the paper's 330 N for grit 20 and 11 N for grit 80).
 
-    python benchmarks/neck_census.py STUDY_DIR
+    python benchmarks/validation/neck_census.py STUDY_DIR
 
 Reads the maximum's snapshot of every press in a finished study's cache and fires
 it with the paper's necks (no bond bridge); a few seconds a press.
+
+Takes a few seconds a press, on the snapshots of a finished study's cache.
 """
 
 from __future__ import annotations

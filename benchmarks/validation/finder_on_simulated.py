@@ -5,7 +5,7 @@ measured, measure it with the code of ``virtualwheel measure FILE``
 compare the grains found with the particles that form the surface, and the layer
 measures from the map with those from the particle list.
 
-    python benchmarks/finder_on_simulated.py [--marking A80K5V] [--n-edge 12]
+    python benchmarks/validation/finder_on_simulated.py [--marking A80K5V] [--n-edge 12]
         [--seed 0]
 
 Three versions of the map, each measured: "clean" (its holes, where no particle
@@ -15,6 +15,9 @@ prepared with the default settings: plane levelling, spike filter, filling), the
 same levelled by the grains' envelope (``--level envelope``), and "as measured,
 tilt known" (the same less its tilt, prepared without levelling: what the
 levelling costs).
+
+Takes about 7 min on 2 cores (one run of the chain at n_edge 25, then the finder;
+2026-12-14).
 """
 
 import argparse
@@ -51,7 +54,7 @@ cfg = replace(cfg, sample=replace(cfg.sample, marking=a.marking, seed=a.seed),
 m = run_wheel(cfg).measures
 hm = m.height_map
 spec = importlib.util.spec_from_file_location(
-    "make_surfaces", Path(__file__).parents[1] / "tests/validation/make_surfaces.py")
+    "make_surfaces", Path(__file__).parents[2] / "tests/validation/make_surfaces.py")
 make = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(make)
 raw = make.measured(hm.heights, np.random.default_rng(a.seed), hm.spacing)

@@ -1,7 +1,7 @@
 """Engine throughput on the standard problem: ~17 000 grit-46 particles pressed at
 the real modulus (n_edge 25), in particle-steps per second.
 
-    python benchmarks/throughput.py --threads 1 2 [--steps 4000] [--repeats 3]
+    python benchmarks/speed/throughput.py --threads 1 2 [--steps 4000] [--repeats 3]
 
 The bed is poured once and kept in benchmarks/out/bed-<n_edge>.npz. Thread counts
 are measured in turns, several times, on the same bed from the same state; the
@@ -9,6 +9,9 @@ best of the repeats is reported with the ratio between thread counts, since this
 machine is shared and noisy, and the median beside it. Before and after, the
 machine's state (machine.py: two fixed reference loops), and per thread count the
 share of CPU time stolen by the hypervisor during its runs.
+
+Takes about 2 min on 2 cores: a pour the first time (kept), then 3 runs of 4000 steps
+per thread count (~10 s each at ~1e7 particle-steps/s).
 """
 
 import argparse
@@ -37,7 +40,7 @@ ap.add_argument("--plate-speed", type=float, default=0.2, help="m/s")
 a = ap.parse_args()
 
 mix = mix_of(parse_marking("A46K5V"))
-cache = Path(__file__).parent / "out" / f"bed-{a.n_edge}.npz"
+cache = Path(__file__).resolve().parents[1] / "out" / f"bed-{a.n_edge}.npz"
 if cache.exists():
     z = np.load(cache)
     cp = unpack(EngineCheckpoint, z, "")
@@ -87,7 +90,7 @@ print(f"{time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()
       f"{numba.threading_layer()}")
 print(f"{len(cp.ids)} particles, {a.steps} steps x {a.repeats} repeats, dt {dt:.3g} s, "
       f"skin {skin * 1e3:.4f} mm, plate {a.plate_speed} m/s")
-print(f"the machine (benchmarks/machine.py) before: {before.line()}; after: {after.line()}")
+print(f"the machine (benchmarks/speed/machine.py) before: {before.line()}; after: {after.line()}")
 for th in a.threads:
     shares = [s for s in stolen[th] if s is not None]
     steal = f"; {100 * max(shares):.1f} % stolen at most" if shares else ""

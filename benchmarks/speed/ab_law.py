@@ -1,6 +1,6 @@
 """The contact law of another commit against this one, on one block of pairs.
 
-    python benchmarks/ab_law.py COMMIT [--rounds 15] [--calls 2000]
+    python benchmarks/speed/ab_law.py COMMIT [--rounds 15] [--calls 2000]
 
 Both versions of ``kernels._law_block`` run on the same block of BLOCK touching pairs
 (random but realistic: grit-46 radii, overlaps up to 1e-3 of the distance, small
@@ -9,6 +9,8 @@ largest relative difference of their results, the best time per pair of each and
 median and range of the per-round speed-ups. The law alone, without the loads and
 stores around it, so that a change to it is measured without the noise of the whole
 engine.
+
+Takes about a minute: the other commit's law is compiled, then rounds of a few seconds.
 """
 
 import argparse

@@ -1,5 +1,8 @@
 """Another commit's ``virtualwheel``, importable beside the working tree's, for the
-side-by-side benchmarks (ab_engine.py, ab_law.py)."""
+side-by-side benchmarks (ab_engine.py, ab_law.py).
+
+Takes seconds (a git archive of src/ into a temporary folder).
+"""
 
 import importlib
 import io
@@ -9,7 +12,7 @@ import tarfile
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def module_of_commit(commit: str, module: str):

@@ -3,8 +3,8 @@ numbers I (docs/model.md §5: quasi-static means I < 1e-3), compared as in the
 convergence study (the compression at fixed pressures, the maximum feasible
 compression and the pressure there). Prints a table for RESULTS.md.
 
-    python benchmarks/plate_speed.py --n-edge 25 --inertial 1e-4 2e-4 4e-4 8e-4
-    python benchmarks/plate_speed.py --inertial 5e-4 --time-step 0.2 0.3
+    python benchmarks/validation/plate_speed.py --n-edge 25 --inertial 1e-4 2e-4 4e-4 8e-4
+    python benchmarks/validation/plate_speed.py --inertial 5e-4 --time-step 0.2 0.3
 
 ``--time-step`` gives the press's time step as fractions of the Rayleigh time
 (``CompressionSettings.time_step_fraction``; the pour and drain keep theirs): every
@@ -13,6 +13,9 @@ combination with the inertial numbers is pressed from the same drained bed.
 The approach speed (``min_strain_rate``, bed heights per second while the pressure
 is too low to set the speed) is kept at its default: it has its own measurement
 in RESULTS.md.
+
+Takes 20-40 min on 2 cores (one bed pressed at four inertial numbers, n_edge 25; the
+slow plates take longest).
 """
 
 import argparse

@@ -6,7 +6,10 @@ command, the Dask scheduler and its workers), sampled every ``--every`` seconds,
 and the CPU time the hypervisor took from this machine meanwhile (steal, from
 /proc/stat), which on a shared machine explains a slow run.
 
-    python benchmarks/paper_study.py --out benchmarks/out/paper [--preset quick]
+    python benchmarks/speed/paper_study.py --out benchmarks/out/paper [--preset quick]
+
+Takes 40 min a seed on 2 cores from an empty cache (39 min 39 s on 2026-12-13 14:12, one
+worker of 2 threads); three seeds about 2 h.
 """
 
 from __future__ import annotations
