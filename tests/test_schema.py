@@ -77,3 +77,26 @@ def test_an_areal_record_in_micrometres():
     assert rec["Sa_um"] == pytest.approx(a.Sa * 1e6, rel=1e-15)
     assert rec["Sz_um"] == pytest.approx(2.0, rel=1e-3)
     assert set(rec) == {f.key for f in schema.AREAL_FIELDS}
+
+
+STUDY_KEYS = {"grit", "seed", "marking", "level_of_max_percent",
+              "max_feasible_compression_percent", "dressing", "maps_file",
+              "surface_depth_definition"}
+"""The study table's keys beside the schema's: which point a row is (study/tasks.py)."""
+DERIVED = {"bonding_of_max_percent", "depth_percent", "nominal_percent"}
+"""Columns the figures compute from the table (report/study_figures.py)."""
+
+
+def test_the_findings_and_figures_read_only_keys_of_the_schema():
+    import ast
+    from pathlib import Path
+
+    import virtualwheel.report as report
+
+    units = tuple(SUFFIX_UNITS)
+    for name in ("findings.py", "study_figures.py"):
+        tree = ast.parse((Path(report.__file__).parent / name).read_text(encoding="utf-8"))
+        keys = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
+                and isinstance(n.value, str) and n.value.endswith(units) and " " not in n.value}
+        unknown = keys - set(schema.ALL_FIELDS) - STUDY_KEYS - DERIVED
+        assert not unknown, (name, sorted(unknown))
