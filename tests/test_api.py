@@ -115,3 +115,22 @@ def test_every_readme_command_is_a_valid_command_line():
         cmd = main.get_command(parent, name)
         assert cmd is not None, name
         cmd.make_context(name, rest, parent=parent)  # parses and checks every option
+
+
+def test_the_readme_errors_are_what_the_commands_print(tmp_path, monkeypatch):
+    # the README's examples of bad input, run as shown; my.toml holds the bad unit it names
+    import shlex
+
+    from click.testing import CliRunner
+
+    from virtualwheel.cli import EXIT_USAGE, main
+
+    text = README.read_text(encoding="utf-8")
+    shown = re.findall(r"^\$ virtualwheel (.*)\n(virtualwheel: error: .*)$", text, flags=re.M)
+    assert len(shown) >= 2
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "my.toml").write_text('[firing]\ntime = "3 m/s"\n')
+    for command, error in shown:
+        res = CliRunner().invoke(main, shlex.split(command))
+        assert res.exit_code == EXIT_USAGE, (command, res.output)
+        assert res.output.strip() == error, (command, res.output)
