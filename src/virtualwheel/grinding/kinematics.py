@@ -1,0 +1,273 @@
+"""Kinematic surface grinding: every grain's true path through the workpiece, and the
+workpiece as a height grid that keeps the deepest cut (docs/model.md §11).
+
+The frame is the workpiece's: x along the grinding direction, y across it (the
+wheel's axis), z up; the workpiece top is z = 0, material below. The wheel's
+centre moves at the work speed v_w along +x at height z_c = R - a_e, R = d_s / 2
+the radius of its outermost grain tip, a_e the depth of cut. A grain whose tip
+lies at radius r and angle phi from the downward vertical is at
+
+    X = x_c0 + v_w t + r sin(phi),   Z = z_c - r cos(phi),
+
+with phi = phi_0 + s omega t, omega = v_s / R, s = +1 in up-cut grinding (the
+grain's bottom moves along +x, into the uncut material, and leaves through the top
+surface: its chip grows from nothing) and -1 in down-cut. This is the trochoid,
+not its parabolic approximation. Each pass of a grain through the bottom of its
+revolution is solved node by node: for the column x_i of the grid the angle with
+X(phi) = x_i (Newton's method on an equation monotonic in phi, since v_s > v_w),
+the tip's height there, and across the grain the height of its profile
+(:func:`profile_height`). A node keeps the lowest height any pass reaches.
+
+The grain's extent along its path is taken by its lowest point only: the envelope
+of a grain of radius rho swept along a path of slope theta differs from its tip's
+path by about rho theta² / 2; in the contact zone theta is below sqrt(a_e / R)
+(about 0.01 for a_e = 10 µm, d_s = 400 mm): a few nanometres for rho = 0.2 mm.
+
+The passes run in the order of time, so that the chip of each pass is what it cuts
+from the surface its predecessors left: its undeformed chip thickness is its
+largest cut depth, its volume the removed depth summed over the nodes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+__all__ = ["GrindingSettings", "GrindingError", "GroundSurface", "grind", "profile_height",
+           "GRINDING_MODES"]
+
+GRINDING_MODES = ("up", "down")
+"""Up-cut (conventional) and down-cut (climb) grinding."""
+DEFAULT_WHEEL_DIAMETER = 0.4
+"""d_s, m: a common surface-grinding wheel (400 mm)."""
+DEFAULT_WHEEL_SPEED = 30.0
+"""v_s, m/s: the usual speed of vitrified corundum wheels."""
+DEFAULT_WORK_SPEED = 10.0 / 60.0
+"""v_w, m/s (10 m/min)."""
+DEFAULT_DEPTH_OF_CUT = 10e-6
+"""a_e, m (10 µm)."""
+DEFAULT_GRID_SPACING = 2e-6
+"""Workpiece grid spacing, m (2 µm: the lateral resolution of a stylus or
+confocal roughness measurement)."""
+NEWTON_ITERATIONS = 4
+"""Newton steps for the angle of a grid column; the equation is nearly linear in phi
+(its curvature is r sin phi, phi below 0.02), so the error after four is at round-off."""
+
+
+class GrindingError(ValueError):
+    """Grinding settings or a wheel that cannot be ground with; the message says why."""
+
+
+@dataclass(frozen=True)
+class GrindingSettings:
+    """The grinding process (SI units)."""
+
+    wheel_diameter: float = DEFAULT_WHEEL_DIAMETER
+    """d_s, m: twice the radius of the outermost grain tip."""
+    wheel_speed: float = DEFAULT_WHEEL_SPEED
+    """v_s, m/s."""
+    work_speed: float = DEFAULT_WORK_SPEED
+    """v_w, m/s."""
+    depth_of_cut: float = DEFAULT_DEPTH_OF_CUT
+    """a_e, m."""
+    mode: str = "up"
+    """up (conventional) or down (climb) grinding."""
+    length: float = 10e-3
+    """Workpiece length along the grinding direction, m."""
+    width: float = 5e-3
+    """Workpiece width across it, m."""
+    grid_spacing: float = DEFAULT_GRID_SPACING
+    """Workpiece grid spacing, m."""
+
+    def __post_init__(self) -> None:
+        for name in ("wheel_diameter", "wheel_speed", "work_speed", "depth_of_cut", "length",
+                     "width", "grid_spacing"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise GrindingError(f"{name} {v!r} must be a positive number")
+        if self.mode not in GRINDING_MODES:
+            raise GrindingError(f"mode {self.mode!r}: expected one of "
+                                f"{', '.join(GRINDING_MODES)}")
+        if not self.work_speed < self.wheel_speed:
+            raise GrindingError(f"work speed {self.work_speed:g} m/s must be below the wheel "
+                                f"speed {self.wheel_speed:g} m/s (the grains' paths would "
+                                "loop)")
+        if not self.depth_of_cut < 0.5 * self.wheel_diameter:
+            raise GrindingError(f"depth of cut {self.depth_of_cut:g} m exceeds the wheel's "
+                                "radius")
+        if not self.grid_spacing < min(self.length, self.width):
+            raise GrindingError(f"grid spacing {self.grid_spacing:g} m exceeds the workpiece")
+
+    @property
+    def contact_length(self) -> float:
+        """l_g = sqrt(a_e d_s), m: the geometric contact length."""
+        return math.sqrt(self.depth_of_cut * self.wheel_diameter)
+
+    @property
+    def equivalent_chip_thickness(self) -> float:
+        """h_eq = a_e v_w / v_s, m."""
+        return self.depth_of_cut * self.work_speed / self.wheel_speed
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(ny, nx) of the workpiece grid."""
+        return (int(round(self.width / self.grid_spacing)),
+                int(round(self.length / self.grid_spacing)))
+
+
+@dataclass(frozen=True)
+class GroundSurface:
+    """The ground workpiece and what every pass cut (SI units)."""
+
+    settings: GrindingSettings
+    heights: np.ndarray  # (ny, nx) m, the surface (0: untouched top, negative: cut)
+    pass_grain: np.ndarray  # (P,) the grain of each pass that cut, in time order
+    pass_time: np.ndarray  # (P,) s, when it passed the bottom of its revolution
+    chip_thickness: np.ndarray  # (P,) m, the pass's largest cut depth
+    chip_volume: np.ndarray  # (P,) m³, what the pass removed
+    passes: int  # passes through the workpiece, cutting or not
+    grains: int  # grains on the wheel
+
+    @property
+    def spacing(self) -> float:
+        return self.settings.grid_spacing
+
+    @property
+    def active_grains(self) -> int:
+        """Grains that cut at least once."""
+        return int(len(np.unique(self.pass_grain)))
+
+
+def profile_height(u: np.ndarray | float, radius: np.ndarray | float,
+                   flat: np.ndarray | float) -> np.ndarray:
+    """Height of a grain's surface above its tip at lateral offset ``u`` (m): a sphere
+    of ``radius`` rho whose top is cut flat to a disc of radius ``flat`` a (0: none):
+    0 for |u| <= a, sqrt(rho² - a²) - sqrt(rho² - u²) for a < |u| <= rho, inf beyond."""
+    u = np.abs(np.asarray(u, float))
+    rho = np.asarray(radius, float)
+    a = np.asarray(flat, float)
+    inside = u <= rho
+    h = np.sqrt(np.maximum(rho * rho - a * a, 0.0)) - np.sqrt(np.maximum(rho * rho - u * u, 0.0))
+    return np.where(u <= a, 0.0, np.where(inside, h, np.inf))
+
+
+@nb.njit(cache=True)
+def _profile(u, rho, a):  # pragma: no cover (compiled; profile_height is its twin)
+    u = abs(u)
+    if u <= a:
+        return 0.0
+    if u > rho:
+        return math.inf
+    return math.sqrt(max(rho * rho - a * a, 0.0)) - math.sqrt(rho * rho - u * u)
+
+
+@nb.njit(cache=True)
+def _x_of(phi, base, v_w, omega, sgn, r):  # pragma: no cover
+    """X(phi) of a pass whose wheel centre is at ``base`` when phi = 0."""
+    return base + sgn * v_w * phi / omega + r * math.sin(phi)
+
+
+@nb.njit(cache=True)
+def _half_width(depth, rho, a):  # pragma: no cover
+    """Half-width of a grain's profile at ``depth`` above its tip (inverse of _profile)."""
+    top = math.sqrt(max(rho * rho - a * a, 0.0)) - depth
+    if top <= 0.0:
+        return rho
+    return math.sqrt(max(rho * rho - top * top, 0.0))
+
+
+@nb.njit(cache=True)
+def _grind_kernel(w, h, order, pass_grain, t_pass, x_c0, v_w, omega, sgn, z_c, r_tip, y_tip,
+                  rho, flat, out_depth, out_volume):  # pragma: no cover
+    ny, nx = w.shape
+    for q in range(len(order)):
+        p = order[q]
+        g = pass_grain[p]
+        r = r_tip[g]
+        if z_c / r >= 1.0:
+            continue
+        phim = math.acos(z_c / r)  # the tip is below the top z = 0 for |phi| < phim
+        base = x_c0 + v_w * t_pass[p]
+        lo = _x_of(-phim, base, v_w, omega, sgn, r)
+        hi = _x_of(phim, base, v_w, omega, sgn, r)
+        i0 = max(int(math.ceil(lo / h - 0.5)), 0)
+        i1 = min(int(math.floor(hi / h - 0.5)), nx - 1)
+        deepest = 0.0
+        removed = 0.0
+        dxdphi0 = sgn * v_w / omega + r
+        for i in range(i0, i1 + 1):
+            x = (i + 0.5) * h
+            phi = (x - base) / dxdphi0  # X is nearly linear in phi: Newton from the line
+            for _ in range(NEWTON_ITERATIONS):
+                phi -= (_x_of(phi, base, v_w, omega, sgn, r) - x) / (
+                    sgn * v_w / omega + r * math.cos(phi))
+            z_tip = z_c - r * math.cos(phi)
+            if z_tip >= 0.0:
+                continue
+            u = _half_width(-z_tip, rho[g], flat[g])  # the grain is below z = 0 within u
+            j0 = max(int(math.ceil((y_tip[g] - u) / h - 0.5)), 0)
+            j1 = min(int(math.floor((y_tip[g] + u) / h - 0.5)), ny - 1)
+            for j in range(j0, j1 + 1):
+                z = z_tip + _profile((j + 0.5) * h - y_tip[g], rho[g], flat[g])
+                if z < w[j, i]:
+                    d = w[j, i] - z
+                    if d > deepest:
+                        deepest = d
+                    removed += d
+                    w[j, i] = z
+        out_depth[p] = deepest
+        out_volume[p] = removed * h * h
+
+
+def grind(angle: np.ndarray, y: np.ndarray, tip_radius: np.ndarray, radius: np.ndarray,
+          flat: np.ndarray, settings: GrindingSettings = GrindingSettings()) -> GroundSurface:
+    """Grind the workpiece with a wheel whose grains are at ``angle`` (rad, around the
+    wheel, the direction of rotation positive), ``y`` (m, across the workpiece from
+    its edge), their tips at ``tip_radius`` (m from the axis, at most d_s / 2), each a
+    sphere of ``radius`` cut flat to ``flat`` (m; 0: not cut). See the module
+    docstring; the wheel's grains come from :mod:`virtualwheel.grinding.wheel`."""
+    s = settings
+    arrays = [np.asarray(a, float) for a in (angle, y, tip_radius, radius, flat)]
+    n = {len(a) for a in arrays}
+    if len(n) != 1:
+        raise GrindingError("the grain arrays differ in length")
+    angle, y, r_tip, rho, a = arrays
+    if not len(angle):
+        raise GrindingError("the wheel has no grains to cut with")
+    big = 0.5 * s.wheel_diameter
+    if np.any(r_tip > big * (1 + 1e-12)) or np.any(r_tip <= 0):
+        raise GrindingError("a grain tip lies outside the wheel's radius d_s / 2")
+    if np.any(rho <= 0) or np.any((a < 0) | (a > rho)):
+        raise GrindingError("grain radii must be positive and flats within them")
+    omega = s.wheel_speed / big
+    sgn = 1.0 if s.mode == "up" else -1.0
+    z_c = big - s.depth_of_cut
+    # the wheel's centre starts one contact length before the workpiece and ends one after
+    reach = s.contact_length + float(rho.max())
+    x_c0 = -reach
+    t_end = (s.length + 2.0 * reach) / s.work_speed
+    period = 2.0 * math.pi / omega
+    # pass k of grain g: phi = angle_g + s omega t = 2 pi k, so t = (2 pi k - angle_g) / (s omega)
+    phase = np.mod(sgn * (-angle), 2.0 * math.pi) / omega  # first bottom time in [0, period)
+    k = np.arange(int(math.ceil(t_end / period)) + 1)
+    times = (phase[:, None] + k[None, :] * period)
+    grain_of = np.broadcast_to(np.arange(len(angle))[:, None], times.shape)
+    keep = times <= t_end
+    # only grains whose tip can reach below the top cut at all
+    deep = r_tip > z_c
+    keep &= deep[:, None]
+    t_pass = times[keep]
+    pass_grain = grain_of[keep].astype(np.int64)
+    order = np.argsort(t_pass, kind="stable")
+    w = np.zeros(s.shape)
+    depth = np.zeros(len(t_pass))
+    volume = np.zeros(len(t_pass))
+    _grind_kernel(w, s.grid_spacing, order.astype(np.int64), pass_grain, t_pass, x_c0,
+                  s.work_speed, omega, sgn, z_c, r_tip, y, rho, a, depth, volume)
+    cut = order[depth[order] > 0]
+    return GroundSurface(settings=s, heights=w, pass_grain=pass_grain[cut], pass_time=t_pass[cut],
+                         chip_thickness=depth[cut], chip_volume=volume[cut],
+                         passes=int(np.sum(times <= t_end)), grains=len(angle))

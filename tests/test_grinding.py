@@ -1,0 +1,128 @@
+"""Kinematic grinding against cases worked by hand: one grain's groove, a lattice's
+scallops, the cusps between trochoids and the chip between two of them."""
+
+import math
+
+import numpy as np
+import pytest
+
+from virtualwheel.grinding.kinematics import (GrindingError, GrindingSettings, grind,
+                                              profile_height)
+
+R = 0.2
+"""Wheel radius, m (d_s = 400 mm)."""
+RHO = 1.0e-4
+"""Grain radius, m."""
+H = 2.0e-6
+"""Grid spacing, m."""
+
+
+def test_profile_of_a_sphere_and_of_a_flat():
+    u = np.array([0.0, 3e-5, 6e-5, 1e-4, 2e-4])
+    assert np.allclose(profile_height(u, RHO, 0.0)[:4], RHO - np.sqrt(RHO**2 - u[:4]**2),
+                       rtol=0, atol=1e-18)
+    assert profile_height(u, RHO, 0.0)[4] == np.inf
+    flat = profile_height(u, RHO, 5e-5)
+    assert flat[0] == flat[1] == 0.0
+    assert flat[2] == pytest.approx(math.sqrt(RHO**2 - 5e-5**2) - math.sqrt(RHO**2 - 6e-5**2))
+
+
+def _one_track(n, v_w, a_e=10e-6, mode="up", length=5e-3, width=40e-6, y=10.5 * H, flat=0.0,
+               tracks=(0.0,), rho=RHO):
+    """n grains evenly round the wheel in each axial track (offsets in ``tracks``), all
+    at the outer radius, spheres of ``rho`` cut flat to ``flat``."""
+    s = GrindingSettings(wheel_diameter=2 * R, wheel_speed=30.0, work_speed=v_w,
+                         depth_of_cut=a_e, mode=mode, length=length, width=width, grid_spacing=H)
+    ang = np.tile(2 * np.pi * np.arange(n) / n, len(tracks))
+    ys = np.repeat(y + np.asarray(tracks), n)
+    g = len(ang)
+    return s, grind(ang, ys, np.full(g, R), np.full(g, rho), np.full(g, flat), s)
+
+
+@pytest.mark.parametrize("flat", [0.0, 4e-5])
+def test_one_grain_cuts_its_cross_section(flat):
+    # one grain, a feed per revolution of 0.2 µm: the scoops' cusps are f²/(8R) = 1e-14 m
+    # high, so every column is the grain's profile at the depth of cut
+    period = 2 * np.pi * R / 30.0
+    s, out = _one_track(1, 0.2e-6 / period, length=0.2e-3, width=0.3e-3, y=0.15e-3, flat=flat)
+    y = (np.arange(s.shape[0]) + 0.5) * H - 0.15e-3
+    expect = np.minimum(0.0, -s.depth_of_cut + profile_height(y, RHO, flat))
+    # every column: the groove, to round-off of the angle's Newton solution
+    assert np.allclose(out.heights, expect[:, None], rtol=0, atol=1e-12)
+    assert out.active_grains == 1 and out.grains == 1
+
+
+def test_a_lattice_leaves_the_scallop_between_its_grooves():
+    # tracks 60 µm apart: between two spherical grooves a ridge of rho - sqrt(rho² - 30²)
+    sy = 60e-6
+    period = 2 * np.pi * R / 30.0
+    y0 = 15.5 * H  # the grooves' centres on nodes 15, 45, 75, 105; the ridges on 30, 60, 90
+    s, out = _one_track(1, 0.2e-6 / period, length=0.1e-3, width=4 * sy, y=y0,
+                        tracks=(0.0, sy, 2 * sy, 3 * sy))
+    col = out.heights[:, out.heights.shape[1] // 2]
+    ridge = RHO - math.sqrt(RHO**2 - (sy / 2) ** 2)
+    inner = col[15:106]
+    assert inner.max() == pytest.approx(-s.depth_of_cut + ridge, abs=1e-12)
+    assert inner.min() == pytest.approx(-s.depth_of_cut, abs=1e-12)
+
+
+@pytest.mark.parametrize("mode,sign", [("up", 1), ("down", -1)])
+def test_cusps_between_trochoids_by_hand(mode, sign):
+    # 300 grains round the wheel on one track at v_w / v_s = 0.1: a feed per grain f of
+    # 0.42 mm; near its bottom the trochoid is a parabola of radius R (1 +- v_w / v_s)²,
+    # so the cusp between two passes stands f² / (8 R (1 +- v_w/v_s)²) high
+    n, v_w, v_s = 300, 3.0, 30.0
+    s, out = _one_track(n, v_w, mode=mode, length=6e-3)
+    f = v_w * (2 * np.pi * R / v_s) / n
+    rho_t = R * (1 + sign * v_w / v_s) ** 2
+    cusp = f**2 / (8 * rho_t)
+    z = out.heights[10]  # the groove's centre line (the grain's y on node 10)
+    mid = z[len(z) // 4: 3 * len(z) // 4]  # away from the entry and the exit
+    assert mid.min() == pytest.approx(-s.depth_of_cut, abs=2e-9)
+    # the parabola's cusp: to its next order, (f/2)⁴ / (8 rho_t³) ~ 3e-12 m, and the
+    # nodes' offset from the cusp's apex, (h/2)² / rho_t ~ 4e-12 m
+    assert mid.max() - mid.min() == pytest.approx(cusp, rel=2e-3)
+    # the parabola of radius R would be 21 % off in up-cut, 19 % in down-cut: the test
+    # tells the trochoid from it
+    assert abs(cusp / (f**2 / (8 * R)) - 1) > 0.15
+
+
+def _trochoid(phi, t0, v_w, omega, sgn, z_c, r=R):
+    t = t0 + sgn * phi / omega
+    return v_w * t + r * np.sin(phi), z_c - r * np.cos(phi)
+
+
+def test_chip_thickness_between_two_trochoids_by_hand():
+    # the largest vertical depth between a pass and the one before it, from the two
+    # trochoids sampled densely (not through the kernel's Newton solution): in steady
+    # state every pass of one track cuts the same chip
+    n, v_w, v_s = 300, 3.0, 30.0
+    s, out = _one_track(n, v_w, length=6e-3)
+    omega, z_c = v_s / R, R - s.depth_of_cut
+    dt = 2 * np.pi / omega / n
+    phi = np.linspace(-0.02, 0.02, 400_001)
+    xa, za = _trochoid(phi, 0.0, v_w, omega, 1, z_c)  # the earlier pass
+    xb, zb = _trochoid(phi, dt, v_w, omega, 1, z_c)  # the next, f further on
+    top = np.minimum(0.0, np.interp(xb, xa, za))
+    chip = float(np.max(top - zb))
+    assert 2e-6 < chip < 6e-6  # ~ 2 f sqrt(a_e / d_s) = 4.2 µm
+    # the kernel measures on its nodes: the deepest node lies within h/2 of the apex,
+    # where the chip changes by its slope ~ 2 sqrt(a_e/d_s) x h/2 = 5e-9 m
+    steady = out.chip_thickness[len(out.chip_thickness) // 3: 2 * len(out.chip_thickness) // 3]
+    assert np.allclose(steady, chip, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("change,words", [
+    ({"work_speed": 40.0}, "must be below the wheel speed"),
+    ({"depth_of_cut": -1e-6}, "depth_of_cut -1e-06 must be a positive number"),
+    ({"mode": "sideways"}, "mode 'sideways'"),
+    ({"grid_spacing": 1.0}, "exceeds the workpiece"),
+])
+def test_bad_settings_are_one_line(change, words):
+    with pytest.raises(GrindingError, match=words):
+        GrindingSettings(**change)
+
+
+def test_a_wheel_without_grains_is_refused():
+    with pytest.raises(GrindingError, match="no grains"):
+        grind(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
