@@ -76,9 +76,11 @@ def test_the_cutoff_follows_the_profiles_ra():
     rng = np.random.default_rng(5)
     y = np.arange(6000) * H  # 12 mm
     fine = 0.5e-6 * np.sin(2 * np.pi * y / 50e-6) + 0.05e-6 * rng.standard_normal(len(y))
-    assert iso_cutoff(fine, H) == 0.8e-3  # Ra ~0.3 µm
+    assert iso_cutoff(fine, H) == (0.8e-3, 0.8e-3)  # Ra ~0.3 µm
     coarse = 5e-6 * np.sin(2 * np.pi * y / 0.2e-3)
-    assert iso_cutoff(coarse, H) == 2.5e-3  # Ra ~3 µm
+    assert iso_cutoff(coarse, H) == (2.5e-3, 2.5e-3)  # Ra ~3 µm
+    # 1 mm of the fine profile: too short for 0.8 mm, evaluated with 0.25 mm, and said so
+    assert iso_cutoff(fine[:500], H) == (0.25e-3, 0.8e-3)
     with pytest.raises(ValueError, match="shorter than two cut-offs"):
         profile_roughness(fine[:500], H, 0.8e-3)
 
@@ -101,3 +103,25 @@ def test_lockstep_copies_leave_a_rougher_surface_than_shifted_ones():
     every, out = _ground_ra(None)
     assert lockstep > 2.5 * every
     assert out.active_grains > 0 and np.all(out.chip_thickness > 0)
+
+
+def test_grinding_a_patch_measures_the_surface_and_the_chips():
+    from virtualwheel.grinding.kinematics import GrindingError
+    from virtualwheel.grinding.stage import grind_patches
+
+    s = GrindingSettings(wheel_diameter=0.05, depth_of_cut=10e-6, length=3e-3, width=1e-3,
+                         grid_spacing=H)
+    patch = _patch(np.random.default_rng(9), n=120)
+    res = grind_patches([patch], s, np.random.default_rng(10))
+    i0, i1 = res.evaluated
+    assert i0 == math.ceil(s.contact_length / H) and i1 == s.shape[1] - i0
+    assert 0 < res.roughness.Ra < res.roughness.Rz <= res.roughness.Rt
+    assert res.roughness.cutoff == 0.25e-3  # the longest that 1 mm allows
+    assert res.iso_cutoff in (0.25e-3, 0.8e-3)
+    assert 0 < res.mean_chip_thickness <= res.max_chip_thickness <= s.depth_of_cut
+    assert res.equivalent_chip_thickness == pytest.approx(10e-6 * (10 / 60) / 30)
+    assert res.kinematic_edges_per_area == res.surface.active_grains / (np.pi * 0.05 * 1e-3)
+    with pytest.raises(GrindingError, match="not below the sample's height"):
+        grind_patches([patch], GrindingSettings(wheel_diameter=0.05, depth_of_cut=40e-6,
+                                                length=3e-3, width=1e-3),
+                      np.random.default_rng(10))

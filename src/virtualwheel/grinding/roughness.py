@@ -14,7 +14,8 @@ highest peak plus the deepest valley within each, Rt = max r - min r.
 The cut-off follows ISO 4288's table for periodic-free (ground) profiles from the
 profile's Ra: 0.08 mm below Ra 0.02 µm, 0.25 mm to 0.1 µm, 0.8 mm to 2 µm, 2.5 mm to
 10 µm, 8 mm above; :func:`iso_cutoff` picks it, starting from 0.8 mm as the standard
-does, and the chosen value is reported with the parameters.
+does; where the profile is too short for it, the longest cut-off that fits is used
+and both are reported.
 """
 
 from __future__ import annotations
@@ -85,21 +86,23 @@ def profile_roughness(z: np.ndarray, spacing: float, cutoff: float) -> ProfileRo
         cutoff=float(cutoff), sampling_lengths=int(lengths), profiles=len(r))
 
 
-def iso_cutoff(z: np.ndarray, spacing: float) -> float:
-    """The cut-off ISO 4288 gives the profiles ``z``: start at 0.8 mm, measure Ra, and
-    move to the cut-off of its range until the two agree (or the profile is too short
-    for the next one)."""
-    cutoff = 0.8e-3
+def iso_cutoff(z: np.ndarray, spacing: float) -> tuple[float, float]:
+    """(the cut-off used, the one ISO 4288 asks for) for profiles ``z``: start at 0.8
+    mm, measure Ra, and move to the cut-off of its range until the two agree. A
+    profile too short for the cut-off asked for (two of them: one evaluated, half of
+    one at each end) is evaluated with the longest that fits, and the two differ."""
+    n = np.atleast_2d(z).shape[1]
+    fits = [c for _, c in ISO_4288_CUTOFFS if n * spacing >= 2.0 * c]
+    if not fits:
+        raise ValueError(f"a profile of {n * spacing:.3g} m is shorter than two of the "
+                         f"shortest cut-off, {ISO_4288_CUTOFFS[0][1]:.3g} m")
+    cutoff = min(0.8e-3, max(fits))
     for _ in range(len(ISO_4288_CUTOFFS)):
-        try:
-            ra = profile_roughness(z, spacing, cutoff).Ra
-        except ValueError:
-            break
+        ra = profile_roughness(z, spacing, cutoff).Ra
         want = next(c for top, c in ISO_4288_CUTOFFS if ra <= top)
         if want == cutoff:
-            return cutoff
-        n = np.atleast_2d(z).shape[1]
-        if n * spacing < 2.0 * want:
-            break
+            return cutoff, want
+        if want not in fits:  # longer than the profile allows: the longest that fits
+            return max(fits), want
         cutoff = want
-    return cutoff
+    return cutoff, want
