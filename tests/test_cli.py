@@ -92,6 +92,24 @@ def run_out(tmp_path_factory):
     return out, res.output
 
 
+def test_grind_grinds_with_the_run_s_wheel(run_out, tmp_path):
+    out, _ = run_out
+    res = CliRunner().invoke(main, ["grind", str(out), "--length", "3mm", "--width", "0.6mm",
+                                    "--vw", "20m/min", "--ae", "5um", "--out",
+                                    str(tmp_path / "g")])
+    assert res.exit_code == 0, res.output
+    for name in ("summary.json", "workpiece.x3p", "grinding.png", "grains.csv", "chips.csv"):
+        assert (tmp_path / "g" / name).stat().st_size > 0, name
+    g = json.loads((tmp_path / "g" / "summary.json").read_text())["grinding"]
+    assert g["equivalent_chip_thickness_um"] == pytest.approx(5.0 * 20.0 / 60.0 / 30.0)
+    assert 0 < g["mean_chip_thickness_um"] <= g["max_chip_thickness_um"] <= 5.0
+    assert g["active_grains"] > 0 and g["cutting_passes"] >= g["active_grains"]
+    # a bad process is one line
+    res = CliRunner().invoke(main, ["grind", str(out), "--vw", "40m/s", "--out",
+                                    str(tmp_path / "bad")])
+    assert res.exit_code == EXIT_USAGE and "must be below the wheel speed" in res.output
+
+
 def test_run_writes_every_file(run_out):
     out, text = run_out
     for name in ("summary.json", "grains.csv", "particles.vtp", "necks.vtp", "surface.vti",

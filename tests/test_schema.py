@@ -9,7 +9,7 @@ from virtualwheel.measures import GrainTips, layer_measures
 from virtualwheel.surface import height_map
 
 SUFFIX_UNITS = {"_mm": "mm", "_mm2": "mm²", "_mm3": "mm³", "_mm3_per_mm2": "mm³/mm²",
-                "_per_cm2": "1/cm²", "_um": "µm", "_n": "N", "_psi": "PSI", "_n_mm2": "N/mm²",
+                "_per_cm2": "1/cm²", "_per_mm2": "1/mm²", "_um": "µm", "_n": "N", "_psi": "PSI", "_n_mm2": "N/mm²",
                 "_percent": "%"}
 """A key's suffix and the unit it names (the longest suffix that fits decides)."""
 R = 1.0e-4

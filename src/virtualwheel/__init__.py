@@ -16,6 +16,8 @@ The stages are functions on typed, frozen results (SI units inside)::
 or the whole chain in one call: ``vw.run("A46K5V", n_edge=8)`` -> WheelOutcome, with
 ``.to_dict()`` (the summary's sections) and ``.to_frame()`` (a table row per surface
 depth). A measured surface: ``vw.measure_surface(vw.read_surface(path), d)``.
+Grinding with the wheel: ``vw.grind_patches([vw.patch_of_dressed(dressed)],
+vw.GrindingSettings(), np.random.default_rng(0))`` -> GrindingResult.
 
 Names are loaded on first use, so ``import virtualwheel`` itself does no work.
 """
@@ -42,6 +44,9 @@ _EXPORTS = {
     "PressOutcome": "pipeline", "WheelOutcome": "pipeline",
     "RunConfig": "config", "load_config": "config", "with_overrides": "config",
     "measured_summary": "schema",
+    "GrindingSettings": "grinding.kinematics", "grind_patches": "grinding.stage",
+    "GrindingResult": "grinding.stage", "patch_of_dressed": "grinding.wheel",
+    "patch_of_measured": "grinding.wheel",
 }
 """Each public name and the module it lives in."""
 

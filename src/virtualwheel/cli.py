@@ -618,6 +618,100 @@ def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, s
                f"({time.perf_counter() - t0:.1f} s)")
 
 
+def _quantity_option(value, kind: str, name: str):
+    """A command-line quantity ("400mm", "10 m/min") in SI, or None."""
+    from .quantities import parse_quantity
+
+    return None if value is None else parse_quantity(value, kind, name)
+
+
+@main.command("grind", short_help="Grind a workpiece with the wheel of a sample or a surface.")
+@click.argument("source", type=click.Path())
+@click.option("--wheel-diameter", default=None, metavar="LENGTH",
+              help="d_s, e.g. 400mm [default: the config's, 400 mm].")
+@click.option("--vs", "wheel_speed", default=None, metavar="SPEED",
+              help="Wheel speed v_s, e.g. 30m/s [default: 30 m/s].")
+@click.option("--vw", "work_speed", default=None, metavar="SPEED",
+              help="Work speed v_w, e.g. 10m/min [default: 10 m/min].")
+@click.option("--ae", "depth_of_cut", default=None, metavar="LENGTH",
+              help="Depth of cut a_e, e.g. 10um [default: 10 µm].")
+@click.option("--mode", default=None, type=click.Choice(["up", "down"]),
+              help="Up-cut (conventional) or down-cut grinding [default: up].")
+@click.option("--length", "work_length", default=None, metavar="LENGTH",
+              help="Workpiece length along the grinding direction [default: 10 mm].")
+@click.option("--width", "work_width", default=None, metavar="LENGTH",
+              help="Workpiece width [default: 5 mm].")
+@click.option("--grid", "grid_spacing", default=None, metavar="LENGTH",
+              help="Workpiece grid spacing [default: 2 µm].")
+@click.option("--seed", default=0, show_default=True, type=int,
+              help="Seed of the copies' shifts and turns round the wheel.")
+@_surface_file_options
+@_stage_options
+def grind_cmd(source, wheel_diameter, wheel_speed, work_speed, depth_of_cut, mode, work_length,
+              work_width, grid_spacing, seed, marking, grain_diameter, level, crop,
+              no_spike_filter, spacing, config_file, out, quiet, debug):
+    """Grind a workpiece with the wheel whose surface SOURCE is: the output folder of
+    `virtualwheel run` (its dressed.npz), a state file (.npz; pressed or fired ones are
+    fired and dressed by the configuration first) or a measured surface file (its
+    grains found as `measure` finds them). Writes summary.json, workpiece.x3p,
+    grinding.png, grains.csv and chips.csv into DIR."""
+    import numpy as np
+
+    from .config import settings_table
+    from .grinding.stage import grind_patches
+    from .grinding.wheel import patch_of_dressed, patch_of_measured
+    from .outputs.grind_files import write_grind_files
+    from .states.topography import FORMATS
+
+    t0 = time.perf_counter()
+    try:
+        cfg = _with_options(_config(config_file), marking=marking)
+        changes = {k: v for k, v in (
+            ("wheel_diameter", _quantity_option(wheel_diameter, "length", "--wheel-diameter")),
+            ("wheel_speed", _quantity_option(wheel_speed, "speed", "--vs")),
+            ("work_speed", _quantity_option(work_speed, "speed", "--vw")),
+            ("depth_of_cut", _quantity_option(depth_of_cut, "length", "--ae")),
+            ("length", _quantity_option(work_length, "length", "--length")),
+            ("width", _quantity_option(work_width, "length", "--width")),
+            ("grid_spacing", _quantity_option(grid_spacing, "length", "--grid")),
+            ("mode", mode)) if v is not None}
+        cfg = replace(cfg, grinding=replace(cfg.grinding, **changes))
+        path = Path(source)
+        if path.is_dir():
+            path = path / "dressed.npz"
+            if not path.is_file():
+                raise ValueError(f"{source}: no dressed.npz (not an output folder of "
+                                 "virtualwheel run, or one written before it kept the state)")
+        if path.suffix.lower() in FORMATS:
+            from .measured import measure_surface
+            from .states.topography import read_surface
+
+            d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter)
+            surface = read_surface(path, None if spacing is None else spacing * MM)
+            patch = patch_of_measured(measure_surface(surface, d, cfg.measures, prep))
+        else:
+            from .dressing import dress
+            from .firing import fire
+
+            stage, state = _load_stage(str(path), "dressed")
+            fired = fire(state, cfg.firing) if stage == "pressed" else None
+            dressed = state if stage == "dressed" else dress(fired or state, cfg.dressing)
+            patch = patch_of_dressed(dressed)
+        result = grind_patches([patch], cfg.grinding, np.random.default_rng(seed))
+        summary = write_grind_files(result, settings_table(cfg)["grinding"], str(source), out)
+    except USER_ERRORS as exc:
+        _fail(exc, EXIT_USAGE, debug)
+    r = summary["grinding"]
+    click.echo(f"Ra {r['Ra_um']:.3f} µm, Rz {r['Rz_um']:.2f} µm across (cut-off "
+               f"{r['cutoff_mm']:g} mm, {r['profiles']} profiles); Sa {r['workpiece_Sa_um']:.3f} "
+               f"µm; {r['active_grains']} grains cut in {r['cutting_passes']} passes, "
+               f"{r['kinematic_cutting_edges_per_mm2']:.2f} kinematic edges/mm²; chips mean "
+               f"{r['mean_chip_thickness_um']:.3f} µm, max {r['max_chip_thickness_um']:.3f} µm; "
+               f"h_eq {r['equivalent_chip_thickness_um']:.4f} µm")
+    if not quiet:
+        click.echo(f"results in {out}/ ({time.perf_counter() - t0:.0f} s)")
+
+
 @main.command("compare", short_help="Two surfaces side by side: every measure, and the curves.")
 @click.argument("first", metavar="A", type=click.Path())
 @click.argument("second", metavar="B", type=click.Path())

@@ -33,6 +33,7 @@ from .dressing import DressingSettings
 from .evaluation import MeasureSettings
 from .firing import FiringSettings
 from .grains import GrainSizeDistribution, Recipe
+from .grinding.kinematics import GrindingSettings
 from .mix import Mix, MouldSettings, mix_of
 from .packing import PackingSettings
 from .quantities import QuantityError, format_quantity, parse_quantity
@@ -119,6 +120,7 @@ class RunConfig:
     firing: FiringSettings = field(default_factory=FiringSettings)
     dressing: DressingSettings = field(default_factory=DressingSettings)
     measures: MeasureSettings = field(default_factory=MeasureSettings)
+    grinding: GrindingSettings = field(default_factory=GrindingSettings)
 
     def mix(self) -> Mix:
         """The mix of the sample: its marking parsed, its recipe, grains and mould
@@ -143,6 +145,9 @@ KINDS: dict[str, dict[str, str | tuple[str, str]]] = {
     "firing": {"time": "time", "diffusion_time": "time", "specific_bonding_force": "pressure"},
     "dressing": {"dresser_speed": "speed", "lead": "length"},
     "measures": {"standard_depth": "length", "alternative_depth": "length"},
+    "grinding": {"wheel_diameter": "length", "wheel_speed": ("speed", "m/s"),
+                 "work_speed": ("speed", "m/min"), "depth_of_cut": ("length", "um"),
+                 "length": "length", "width": "length", "grid_spacing": ("length", "um")},
 }
 """The kind (and display unit, where not the kind's) of each dimensional setting."""
 

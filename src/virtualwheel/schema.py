@@ -30,12 +30,14 @@ from .compression import Snapshot
 from .dressing import DressedBody, ParticleState
 from .evaluation import WheelMeasures
 from .firing import FiredBody
+from .grinding.stage import GrindingResult
 from .measured import SurfaceMeasures
 from .measures import LayerMeasures
 from .units import CM, MM, N_PER_MM2, PSI
 
 __all__ = ["Field", "LayerView", "COMPRESSION_FIELDS", "FIRING_FIELDS", "DRESSING_FIELDS",
-           "BODY_FIELDS", "LAYER_FIELDS", "AREAL_FIELDS", "SECTIONS", "ALL_FIELDS",
+           "BODY_FIELDS", "LAYER_FIELDS", "AREAL_FIELDS", "GRINDING_FIELDS", "SECTIONS",
+           "ALL_FIELDS", "grinding_record",
            "PROTRUSION_BINS", "record", "compression_record", "firing_record",
            "dressing_record", "body_record", "layer_record", "areal_record", "wheel_summary",
            "wheel_rows", "measured_summary", "field", "fields_table"]
@@ -183,9 +185,37 @@ AREAL_FIELDS: tuple[Field, ...] = (
 )
 """ISO 25178-2 parameters (:class:`~virtualwheel.areal.ArealParameters`)."""
 
+GRINDING_FIELDS: tuple[Field, ...] = (
+    Field("equivalent_chip_thickness_um", "equivalent chip thickness h_eq", "µm",
+          lambda g: g.equivalent_chip_thickness * M_TO_UM),
+    Field("Ra_um", "Ra across the grinding direction", "µm", lambda g: g.roughness.Ra * M_TO_UM),
+    Field("Rq_um", "Rq", "µm", lambda g: g.roughness.Rq * M_TO_UM),
+    Field("Rz_um", "Rz", "µm", lambda g: g.roughness.Rz * M_TO_UM),
+    Field("Rt_um", "Rt", "µm", lambda g: g.roughness.Rt * M_TO_UM),
+    Field("cutoff_mm", "cut-off lambda_c used", "mm", lambda g: g.roughness.cutoff / MM),
+    Field("iso_cutoff_mm", "cut-off ISO 4288 asks for", "mm", lambda g: g.iso_cutoff / MM),
+    Field("profiles", "profiles averaged", "1", lambda g: g.roughness.profiles),
+    Field("workpiece_Sa_um", "workpiece Sa", "µm", lambda g: g.areal.Sa * M_TO_UM),
+    Field("workpiece_Sq_um", "workpiece Sq", "µm", lambda g: g.areal.Sq * M_TO_UM),
+    Field("workpiece_Sz_um", "workpiece Sz", "µm", lambda g: g.areal.Sz * M_TO_UM),
+    Field("kinematic_cutting_edges_per_mm2", "kinematic cutting-edge count", "1/mm²",
+          lambda g: g.kinematic_edges_per_area * MM ** 2),
+    Field("active_grains", "grains that cut", "1", lambda g: g.surface.active_grains),
+    Field("wheel_grains", "grains within the depth of cut on the wheel", "1",
+          lambda g: g.wheel.count),
+    Field("cutting_passes", "passes that cut", "1", lambda g: len(g.surface.chip_thickness)),
+    Field("mean_chip_thickness_um", "mean undeformed chip thickness", "µm",
+          lambda g: g.mean_chip_thickness * M_TO_UM),
+    Field("max_chip_thickness_um", "largest undeformed chip thickness", "µm",
+          lambda g: g.max_chip_thickness * M_TO_UM),
+    Field("wheel_copies", "copies of the sample round the wheel", "1", lambda g: g.wheel.copies),
+)
+"""A ground workpiece (:class:`~virtualwheel.grinding.stage.GrindingResult`)."""
+
 SECTIONS: dict[str, tuple[Field, ...]] = {
     "compression": COMPRESSION_FIELDS, "firing": FIRING_FIELDS, "dressing": DRESSING_FIELDS,
-    "body": BODY_FIELDS, "layer": LAYER_FIELDS, "areal": AREAL_FIELDS}
+    "body": BODY_FIELDS, "layer": LAYER_FIELDS, "areal": AREAL_FIELDS,
+    "grinding": GRINDING_FIELDS}
 """The schema's sections; ``layer`` is the section of each surface depth."""
 ALL_FIELDS: dict[str, Field] = {f.key: f for fields in SECTIONS.values() for f in fields}
 """Every field by its key (the keys are unique across the sections: tested)."""
@@ -222,6 +252,10 @@ def body_record(m: WheelMeasures) -> dict:
 
 def areal_record(a: ArealParameters) -> dict:
     return record(AREAL_FIELDS, a)
+
+
+def grinding_record(g: GrindingResult) -> dict:
+    return record(GRINDING_FIELDS, g)
 
 
 def layer_record(lay: LayerMeasures, grain_diameter: float, bonding: float | None = None,

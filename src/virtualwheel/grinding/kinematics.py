@@ -36,6 +36,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ..units import UM
+
 __all__ = ["GrindingSettings", "GrindingError", "GroundSurface", "grind", "profile_height",
            "GRINDING_MODES"]
 
@@ -47,9 +49,10 @@ DEFAULT_WHEEL_SPEED = 30.0
 """v_s, m/s: the usual speed of vitrified corundum wheels."""
 DEFAULT_WORK_SPEED = 10.0 / 60.0
 """v_w, m/s (10 m/min)."""
-DEFAULT_DEPTH_OF_CUT = 10e-6
-"""a_e, m (10 µm)."""
-DEFAULT_GRID_SPACING = 2e-6
+DEFAULT_DEPTH_OF_CUT = 10.0 * UM
+"""a_e, m (10 µm; written as the configuration reads "10 um", so that it reads back
+to the bit)."""
+DEFAULT_GRID_SPACING = 2.0 * UM
 """Workpiece grid spacing, m (2 µm: the lateral resolution of a stylus or
 confocal roughness measurement)."""
 NEWTON_ITERATIONS = 4

@@ -8,7 +8,9 @@
 - ``surface.vti`` (ParaView) and ``surface.x3p`` (ISO 25178-72) of the height map;
 - ``surface_height.png``, ``surface_protrusion.png``, ``surface_bonding.png``: contour
   maps like the paper's Figures 38-43;
-- ``grain_count_vs_depth.csv``: the cumulative grain count against depth.
+- ``grain_count_vs_depth.csv``: the cumulative grain count against depth;
+- ``dressed.npz``: the dressed state itself, for ``virtualwheel grind`` and the other
+  stage commands.
 
 VTK files are in SI units (m, N); tables and the summary in the paper's units.
 """
@@ -27,6 +29,7 @@ from ..config import RunConfig, settings_table
 from ..dressing import ParticleState
 from ..evaluation import SURFACE_DEPTHS, WheelMeasures
 from ..io.tables import write_csv, write_json
+from ..states.stages import save_dressed
 from ..states.topography import write_x3p
 from ..io.vtk import write_vti, write_vtp
 from ..measures import LayerMeasures
@@ -120,6 +123,7 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
         **(extra or {}),
         "wall_seconds": o.wall_seconds,
     }
+    save_dressed(out / "dressed.npz", d, {"marking": marking, "seed": cfg.sample.seed})
     write_json(out / "summary.json", summary)
     return summary
 
