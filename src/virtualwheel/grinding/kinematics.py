@@ -55,6 +55,9 @@ to the bit)."""
 DEFAULT_GRID_SPACING = 2.0 * UM
 """Workpiece grid spacing, m (2 µm: the lateral resolution of a stylus or
 confocal roughness measurement)."""
+BANDS_PER_THREAD = 4
+"""Bands of workpiece rows per engine thread (the kernel's parallel unit); more than
+one a thread evens out bands that few grains cross."""
 NEWTON_ITERATIONS = 4
 """Newton steps for the angle of a grid column; the equation is nearly linear in phi
 (its curvature is r sin phi, phi below 0.02), so the error after four is at round-off."""
@@ -182,47 +185,57 @@ def _half_width(depth, rho, a):  # pragma: no cover
     return math.sqrt(max(rho * rho - top * top, 0.0))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _grind_kernel(w, h, order, pass_grain, t_pass, x_c0, v_w, omega, sgn, z_c, r_tip, y_tip,
-                  rho, flat, out_depth, out_volume):  # pragma: no cover
+                  rho, flat, bands, out_depth, out_volume):  # pragma: no cover
+    """Every pass in time order, the workpiece's rows split into ``bands`` that run in
+    parallel (a pass writes only the rows of its width; each band keeps the order of
+    time, so the result is the same for any number of bands). out_depth and out_volume
+    are (bands, passes): their max and sum over the bands are the pass's chip."""
     ny, nx = w.shape
-    for q in range(len(order)):
-        p = order[q]
-        g = pass_grain[p]
-        r = r_tip[g]
-        if z_c / r >= 1.0:
-            continue
-        phim = math.acos(z_c / r)  # the tip is below the top z = 0 for |phi| < phim
-        base = x_c0 + v_w * t_pass[p]
-        lo = _x_of(-phim, base, v_w, omega, sgn, r)
-        hi = _x_of(phim, base, v_w, omega, sgn, r)
-        i0 = max(int(math.ceil(lo / h - 0.5)), 0)
-        i1 = min(int(math.floor(hi / h - 0.5)), nx - 1)
-        deepest = 0.0
-        removed = 0.0
-        dxdphi0 = sgn * v_w / omega + r
-        for i in range(i0, i1 + 1):
-            x = (i + 0.5) * h
-            phi = (x - base) / dxdphi0  # X is nearly linear in phi: Newton from the line
-            for _ in range(NEWTON_ITERATIONS):
-                phi -= (_x_of(phi, base, v_w, omega, sgn, r) - x) / (
-                    sgn * v_w / omega + r * math.cos(phi))
-            z_tip = z_c - r * math.cos(phi)
-            if z_tip >= 0.0:
+    nb_ = len(bands) - 1
+    for b in nb.prange(nb_):
+        r0, r1 = bands[b], bands[b + 1] - 1
+        for q in range(len(order)):
+            p = order[q]
+            g = pass_grain[p]
+            r = r_tip[g]
+            if z_c / r >= 1.0:
                 continue
-            u = _half_width(-z_tip, rho[g], flat[g])  # the grain is below z = 0 within u
-            j0 = max(int(math.ceil((y_tip[g] - u) / h - 0.5)), 0)
-            j1 = min(int(math.floor((y_tip[g] + u) / h - 0.5)), ny - 1)
-            for j in range(j0, j1 + 1):
-                z = z_tip + _profile((j + 0.5) * h - y_tip[g], rho[g], flat[g])
-                if z < w[j, i]:
-                    d = w[j, i] - z
-                    if d > deepest:
-                        deepest = d
-                    removed += d
-                    w[j, i] = z
-        out_depth[p] = deepest
-        out_volume[p] = removed * h * h
+            # the rows this grain can reach at all (its sphere's width)
+            if (y_tip[g] + rho[g]) / h - 0.5 < r0 or (y_tip[g] - rho[g]) / h - 0.5 > r1:
+                continue
+            phim = math.acos(z_c / r)  # the tip is below the top z = 0 for |phi| < phim
+            base = x_c0 + v_w * t_pass[p]
+            lo = _x_of(-phim, base, v_w, omega, sgn, r)
+            hi = _x_of(phim, base, v_w, omega, sgn, r)
+            i0 = max(int(math.ceil(lo / h - 0.5)), 0)
+            i1 = min(int(math.floor(hi / h - 0.5)), nx - 1)
+            deepest = 0.0
+            removed = 0.0
+            dxdphi0 = sgn * v_w / omega + r
+            for i in range(i0, i1 + 1):
+                x = (i + 0.5) * h
+                phi = (x - base) / dxdphi0  # X is nearly linear in phi: Newton from the line
+                for _ in range(NEWTON_ITERATIONS):
+                    phi -= (_x_of(phi, base, v_w, omega, sgn, r) - x) / (
+                        sgn * v_w / omega + r * math.cos(phi))
+                z_tip = z_c - r * math.cos(phi)
+                if z_tip >= 0.0:
+                    continue
+                u = _half_width(-z_tip, rho[g], flat[g])  # below z = 0 within u of its centre
+                j0 = max(int(math.ceil((y_tip[g] - u) / h - 0.5)), r0)
+                j1 = min(int(math.floor((y_tip[g] + u) / h - 0.5)), r1)
+                for j in range(j0, j1 + 1):
+                    z = z_tip + _profile((j + 0.5) * h - y_tip[g], rho[g], flat[g])
+                    if z < w[j, i]:
+                        d = w[j, i] - z
+                        if d > deepest:
+                            deepest = d
+                        removed += d
+                        w[j, i] = z
+            out_depth[b, p] = deepest
+            out_volume[b, p] = removed * h * h
 
 
 def grind(angle: np.ndarray, y: np.ndarray, tip_radius: np.ndarray, radius: np.ndarray,
@@ -266,10 +279,14 @@ def grind(angle: np.ndarray, y: np.ndarray, tip_radius: np.ndarray, radius: np.n
     pass_grain = grain_of[keep].astype(np.int64)
     order = np.argsort(t_pass, kind="stable")
     w = np.zeros(s.shape)
-    depth = np.zeros(len(t_pass))
-    volume = np.zeros(len(t_pass))
+    ny = s.shape[0]
+    n_bands = max(min(BANDS_PER_THREAD * nb.get_num_threads(), ny), 1)
+    bands = np.linspace(0, ny, n_bands + 1).round().astype(np.int64)
+    depth = np.zeros((n_bands, len(t_pass)))
+    volume = np.zeros((n_bands, len(t_pass)))
     _grind_kernel(w, s.grid_spacing, order.astype(np.int64), pass_grain, t_pass, x_c0,
-                  s.work_speed, omega, sgn, z_c, r_tip, y, rho, a, depth, volume)
+                  s.work_speed, omega, sgn, z_c, r_tip, y, rho, a, bands, depth, volume)
+    depth, volume = depth.max(axis=0), volume.sum(axis=0)
     cut = order[depth[order] > 0]
     return GroundSurface(settings=s, heights=w, pass_grain=pass_grain[cut], pass_time=t_pass[cut],
                          chip_thickness=depth[cut], chip_volume=volume[cut],
