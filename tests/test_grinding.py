@@ -126,3 +126,26 @@ def test_bad_settings_are_one_line(change, words):
 def test_a_wheel_without_grains_is_refused():
     with pytest.raises(GrindingError, match="no grains"):
         grind(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
+
+
+def test_the_surface_and_chips_do_not_depend_on_the_threads():
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one thread only")
+    rng = np.random.default_rng(3)
+    n = 400
+    s = GrindingSettings(wheel_diameter=0.05, length=2e-3, width=0.5e-3, grid_spacing=H)
+    args = (2 * np.pi * rng.random(n), 0.5e-3 * rng.random(n), 0.025 - 10e-6 * rng.random(n),
+            np.full(n, RHO), np.zeros(n))
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = grind(*args, s)
+        numba.set_num_threads(2)
+        two = grind(*args, s)
+    finally:
+        numba.set_num_threads(before)
+    assert np.array_equal(one.heights, two.heights)  # other bands, the same bits
+    assert np.array_equal(one.chip_thickness, two.chip_thickness)
+    assert np.allclose(one.chip_volume, two.chip_volume, rtol=1e-12, atol=0)  # summed in bands
