@@ -35,6 +35,21 @@ def make_sim(law=None, box_side=40 * R, dt_fraction=0.2, gravity=9.81, threads=1
                                                         gravity=gravity, **kw))
 
 
+def sphere_lattice(n: int, radius: float, grid: float):
+    """n x n touching spheres of ``radius`` with centres at height 0, spacing 2 radius,
+    from x, y = radius: their height map on a grid of ``grid`` and their grain tips."""
+    from virtualwheel.measures import GrainTips
+    from virtualwheel.surface import height_map
+
+    c = radius + 2 * radius * np.arange(n)
+    X, Y = np.meshgrid(c, c)
+    pos = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+    hm = height_map(pos, np.full(len(pos), radius), None, 2 * radius * n, 2 * radius * n, grid)
+    tips = GrainTips(x=pos[:, 0], y=pos[:, 1], tip=np.full(len(pos), radius),
+                     centre_z=np.zeros(len(pos)), radius=np.full(len(pos), radius))
+    return hm, tips
+
+
 def lattice(n_side: int, spacing: float, origin, rng: np.random.Generator, jitter=0.0):
     """n_side³ points on a cubic lattice, optionally jittered (seeded)."""
     g = np.arange(n_side) * spacing

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from conftest import sphere_lattice
 
 from virtualwheel import schema
 from virtualwheel.areal import areal_parameters
-from virtualwheel.measures import GrainTips, layer_measures
-from virtualwheel.surface import height_map
+from virtualwheel.measures import layer_measures
 
 SUFFIX_UNITS = {"_mm": "mm", "_mm2": "mm²", "_mm3": "mm³", "_mm3_per_mm2": "mm³/mm²",
                 "_per_cm2": "1/cm²", "_per_mm2": "1/mm²", "_um": "µm", "_n": "N", "_psi": "PSI", "_n_mm2": "N/mm²",
@@ -41,12 +41,7 @@ def test_an_unknown_key_is_named():
 
 def _lattice_layer(n=4, depth=0.5 * R):
     """n x n touching spheres of radius R at height 0 (tips at R), spacing 2R."""
-    c = R + 2 * R * np.arange(n)
-    X, Y = np.meshgrid(c, c)
-    pos = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
-    hm = height_map(pos, np.full(len(pos), R), None, 2 * R * n, 2 * R * n, R / 40)
-    tips = GrainTips(x=pos[:, 0], y=pos[:, 1], tip=np.full(len(pos), R),
-                     centre_z=np.zeros(len(pos)), radius=np.full(len(pos), R))
+    hm, tips = sphere_lattice(n, R, R / 40)
     return hm, layer_measures(hm, tips, depth, area=(2 * R * n) ** 2)
 
 

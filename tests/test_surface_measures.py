@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import sphere_lattice
 
 from virtualwheel.areal import areal_parameters, material_ratio_curve
 from virtualwheel.measures import GrainTips, grain_count_against_depth, layer_measures
@@ -46,15 +47,9 @@ def test_the_higher_sphere_wins():
     assert hm.owner[j, i] == 1
 
 
-def square_lattice(n, depth_level=None):
-    """n x n touching spheres, radius R, centres at height 0, spacing 2R, from x, y = R."""
-    c = R + 2 * R * np.arange(n)
-    X, Y = np.meshgrid(c, c)
-    pos = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
-    hm = height_map(pos, np.full(len(pos), R), None, 2 * R * n, 2 * R * n, R / 50)
-    tips = GrainTips(x=pos[:, 0], y=pos[:, 1], tip=np.full(len(pos), R),
-                     centre_z=np.zeros(len(pos)), radius=np.full(len(pos), R))
-    return hm, tips
+def square_lattice(n):
+    """n x n touching spheres of radius R (conftest.sphere_lattice), grid R / 50."""
+    return sphere_lattice(n, R, R / 50)
 
 
 def test_lattice_grain_count_protrusion_and_pore_volume_by_hand():
