@@ -125,3 +125,23 @@ def test_grinding_a_patch_measures_the_surface_and_the_chips():
         grind_patches([patch], GrindingSettings(wheel_diameter=0.05, depth_of_cut=40e-6,
                                                 length=3e-3, width=1e-3),
                       np.random.default_rng(10))
+
+
+def test_the_grid_spacing_converges():
+    # measured (2026-12-22, this patch): Ra 0.2659 / 0.2658 / 0.2693 / 0.2693 µm, Rz 1.447 /
+    # 1.491 / 1.545 / 1.550 µm, mean chip 1.180 / 1.207 / 1.209 / 1.210 µm, max chip 4.142 µm
+    # at 4 / 2 / 1 / 0.5 µm; 2 against 1 µm here, each within twice its measured change
+    from virtualwheel.grinding.stage import grind_patches
+
+    res = {}
+    for h in (2e-6, 1e-6):
+        s = GrindingSettings(wheel_diameter=0.05, depth_of_cut=10e-6, length=3e-3, width=1e-3,
+                             grid_spacing=h)
+        res[h] = grind_patches([_patch(np.random.default_rng(9), n=120)], s,
+                               np.random.default_rng(10))
+    a, b = res[2e-6], res[1e-6]
+    assert a.roughness.Ra == pytest.approx(b.roughness.Ra, rel=0.03)
+    assert a.roughness.Rz == pytest.approx(b.roughness.Rz, rel=0.08)
+    assert a.mean_chip_thickness == pytest.approx(b.mean_chip_thickness, rel=0.005)
+    assert a.max_chip_thickness == pytest.approx(b.max_chip_thickness, rel=0.001)
+    assert a.areal.Sa == pytest.approx(b.areal.Sa, rel=0.001)
