@@ -3,7 +3,7 @@ surface and the chips measure (docs/model.md §11).
 
 The ground surface is evaluated where the wheel's whole contact arc has passed:
 the workpiece less one contact length at each end. Across the grinding direction
-its profiles (every ``PROFILE_STEP`` of a millimetre along it) give Ra, Rq, Rz and
+its profiles (one every ``PROFILE_STEP``, 0.1 mm, along it) give Ra, Rq, Rz and
 Rt with the Gaussian filter and the ISO 4288 cut-off (:mod:`.roughness`); the
 whole evaluated area gives the areal parameters (ISO 25178-2, :mod:`virtualwheel.areal`).
 The kinematic cutting-edge count is the number of grains that cut, per area of
