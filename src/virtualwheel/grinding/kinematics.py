@@ -134,7 +134,7 @@ class GroundSurface:
     pass_time: np.ndarray  # (P,) s, when it passed the bottom of its revolution
     chip_thickness: np.ndarray  # (P,) m, the pass's largest cut depth
     chip_volume: np.ndarray  # (P,) m³, what the pass removed
-    passes: int  # passes through the workpiece, cutting or not
+    passes: int  # grain passes through the bottom of the wheel while it crosses the workpiece
     grains: int  # grains on the wheel
 
     @property
