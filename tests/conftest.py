@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import json
+import os
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 import pytest
@@ -57,8 +61,58 @@ def lattice(n_side: int, spacing: float, origin, rng: np.random.Generator, jitte
     return pts + jitter * spacing * (rng.random(pts.shape) - 0.5)
 
 
+KILL_WAIT_S = 300
+"""How long a kill test waits for the checkpoint it kills after: a bound, not a timing."""
+
+
+def checkpoint_stage(path) -> str | None:
+    """The stage a checkpoint file was saved in (None while there is none)."""
+    try:
+        with np.load(path) as z:
+            return json.loads(str(z["meta"]))["stage"]
+    except (OSError, ValueError, KeyError):
+        return None  # not there yet
+
+
+def kill_once_checkpointed(args: list[str], out, stage: str) -> None:
+    """Run ``virtualwheel ARGS`` (which writes to ``out``) and SIGKILL its process group
+    once it has saved a checkpoint in ``stage``: a real fault, mid-run."""
+    proc = subprocess.Popen([sys.executable, "-m", "virtualwheel.cli", *args],
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    ck = out / "checkpoint" / "checkpoint.npz"
+    deadline = time.time() + KILL_WAIT_S
+    while time.time() < deadline and proc.poll() is None and checkpoint_stage(ck) != stage:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (out / "press.json").exists()
+
+
+def press_files_of(out) -> dict:
+    """What a press writes that must not depend on a kill: the curve and the beds."""
+    got = {"compression.csv": (out / "compression.csv").read_bytes()}
+    for f in sorted((out / "snapshots").glob("*.npz")):
+        with np.load(f) as z:
+            got[f.name] = {k: z[k] for k in z.files if k != "meta"}
+    summary = json.loads((out / "press.json").read_text())
+    got["results"] = {k: v for k, v in summary["results"].items()}
+    return got
+
+
+def assert_same_press_files(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        if isinstance(a[k], dict) and k != "results":
+            for name in a[k]:
+                assert np.array_equal(a[k][name], b[k][name]), (k, name)
+        else:
+            assert a[k] == b[k], k
+
+
 LONGEST_FIRST = ("test_convergence.py", "test_study.py", "test_lammps_engine.py",
-                 "test_resume.py", "test_cli.py", "test_compression.py", "test_faults.py",
+                 "test_lammps_resume.py", "test_resume.py", "test_cli.py", "test_compression.py", "test_faults.py",
                  "test_packing.py")
 """Modules run first, longest first, so that the two workers of ``make test``
 (``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time

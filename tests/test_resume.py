@@ -4,11 +4,6 @@ same results, bit for bit; a checkpoint of another job, or a damaged one, is ref
 with one line."""
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -22,13 +17,13 @@ from virtualwheel.cli import EXIT_USAGE, main
 from virtualwheel.packing import PackingSettings
 from virtualwheel.pipeline import PressJob, job_digest, run_press
 
+from conftest import assert_same_press_files, kill_once_checkpointed, press_files_of
+
 JOB = PressJob(marking="A46K5V", seed=1, threads=1,
                packing=replace(PackingSettings(), n_edge=6, frames=3))
 """A small sample (~150 particles): the bookkeeping, not the physics, is under test.
 One thread: this run takes 2.0-2.5 s on one and 4.6-6.1 s on two (2026-12-14); the
 engine's exact restore on two threads is tested in tests/test_engine.py."""
-WAIT_S = 300
-"""How long a kill test waits for the checkpoint it kills after: a bound, not a timing."""
 
 
 class _Crash(Exception):
@@ -106,6 +101,34 @@ def test_another_jobs_or_a_damaged_checkpoint_is_refused(tmp_path):
     assert Checkpoints(tmp_path / "none", "x").load() is None
 
 
+def test_the_processes_of_a_job_save_together_and_one_writes(tmp_path):
+    """The decision to save is the one ``agree`` makes of this process's (under MPI:
+    whether any rank's interval has passed), and every process then takes the state
+    (a collective step on LAMMPS), while only the one that writes saves a file."""
+    clock = [0.0]
+    taken = []
+
+    def state():
+        taken.append(clock[0])
+        return {"t": clock[0]}, {"a": np.zeros(1)}
+
+    writer = Checkpoints(tmp_path / "w", "d", interval_s=10.0, clock=lambda: clock[0])
+    other = Checkpoints(tmp_path / "o", "d", interval_s=10.0, clock=lambda: clock[0],
+                        writes=False)
+    clock[0] = 5.0
+    writer.maybe("press", state, agree=lambda due: True)  # another rank's interval passed
+    other.maybe("press", state, agree=lambda due: False)  # nobody's has
+    assert taken == [5.0] and writer.load().meta == {"t": 5.0}
+    clock[0] = 20.0
+    other.maybe("press", state)
+    assert taken == [5.0, 20.0] and not other.path.exists() and other.saves == 0
+    other.maybe("press", state)  # its interval runs from the state it took
+    assert taken == [5.0, 20.0]
+    other.clear()
+    writer.clear()
+    assert not writer.path.exists()
+
+
 _ARRAYS = st.dictionaries(
     st.text(min_size=1, max_size=8),
     hnp.arrays(st.sampled_from([np.float64, np.int64, np.uint8, np.bool_, np.float32,
@@ -142,37 +165,8 @@ def test_a_checkpoint_whose_index_misses_its_blob_is_refused(tmp_path):
             ck.load()
 
 
-def _stage_of(path):
-    try:
-        with np.load(path) as z:
-            return json.loads(str(z["meta"]))["stage"]
-    except (OSError, ValueError, KeyError):
-        return None  # not there yet
-
-
 PRESS_ARGS = ["A46K5V", "--n-edge", "6", "--seed", "1", "--threads", "1",
               "--levels-of-max", "0,50,100", "--quiet"]
-
-
-def _files(out):
-    """What a press writes that must not depend on a kill: the curve and the beds."""
-    got = {"compression.csv": (out / "compression.csv").read_bytes()}
-    for f in sorted((out / "snapshots").glob("*.npz")):
-        with np.load(f) as z:
-            got[f.name] = {k: z[k] for k in z.files if k != "meta"}
-    summary = json.loads((out / "press.json").read_text())
-    got["results"] = {k: v for k, v in summary["results"].items()}
-    return got
-
-
-def _assert_same_files(a, b):
-    assert a.keys() == b.keys()
-    for k in a:
-        if isinstance(a[k], dict) and k != "results":
-            for name in a[k]:
-                assert np.array_equal(a[k][name], b[k][name]), (k, name)
-        else:
-            assert a[k] == b[k], k
 
 
 @pytest.fixture(scope="module")
@@ -181,30 +175,20 @@ def press_files(tmp_path_factory):
     res = CliRunner().invoke(main, ["press", *PRESS_ARGS, "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert not (out / "checkpoint").exists()  # removed once the run ended
-    return _files(out)
+    return press_files_of(out)
 
 
 @pytest.mark.parametrize("stage", ["pour", "press"])
 def test_kill_9_then_resume(press_files, tmp_path, stage):
     """A real fault: SIGKILL of the command once it has checkpointed in ``stage``."""
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "virtualwheel.cli", "press", *PRESS_ARGS, "--out", str(out),
-           "--checkpoint-every", "0"]
-    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    ck = out / "checkpoint" / "checkpoint.npz"
-    deadline = time.time() + WAIT_S
-    while time.time() < deadline and proc.poll() is None and _stage_of(ck) != stage:
-        time.sleep(0.01)
-    assert proc.poll() is None, "the run ended before it could be killed"
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    assert not (out / "press.json").exists()
+    kill_once_checkpointed(["press", *PRESS_ARGS, "--out", str(out), "--checkpoint-every", "0"],
+                           out, stage)
     again = CliRunner().invoke(main, ["press", *PRESS_ARGS, "--out", str(out)])
     assert again.exit_code == EXIT_USAGE and "--resume" in again.output  # not overwritten
     res = CliRunner().invoke(main, ["press", "--resume", str(out), "--quiet"])
     assert res.exit_code == 0, res.output
-    _assert_same_files(press_files, _files(out))
+    assert_same_press_files(press_files, press_files_of(out))
     assert not (out / "checkpoint").exists()
 
 

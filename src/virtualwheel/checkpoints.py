@@ -69,12 +69,14 @@ class Checkpoints:
 
     ``digest`` identifies the job's inputs: a checkpoint written by another job is
     refused on loading. ``interval_s`` = 0 saves at every call of :meth:`maybe`
-    (for tests); None never saves.
+    (for tests); None never saves. ``writes`` False: this process takes the state
+    when it is due (with the others that run the job together: MPI ranks) but
+    leaves the file to the one that writes it.
     """
 
     def __init__(self, folder: str | os.PathLike, digest: str,
                  interval_s: float | None = DEFAULT_INTERVAL_S,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, writes: bool = True):
         if interval_s is not None and not interval_s >= 0:
             raise ValueError(f"checkpoint interval {interval_s!r} s must be >= 0")
         self.folder = Path(folder)
@@ -82,18 +84,27 @@ class Checkpoints:
         self.interval_s = interval_s
         self._clock = clock
         self._last = clock()
+        self.writes = writes
         self.saves = 0
 
     @property
     def path(self) -> Path:
         return self.folder / CHECKPOINT_FILE
 
-    def maybe(self, stage: str, state: Callable[[], tuple[dict, dict[str, np.ndarray]]]) -> None:
-        """Save ``state()`` (meta, arrays) if the interval has passed."""
-        if self.interval_s is None or self._clock() - self._last < self.interval_s:
+    def maybe(self, stage: str, state: Callable[[], tuple[dict, dict[str, np.ndarray]]],
+              agree: Callable[[bool], bool] = bool) -> None:
+        """Save ``state()`` (meta, arrays) if the interval has passed. ``agree`` makes
+        that one decision of all the processes that run the job (the engine's
+        ``any_rank``), for a ``state()`` they must take together."""
+        if self.interval_s is None:
+            return
+        if not agree(self._clock() - self._last >= self.interval_s):
             return
         meta, arrays = state()
-        self.save(stage, meta, arrays)
+        if self.writes:
+            self.save(stage, meta, arrays)
+        else:
+            self._last = self._clock()
 
     def save(self, stage: str, meta: dict, arrays: dict[str, np.ndarray]) -> None:
         index, blob = _bundle(arrays)
@@ -135,7 +146,10 @@ class Checkpoints:
 
     def clear(self, *also: str) -> None:
         """Remove the checkpoint, the files ``also`` beside it and what a save killed
-        half-way left (its temporary file): the run finished."""
+        half-way left (its temporary file): the run finished. Nothing, where this
+        process does not write."""
+        if not self.writes:
+            return
         parts = self.folder.glob(f".{CHECKPOINT_FILE}.*.part") if self.folder.is_dir() else ()
         for p in (self.path, *(self.folder / name for name in also), *parts):
             p.unlink(missing_ok=True)

@@ -125,7 +125,7 @@ def _checkpoint_options(f):
     f = click.option("--checkpoint-every", "checkpoint_every", default=None,
                      type=click.FloatRange(min=0.0), metavar="SECONDS",
                      help="Wall seconds between checkpoints of the pour and press "
-                          f"(embedded engine; 0: at every check) [default: "
+                          f"(0: at every check) [default: "
                           f"{DEFAULT_INTERVAL_S:g}, or the config's run.checkpoint_every].")(f)
     f = click.option("--resume", "resume_dir", default=None, metavar="DIR",
                      type=click.Path(file_okay=False),
@@ -163,16 +163,17 @@ def _no_options_with_resume(**given) -> None:
 
 def _checkpoints_for(out: str, digest: str, every: float, cfg: RunConfig, command: str,
                      new: bool):
-    """The run's checkpoints in ``out`` (None for an engine that cannot resume). A
-    ``new`` run refuses a folder that holds a killed run's checkpoint and saves its
-    configuration there, for ``--resume``."""
-    if cfg.run.engine != "embedded" or not is_root():
-        return None
-    ckpt = Checkpoints(Path(out) / CHECKPOINT_DIR, digest, every)
+    """The run's checkpoints in ``out``. A ``new`` run refuses a folder that holds a
+    killed run's checkpoint and saves its configuration there, for ``--resume``.
+    Under MPI every rank takes the checkpoints' state (LAMMPS' restart file is written
+    by all together), rank 0 alone writes."""
+    ckpt = Checkpoints(Path(out) / CHECKPOINT_DIR, digest, every, writes=is_root())
     if new:
         if ckpt.path.exists():
             raise ValueError(f"{ckpt.path} holds the state of a killed run: continue it with "
                              f"--resume {out}, or delete {ckpt.folder}")
+        if not is_root():
+            return ckpt
         write_text(ckpt.folder / RUN_CONFIG_FILE, show_config(cfg))
         write_text(ckpt.folder / JOB_FILE, json.dumps({"command": command}))
     return ckpt

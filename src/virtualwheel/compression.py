@@ -423,7 +423,8 @@ class _PressState:
         meta = {name: getattr(self, name) for name in self.SCALARS}
         return meta, {"rows": np.array(self.rows, dtype=float).reshape(-1, RECORD_FIELDS),
                       **pack_list(self.snaps, "snap."), **pack_list(self.kept, "kept."),
-                      **pack_list(self.frames, "frame."), **pack(sim.checkpoint(), "engine.")}
+                      **pack_list(self.frames, "frame."),
+                **pack(sim.checkpoint(exact=True), "engine.")}
 
     def restore(self, saved: Saved, sim: Simulation) -> None:
         for name in self.SCALARS:
@@ -513,7 +514,7 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     max_c = max_p = None
     while True:
         if checkpoints is not None:
-            checkpoints.maybe("press", press_state)
+            checkpoints.maybe("press", press_state, agree=sim.any_rank)
         speed = state.speed
         st = sim.run(steps_per_record(speed))
         state.steps += st.steps

@@ -283,7 +283,8 @@ class _Pour:
         meta = {name: getattr(self, name) for name in self._COUNTERS}
         meta["rng"] = self.rng.bit_generator.state
         arrays = {"radii": self.radii, "grain_radii": self.grain_radii,
-                  **pack(self.sim.checkpoint(), "engine."), **pack_list(self.frames, "frame.")}
+                  **pack(self.sim.checkpoint(exact=True), "engine."),
+                  **pack_list(self.frames, "frame.")}
         return meta, arrays
 
     def resume(self, saved: Saved) -> None:
@@ -303,7 +304,7 @@ class _Pour:
     def save_point(self) -> None:
         """Top of a loop: the state is complete here; a checkpoint may be saved."""
         if self.checkpoints is not None and self.sim.count:
-            self.checkpoints.maybe("pour", self.state)
+            self.checkpoints.maybe("pour", self.state, agree=self.sim.any_rank)
 
     def bed_top(self) -> float:
         sim = self.sim

@@ -101,15 +101,15 @@ def run_press(job: PressJob, progress: Progress = silent,
               checkpoints: Checkpoints | None = None) -> PressOutcome:
     """Pour and press the sample ``job`` describes. The seed fixes the sample.
 
-    With ``checkpoints`` (embedded engine only) the run saves its state now and
-    then and, if a checkpoint of this job is there, continues from it; the result is
-    the one an uninterrupted run gives, bit for bit."""
+    With ``checkpoints`` the run saves its state now and then and, if a checkpoint of
+    this job is there, continues from it. On the embedded engine the result is the one
+    an uninterrupted run gives, bit for bit; on LAMMPS it is a valid continuation (each
+    save sets the run up anew, so where saves fall moves the chaotic bed's last bits;
+    docs/lammps.md)."""
     spec = parse_marking(job.marking)
     mix = mix_of(spec, recipe=job.recipe, grains=job.grains, mould=job.mould)
     rng = np.random.default_rng(job.seed)
     engine = engine_factory(job.engine)
-    if checkpoints is not None and job.engine != "embedded":
-        raise ValueError(f"checkpoints and --resume need the embedded engine, not {job.engine}")
     saved = checkpoints.load() if checkpoints is not None else None
     in_press = saved if saved is not None and saved.stage == "press" else None
     if in_press is not None:

@@ -186,6 +186,10 @@ class EngineCheckpoint:
     plate_height: float | None = None
     plate_velocity: float = 0.0
     quench: bool = False
+    native: np.ndarray | None = None
+    """The engine's own record of its state, where it keeps one that the arrays above
+    cannot carry (LAMMPS: its restart file's bytes, with the contact histories); an
+    exact restore on that engine reads it."""
 
     @property
     def exact(self) -> bool:
@@ -228,6 +232,12 @@ class SimulationMeasures:
     @property
     def law(self) -> ContactLaw:
         return self._law
+
+    def any_rank(self, flag: bool) -> bool:
+        """Whether ``flag`` holds on any of the processes that run this simulation
+        together (one here; MPI ranks on LAMMPS), the same answer on each: what they
+        must decide together, as whether to save a checkpoint now."""
+        return bool(flag)
 
     @property
     def dt(self) -> float:
@@ -705,8 +715,9 @@ class Simulation(SimulationMeasures):
                 f"time of the smallest particle ({limit:.3g} s) at E = "
                 f"{self._law.particle.youngs_modulus:.3g} Pa")
 
-    def checkpoint(self) -> EngineCheckpoint:
-        """A copy of the full state, tangential histories included."""
+    def checkpoint(self, exact: bool = True) -> EngineCheckpoint:
+        """A copy of the full state, tangential histories included (always ``exact``:
+        what :meth:`restore` needs to continue bit for bit)."""
         if not self._forces_valid and self.count:
             self._compute_forces()
         return EngineCheckpoint(

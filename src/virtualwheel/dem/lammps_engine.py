@@ -23,8 +23,9 @@ FIRE relaxation (quench)  quick-min: motion stopped where F.v + T.w < 0,
 
 Known differences, all within the cross-check's tolerance (RESULTS.md): the
 history is rotated into the tangent plane and rescaled (LAMMPS) rather than
-projected (ours); the relaxation is quick-min, not FIRE; a restored bed starts
-without tangential histories.
+projected (ours); the relaxation is quick-min, not FIRE; a bed handed from one
+stage to the next starts without tangential histories (a resumed run has them: its
+checkpoint carries LAMMPS' restart file).
 
 A run continues the last without a new set-up (``run N pre no``: no neighbour build,
 no force pass) while no command has changed anything since; every command that
@@ -75,6 +76,12 @@ PLATE_FIX, FLOOR_FIX, XWALL_FIX, YWALL_FIX = "vwplate", "vwfloor", "vwxwall", "v
 WALL_COMPUTES = {FLOOR_FIX: "vwfl", PLATE_FIX: "vwpl", XWALL_FIX: "vwxw", YWALL_FIX: "vwyw"}
 """Each wall fix and the compute that sums its z force on the particles."""
 CONTACT_FZ = 4
+FORCE_RECORD_FIX = "vwavg"
+"""The fix that averages the walls' computes over the steps of the runs (ave/time)."""
+RESTART_ELSEWHERE = "vw-restart-on-rank-0"
+"""The restart file's name on ranks other than 0: LAMMPS opens it on rank 0 alone."""
+FLAG_GROUP = "vwflag"
+"""Group (and atom variable) through which the ranks agree on a flag (any_rank)."""
 """Column (1-based) of the z force on the particle in a granular wall's contacts array."""
 
 
@@ -204,18 +211,46 @@ class LammpsSimulation(SimulationMeasures):
         self._avg_walls: tuple[str, ...] = ()  # the computes the force record averages
         self._avg_count = 0  # steps it has averaged over
         self._avg_mean: list[float] = []
+        # after an exact restore, until the first run: the contact histories are in
+        # LAMMPS' per-particle store, not yet in the neighbour list (only a set-up
+        # moves them), and, while nothing has changed, the restart file's bytes
+        self._histories_listed = True
+        self._as_restored: np.ndarray | None = None
         self.lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+        self._define_box()
+
+    # ------------------------------------------------------------------ plumbing
+    def _define_box(self, restart_file: str | None = None) -> None:
+        """The box, the integrator, the law and the walls: a new empty box, or the box
+        and particles of a restart file (which brings the pair style with its contact
+        histories; the wall fixes, made anew with their IDs, take theirs back from it)."""
+        box, settings = self.box, self.settings
         m = BOX_MARGIN * max(box.lx, box.ly)
-        self._commands(f"""
-            units si
-            atom_style sphere
+        self._commands("""
             atom_modify map array
-            boundary f f f
-            newton off
-            comm_modify vel yes
             processors * 1 1
-            region vwbox block {-m!r} {box.lx + m!r} {-m!r} {box.ly + m!r} {-m!r} {box.ceiling!r}
-            create_box 1 vwbox
+        """)
+        if restart_file is None:
+            self._commands(f"""
+                units si
+                atom_style sphere
+                boundary f f f
+                newton off
+                region vwbox block {-m!r} {box.lx + m!r} {-m!r} {box.ly + m!r} {-m!r} \
+                    {box.ceiling!r}
+                create_box 1 vwbox
+            """)
+        else:
+            # newton as when the file was written (the file brings it back on); the
+            # pair style given again, its settings anew: as restored, its cut-off
+            # came back as zero (no neighbours, no pair forces; LAMMPS 22 Jul 2025)
+            self._commands(f"""
+                newton off
+                read_restart {restart_file}
+                pair_style granular
+            """)
+        self._commands(f"""
+            comm_modify vel yes
             neighbor {settings.skin!r} bin
             neigh_modify delay 0 every 1 check yes
             fix vwgrav all gravity {settings.gravity!r} vector 0 0 -1
@@ -224,11 +259,11 @@ class LammpsSimulation(SimulationMeasures):
         """)
         self._set_law()
 
-    # ------------------------------------------------------------------ plumbing
     def _command(self, line: str) -> None:
         """One LAMMPS command that changes the state or its set-up: the next run sets
         up again (``run ... pre yes``)."""
         self._set_up = False
+        self._as_restored = None
         self.lmp.command(line)
 
     def _commands(self, text: str) -> None:
@@ -246,6 +281,7 @@ class LammpsSimulation(SimulationMeasures):
             timestep {self._dt!r}
         """)
         wall = f"granular {granular_model(law, wall=True)}"
+        self._drop_force_record()
         for fix, c in WALL_COMPUTES.items():  # a fix's coefficients are set when it is made
             if self.lmp.has_id("compute", c):
                 self._command(f"uncompute {c}")
@@ -260,6 +296,13 @@ class LammpsSimulation(SimulationMeasures):
         if self.plate_height is not None:
             self._sync_plate()
             self.set_plate(self.plate_height, self.plate_velocity)
+
+    def _drop_force_record(self) -> None:
+        """Unfix the force record before a compute it reads goes (LAMMPS checks the
+        record's computes whenever it sets up, write_restart included)."""
+        if self._has_fix(FORCE_RECORD_FIX):
+            self._command(f"unfix {FORCE_RECORD_FIX}")
+        self._avg_walls = ()
 
     def _has_fix(self, name: str) -> bool:
         return self.lmp.has_id("fix", name)
@@ -346,6 +389,7 @@ class LammpsSimulation(SimulationMeasures):
                           f"{granular_model(self._law, wall=True)} region vwplate contacts")
 
     def set_plate(self, height: float | None, velocity: float = 0.0) -> None:
+        self._drop_force_record()
         if self.lmp.has_id("compute", WALL_COMPUTES[PLATE_FIX]):
             self._command(f"uncompute {WALL_COMPUTES[PLATE_FIX]}")  # it reads the fix
         if self._has_fix(PLATE_FIX):
@@ -455,10 +499,9 @@ class LammpsSimulation(SimulationMeasures):
         names = tuple(c for _, c in walls)
         fresh = not (self._set_up and self._avg_walls == names)
         if fresh:
-            if self._has_fix("vwavg"):
-                self._command("unfix vwavg")
-            self._command("fix vwavg all ave/time 1 1 1 " + " ".join(f"c_{c}" for c in names)
-                          + " ave running")
+            self._drop_force_record()
+            self._command(f"fix {FORCE_RECORD_FIX} all ave/time 1 1 1 "
+                          + " ".join(f"c_{c}" for c in names) + " ave running")
             self._avg_walls, self._avg_count = names, 0
             self._avg_mean = [0.0] * len(names)
         try:
@@ -475,13 +518,14 @@ class LammpsSimulation(SimulationMeasures):
                 raise NonFiniteStateError(f"LAMMPS: {msg}") from None
             raise
         self._set_up = True
+        self._histories_listed = True
         self._invalidate()
         self.time += nsteps * self._dt
         self._sync_plate()
         n0, n1 = self._avg_count, self._avg_count + int(nsteps)
         out = {}
         for k, c in enumerate(names):
-            mean = float(self.lmp.extract_fix("vwavg", 0, 1, k, 0))  # over all n1 samples
+            mean = float(self.lmp.extract_fix(FORCE_RECORD_FIX, 0, 1, k, 0))  # over all n1 samples
             out[c] = (mean * n1 - self._avg_mean[k] * n0) / (n1 - n0)
             self._avg_mean[k] = mean
         self._avg_count = n1
@@ -527,9 +571,12 @@ class LammpsSimulation(SimulationMeasures):
                         + mean.get(c[YWALL_FIX], 0.0), rebuilds=0)
 
     # ------------------------------------------------------------------ state
-    def checkpoint(self) -> EngineCheckpoint:
-        """The state in the embedded engine's form; LAMMPS' tangential histories are
-        not carried (a restored bed starts without them)."""
+    def checkpoint(self, exact: bool = False) -> EngineCheckpoint:
+        """The state in the embedded engine's form. ``exact`` (a resumed run's
+        checkpoint; collective under MPI) adds LAMMPS' restart file, which carries the
+        contact histories; without it a restored bed starts without them (a bed handed
+        to the next stage). Writing the file sets the run up anew (LAMMPS migrates the
+        particles), so a run that saves is not bitwise one that does not."""
         g = self._gathered()
         n = len(g["ids"])
         return EngineCheckpoint(
@@ -538,18 +585,91 @@ class LammpsSimulation(SimulationMeasures):
             core_radii=self.core_radius, wall_shear=np.zeros((n, 6, 3)),
             forces=np.zeros((n, 3)), torques=np.zeros((n, 3)),
             nbr_start=np.zeros(n + 1, np.int64), nbr=np.zeros(0, np.int64),
-            shear=np.zeros((0, 3)), time=self.time, next_id=self._next_id)
+            shear=np.zeros((0, 3)), time=self.time, next_id=self._next_id,
+            plate_height=self.plate_height, plate_velocity=self.plate_velocity,
+            quench=self.quench, native=self._restart_bytes() if exact else None)
 
-    def restore(self, cp: EngineCheckpoint) -> None:
-        """Continue from ``cp`` (a checkpoint of either engine; tangential histories are
-        not carried over)."""
-        if self.count:
-            self.remove(np.ones(self.count, bool))
-        self._core = np.zeros(0)
-        self._create(cp.ids, cp.positions, cp.radii, cp.core_radii, cp.velocities,
-                     cp.angular_velocities)
+    def restore(self, cp: EngineCheckpoint, exact: bool = False) -> None:
+        """Continue from ``cp``: a checkpoint of either engine, its particles without
+        their tangential histories; or, ``exact``, this engine's checkpoint with its
+        restart file (histories, plate and time step as they were). A run resumed so
+        continues as the saving run did after its save, bit for bit on the same ranks
+        (tests/test_lammps_engine.py)."""
+        if exact:
+            if cp.native is None:
+                raise ValueError("this checkpoint holds no LAMMPS restart file to restore "
+                                 "exactly")
+            # the plate fix made once, after the file: only a fix's first making after
+            # read_restart takes its contact histories back
+            self.plate_height = None
+            self._read_restart_bytes(cp.native)
+            if cp.plate_height is not None:
+                self.set_plate(cp.plate_height, cp.plate_velocity)
+            self.quench = bool(cp.quench)
+            self._histories_listed = False
+            self._as_restored = cp.native
+        else:
+            if self.count:
+                self.remove(np.ones(self.count, bool))
+            self._create(cp.ids, cp.positions, cp.radii, cp.core_radii, cp.velocities,
+                         cp.angular_velocities)
+        self._core = np.zeros(int(cp.ids.max()) + 1 if len(cp.ids) else 0)
+        self._core[cp.ids] = cp.core_radii
         self._next_id = cp.next_id
         self.time = cp.time
+
+    def _restart_bytes(self) -> np.ndarray:
+        """LAMMPS' restart file of the state, as bytes (on rank 0; empty on the others,
+        which only send their particles). Just after an exact restore: the file it
+        read, while nothing has changed; otherwise a set-up first, as write_restart
+        takes the histories from the neighbour list, where a set-up puts them (written
+        before one, the file held none: the resumed run then went on as one without
+        histories)."""
+        if self._as_restored is not None:
+            return self._as_restored
+        if not self._histories_listed:
+            self._command("run 0 post no")
+            self._histories_listed = True
+        if not is_root():
+            self._command(f"write_restart {RESTART_ELSEWHERE}")
+            return np.zeros(0, np.uint8)
+        fd, tmp = tempfile.mkstemp(prefix="vw-", suffix=".restart")
+        os.close(fd)
+        try:
+            self._command(f"write_restart {tmp}")
+            return np.fromfile(tmp, dtype=np.uint8)
+        finally:
+            os.unlink(tmp)
+
+    def _read_restart_bytes(self, data: np.ndarray) -> None:
+        """Start over from a restart file's bytes (read by rank 0, sent to the others)."""
+        self._command("clear")
+        self._avg_walls = ()
+        self._invalidate()
+        if not is_root():
+            self._define_box(restart_file=RESTART_ELSEWHERE)
+            return
+        fd, tmp = tempfile.mkstemp(prefix="vw-", suffix=".restart")
+        os.close(fd)
+        try:
+            np.asarray(data, np.uint8).tofile(tmp)
+            self._define_box(restart_file=tmp)
+        finally:
+            os.unlink(tmp)
+
+    def any_rank(self, flag: bool) -> bool:
+        """Whether ``flag`` holds on any rank, the same answer on each, through LAMMPS'
+        own reduction: each rank puts the particles it owns into a group where its flag
+        holds, and the group's size is summed over the ranks. A rank that owns no
+        particle has no say. (A group and a variable change nothing a run sets up.)"""
+        if world_size() == 1:
+            return bool(flag)
+        if self.lmp.has_id("group", FLAG_GROUP):
+            self.lmp.command(f"group {FLAG_GROUP} clear")
+        self.lmp.command(f"variable {FLAG_GROUP} atom {int(bool(flag))}")
+        self.lmp.command(f"group {FLAG_GROUP} variable {FLAG_GROUP}")
+        self.lmp.command(f"variable {FLAG_GROUP}n equal count({FLAG_GROUP})")
+        return float(self.lmp.extract_variable(f"{FLAG_GROUP}n")) > 0.0
 
     def state(self) -> ParticleState:
         g = self._gathered()

@@ -1,0 +1,48 @@
+"""A LAMMPS pour-and-press killed mid-run resumes from its checkpoint (LAMMPS'
+restart file, with the contact histories, inside ours) and ends as the run that was
+not killed: bit for bit on the same ranks, when both save at the same points (each
+save sets the LAMMPS run up anew, so where saves fall is part of the run: the
+resumed runs here save at every check, as the killed one did). One rank killed in
+the press, two ranks in the pour. Skipped where the lammps extra is not installed."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from virtualwheel.dem.lammps_engine import lammps_available
+
+from conftest import assert_same_press_files, kill_once_checkpointed, press_files_of
+
+needs_lammps = pytest.mark.skipif(not lammps_available(),
+                                  reason="the lammps extra is not installed")
+
+PRESS_ARGS = ["A60K5V", "--n-edge", "5", "--engine", "lammps", "--quiet",
+              "--checkpoint-every", "0"]
+"""~105 particles: 11 s on one rank saving at every check, 16 s on two (2026-12-22)."""
+
+
+def _press(args: list[str]) -> None:
+    """``virtualwheel press ARGS`` as a user runs it (--np relaunches it under mpirun)."""
+    env = {k: v for k, v in os.environ.items() if k != "VIRTUALWHEEL_MPI_CHILD"}
+    res = subprocess.run([sys.executable, "-m", "virtualwheel.cli", "press", *args],
+                         capture_output=True, text=True, env=env, timeout=600)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+
+@needs_lammps
+@pytest.mark.parametrize("ranks, stage", [(1, "press"), (2, "pour")])
+def test_a_killed_lammps_press_resumes_and_ends_as_the_run_not_killed(tmp_path, ranks, stage):
+    np_args = ["--np", str(ranks)] if ranks > 1 else []
+    ref = tmp_path / "uninterrupted"
+    _press([*PRESS_ARGS, *np_args, "--out", str(ref)])
+    out = tmp_path / "killed"
+    kill_once_checkpointed(["press", *PRESS_ARGS, *np_args, "--out", str(out)], out, stage)
+    _press(["--resume", str(out), "--quiet", "--checkpoint-every", "0", *np_args])
+    assert not (out / "checkpoint").exists()
+    got = press_files_of(out)
+    assert got["results"]["max_feasible_compression_percent"] > 0
+    assert_same_press_files(press_files_of(ref), got)
