@@ -137,6 +137,7 @@ class PackingResult:
     wall_seconds: dict[str, float] = field(default_factory=dict)
     frames: tuple[Frame, ...] = ()
     drain_steps: int = 0  # steps of the drain at the raised moduli
+    pour_steps: int = 0  # steps of the pour, settles and top-ups (at the pour's modulus)
 
     @property
     def count(self) -> int:
@@ -471,7 +472,8 @@ def pour(mix: Mix, rng: np.random.Generator, settings: PackingSettings = Packing
         checkpoint=sim.checkpoint(), inserted=job.inserted, removed=job.removed,
         packing_fraction=job.packing_fraction(),
         bed_height=float(np.max(sim.x[:, 2] + sim.radius)), pour_time=job.pour_time,
-        wall_seconds=dict(job.wall), frames=tuple(job.frames), drain_steps=job.drained)
+        wall_seconds=dict(job.wall), frames=tuple(job.frames), drain_steps=job.drained,
+        pour_steps=job.steps)
 
 
 def packing_arrays(bed: PackingResult) -> tuple[dict, dict[str, np.ndarray]]:
@@ -479,7 +481,8 @@ def packing_arrays(bed: PackingResult) -> tuple[dict, dict[str, np.ndarray]]:
     meta = {"side": bed.side, "fill_height": bed.fill_height, "inserted": bed.inserted,
             "removed": bed.removed, "packing_fraction": bed.packing_fraction,
             "bed_height": bed.bed_height, "pour_time": bed.pour_time,
-            "wall_seconds": bed.wall_seconds, "drain_steps": bed.drain_steps}
+            "wall_seconds": bed.wall_seconds, "drain_steps": bed.drain_steps,
+            "pour_steps": bed.pour_steps}
     return meta, {**pack(bed.checkpoint, "bed."), **pack_list(bed.frames, "bed_frame.")}
 
 
@@ -493,4 +496,4 @@ def packing_from_arrays(mix: Mix, settings: PackingSettings, meta: dict,
         bed_height=meta["bed_height"], pour_time=meta["pour_time"],
         wall_seconds=dict(meta["wall_seconds"]),
         frames=tuple(unpack_list(Frame, arrays, "bed_frame.")),
-        drain_steps=int(meta.get("drain_steps", 0)))
+        drain_steps=int(meta.get("drain_steps", 0)), pour_steps=int(meta.get("pour_steps", 0)))

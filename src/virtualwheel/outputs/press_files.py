@@ -161,6 +161,8 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "mould_side_mm": pack.side / MM,
             "bed_height_h0_mm": comp.h0 / MM,
             "poured_packing_fraction": pack.packing_fraction,
+            "pour_time_s": pack.pour_time,
+            "pour_steps": pack.pour_steps,
             "drain_steps": pack.drain_steps,
             "stop_reason": comp.stop_reason,
             "max_feasible_compression_percent": comp.max_feasible_percent,
