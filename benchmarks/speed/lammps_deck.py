@@ -70,8 +70,30 @@ def standard_bed():
     return unpack(EngineCheckpoint, z, ""), float(z["side"]), mix
 
 
-def _deck(case: str, cp, side: float, mix, data: str, steps: int):
-    """Run one deck case on a fresh LAMMPS; particle-steps per second."""
+def bed_data_file(cp, side: float, mix) -> Path:
+    """The bed as a LAMMPS data file, written once, read by every deck (rank 0 writes
+    it under a name all ranks know; the others wait for it)."""
+    from virtualwheel.dem.lammps_engine import is_root
+    from virtualwheel.io.lammps_files import ParticleFrame, write_data
+
+    data = Path(tempfile.gettempdir()) / f"vw-deck-bed-{cp.ids.size}.data"
+    if is_root() and not data.exists():
+        cols = {"id": cp.ids + 1, "type": np.ones(len(cp.ids), np.int64),
+                "x": cp.positions[:, 0], "y": cp.positions[:, 1], "z": cp.positions[:, 2],
+                "radius": cp.radii}
+        box = np.array([[0.0, side], [0.0, side], [0.0, 4 * side]])
+        tmp = data.with_suffix(".tmp")
+        write_data(tmp, ParticleFrame(0, box, cols), mix.particle_density)
+        os.replace(tmp, data)
+    while not data.exists():
+        time.sleep(0.1)
+    return data
+
+
+def _deck(case: str, cp, side: float, mix, data: str, steps: int,
+          skin: float | None = None):
+    """Run one deck case on a fresh LAMMPS; particle-steps per second. ``skin`` (m):
+    instead of the case's."""
     from virtualwheel.dem.engine import stable_time_step
     from virtualwheel.dem.lammps_engine import _load_lammps, granular_model
 
@@ -79,7 +101,8 @@ def _deck(case: str, cp, side: float, mix, data: str, steps: int):
     law = mix.law
     dt = stable_time_step(float(cp.radii.min()), mix.particle_density, law)
     d = mix.mean_particle_diameter
-    skin = 0.05 * d if case == "skin" else PLAIN_SKIN
+    if skin is None:
+        skin = 0.05 * d if case == "skin" else PLAIN_SKIN
     m = 0.05 * side if case == "margin" else 0.0
     ceiling = 4 * side
     wall = f"granular {granular_model(law, wall=True)}"
@@ -93,7 +116,7 @@ def _deck(case: str, cp, side: float, mix, data: str, steps: int):
         boundary f f f
         newton off
         comm_modify vel yes
-        processors * 1 1
+        processors * * 1
         region box block {-m!r} {side + m!r} {-m!r} {side + m!r} {-m!r} {ceiling!r}
         create_box 1 box
         read_data {data} add merge
@@ -159,7 +182,6 @@ def _backend(cp, side: float, mix, steps: int) -> float:
 
 def main() -> None:
     from virtualwheel.dem.lammps_engine import is_root
-    from virtualwheel.io.lammps_files import ParticleFrame, write_data
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=3000)
@@ -170,18 +192,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "out" / "deck")
     a = ap.parse_args()
     cp, side, mix = standard_bed()
-    # the bed as a data file, once, read by every deck (rank 0 writes it; a shared name)
-    data = Path(tempfile.gettempdir()) / f"vw-deck-bed-{cp.ids.size}.data"
-    if is_root() and not data.exists():
-        cols = {"id": cp.ids + 1, "type": np.ones(len(cp.ids), np.int64),
-                "x": cp.positions[:, 0], "y": cp.positions[:, 1], "z": cp.positions[:, 2],
-                "radius": cp.radii}
-        box = np.array([[0.0, side], [0.0, side], [0.0, 4 * side]])
-        tmp = data.with_suffix(".tmp")
-        write_data(tmp, ParticleFrame(0, box, cols), mix.particle_density)
-        os.replace(tmp, data)
-    while not data.exists():  # other ranks wait for rank 0's file
-        time.sleep(0.1)
+    data = bed_data_file(cp, side, mix)
     rows: dict[str, float] = {}
     rounds: dict[str, list[float]] = {}
     for k in range(a.repeats):

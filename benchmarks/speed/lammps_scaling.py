@@ -44,13 +44,10 @@ from lammps_deck import CHUNK, PLATE_SPEED, SETTLE, standard_bed  # noqa: E402
 
 ANALYSES = 5
 """Timed repeats of the press's per-record analysis in each case."""
-STANDARD_RUN = {"particles": 16_785, "pour_steps": 28_000, "drain_steps": 15_885,
-                "press_steps": 49_712, "records": 1_650}
-"""The steps of the whole command on LAMMPS, ``virtualwheel press A46K5V --engine
-lammps --np 2`` (benchmarks/RESULTS.md, 2026-12-13): drain and press steps as
-recorded; the pour's ~28 000 steps are its simulated time (~80 ms settled, the pour's
-time step 2.9 us) over its step; records ~1 650: the press's steps over its mean
-steps per record (30)."""
+STANDARD_RUN = ROOT / "benchmarks" / "out" / "standard-lammps"
+"""Where the standard sample's whole command on LAMMPS wrote its files,
+``virtualwheel press A46K5V --engine lammps --np 2 --out benchmarks/out/standard-lammps``:
+the steps of its pour, drain and press and its records are the estimate's."""
 EXTRAPOLATE = (1_000_000, 10_000_000)
 RANKS = (1, 2, 16, 64, 256)
 
@@ -144,22 +141,32 @@ def scaling(rows: list[dict]) -> dict:
             "weak_pair": (half["particles"], two["particles"])}
 
 
-def estimate(n: int, ranks: int, s: dict) -> dict:
+def standard_steps(folder: Path) -> dict:
+    """The particles, pour, drain and press steps and press records of a press's files."""
+    r = json.loads((folder / "press.json").read_text())["results"]
+    with open(folder / "compression.csv", encoding="utf-8") as fh:
+        records = sum(1 for _ in fh) - 1
+    return {"particles": r["particle_count"], "pour_steps": r["pour_steps"],
+            "drain_steps": r["drain_steps"], "press_steps": r["press_steps"],
+            "records": records}
+
+
+def estimate(n: int, ranks: int, s: dict, std: dict) -> dict:
     """Expected wall seconds of pour, drain and press of ``n`` particles on ``ranks``.
 
-    Steps: the standard run's, the pour's scaled by the square root of the mould's
+    Steps: the standard run's (``std``, :func:`standard_steps`), the pour's scaled by the square root of the mould's
     linear size (the fall and settle times), the drain's by the linear size (sound
     crosses the bed), the press's as they are (its strain rate sets them). Rate: the
     1-rank rate per particle-step at ~250 000 particles times the ranks times the
     2-rank weak-scaling efficiency (an assumption beyond 2 ranks: a rank of an x-y
     grid has up to 8 neighbours, here 1). The press's record analysis runs on every
     rank over the whole bed: its time does not fall with the ranks."""
-    size = (n / STANDARD_RUN["particles"]) ** (1.0 / 3.0)
+    size = (n / std["particles"]) ** (1.0 / 3.0)
     rate = s["rate_per_rank"] * ranks * (s["weak_2"] if ranks > 1 else 1.0)
-    pour = STANDARD_RUN["pour_steps"] * math.sqrt(size) * n / rate
-    drain = STANDARD_RUN["drain_steps"] * size * n / rate
-    press = STANDARD_RUN["press_steps"] * n / rate
-    analysis = STANDARD_RUN["records"] * s["analysis_per_particle_s"] * n
+    pour = std["pour_steps"] * math.sqrt(size) * n / rate
+    drain = std["drain_steps"] * size * n / rate
+    press = std["press_steps"] * n / rate
+    analysis = std["records"] * s["analysis_per_particle_s"] * n
     return {"pour_s": pour, "drain_s": drain, "press_s": press + analysis,
             "analysis_s": analysis, "total_s": pour + drain + press + analysis}
 
@@ -168,12 +175,12 @@ def _hours(s: float) -> str:
     return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"
 
 
-def estimate_table(s: dict) -> str:
+def estimate_table(s: dict, std: dict) -> str:
     out = ["| particles | ranks | pour | drain | press (of it analysis) | total |",
            "|---|---|---|---|---|---|"]
     for n in EXTRAPOLATE:
         for r in RANKS:
-            e = estimate(n, r, s)
+            e = estimate(n, r, s, std)
             out.append(f"| {n:.0e} | {r} | {_hours(e['pour_s'])} | {_hours(e['drain_s'])} | "
                        f"{_hours(e['press_s'])} ({_hours(e['analysis_s'])}) | "
                        f"{_hours(e['total_s'])} |")
@@ -187,6 +194,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--case", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--table-only", action="store_true")
+    ap.add_argument("--standard-run", type=Path, default=STANDARD_RUN,
+                    help="the standard sample's press folder on LAMMPS (its steps)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "out" / "scaling")
     a = ap.parse_args()
     if a.case is not None:
@@ -224,7 +233,11 @@ def main() -> None:
     print(_table(info["rows"]))
     print(f"\nstrong scaling on 2 ranks: {s['strong_2']:.2f}; weak scaling ({s['weak_pair'][0]} "
           f"particles on 1 rank, {s['weak_pair'][1]} on 2): {s['weak_2']:.2f}\n")
-    print(estimate_table(s))
+    std = info.get("standard_run") or standard_steps(a.standard_run)
+    info["standard_run"] = std
+    path.write_text(json.dumps(info, indent=1))
+    print(f"the standard run: {std}\n")
+    print(estimate_table(s, std))
 
 
 if __name__ == "__main__":

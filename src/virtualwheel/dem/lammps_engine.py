@@ -69,6 +69,10 @@ QUENCH_CHECK_STEPS = 20
 """Relaxation on LAMMPS (``quench``): quick-min, the power checked every this many
 steps (LAMMPS has FIRE only as a minimiser, which its granular pair styles, with
 their contact histories, do not support; viscous damping would brake free fall)."""
+PROCESSOR_GRID = "* * 1"
+"""How LAMMPS splits the mould among the ranks: a grid in x and y that LAMMPS
+chooses, one layer in z (the box reaches far above the bed for the pour and the
+plate: a cut in z would leave ranks with nothing)."""
 BOX_MARGIN = 0.05
 """The LAMMPS box reaches this share of the mould side beyond each side wall (its
 boundaries are fixed: an atom that leaves it is lost, which is an error here)."""
@@ -226,9 +230,9 @@ class LammpsSimulation(SimulationMeasures):
         histories; the wall fixes, made anew with their IDs, take theirs back from it)."""
         box, settings = self.box, self.settings
         m = BOX_MARGIN * max(box.lx, box.ly)
-        self._commands("""
+        self._commands(f"""
             atom_modify map array
-            processors * 1 1
+            processors {PROCESSOR_GRID}
         """)
         if restart_file is None:
             self._commands(f"""
@@ -662,7 +666,7 @@ class LammpsSimulation(SimulationMeasures):
         own reduction: each rank puts the particles it owns into a group where its flag
         holds, and the group's size is summed over the ranks. A rank that owns no
         particle has no say. (A group and a variable change nothing a run sets up.)"""
-        if world_size() == 1:
+        if self.lmp.extract_setting("world_size") == 1:
             return bool(flag)
         if self.lmp.has_id("group", FLAG_GROUP):
             self.lmp.command(f"group {FLAG_GROUP} clear")
