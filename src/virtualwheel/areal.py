@@ -1,6 +1,6 @@
 """ISO 25178-2 areal texture parameters of a height map, and its material ratio curve.
 
-Heights z (m) on a regular grid of spacing h; the parameters are computed on the
+Heights z (m) on a regular grid of spacings h_x, h_y; the parameters are computed on the
 heights relative to their mean (the reference plane of a simulated surface is
 flat by construction; measured data are levelled before). Gradients are
 central differences (one-sided at the borders), as ``numpy.gradient``.
@@ -78,8 +78,10 @@ def _sk_family(mr: np.ndarray, c: np.ndarray) -> tuple[float, float, float, floa
     return float(sk), float(spk), float(svk), smr1, smr2
 
 
-def areal_parameters(heights: np.ndarray, spacing: float) -> ArealParameters:
-    """The parameters of a height map (m) with grid ``spacing`` (m); NaN nodes are left out."""
+def areal_parameters(heights: np.ndarray, spacing: float,
+                     spacing_y: float | None = None) -> ArealParameters:
+    """The parameters of a height map (m) with node ``spacing`` along x and
+    ``spacing_y`` along y (m; None: the same); NaN nodes are left out."""
     z = np.asarray(heights, dtype=float)
     if z.ndim != 2 or min(z.shape) < 2:
         raise ValueError(f"a height map must be 2-D with at least 2 x 2 nodes, got {z.shape}")
@@ -89,7 +91,7 @@ def areal_parameters(heights: np.ndarray, spacing: float) -> ArealParameters:
     z = z - z[ok].mean()
     v = z[ok]
     sq = float(np.sqrt(np.mean(v * v)))
-    gy, gx = np.gradient(z, spacing)
+    gy, gx = np.gradient(z, spacing if spacing_y is None else spacing_y, spacing)
     g2 = (gx * gx + gy * gy)
     g2 = g2[np.isfinite(g2)]
     mr, c = material_ratio_curve(v)

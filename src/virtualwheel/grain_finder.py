@@ -39,13 +39,22 @@ from scipy import ndimage
 from .surface import MeasuredSurface
 from .measures import GrainTips
 
-__all__ = ["FinderSettings", "find_grains"]
+__all__ = ["FinderSettings", "find_grains", "check_footprint", "MIN_GRAIN_NODES"]
 
 PLATEAU_TOLERANCE = 1e-6
 """Heights within this (x d) of a peak's are the same plateau: far below any
 instrument's resolution (0.2 nm for grit 80), far above the rounding of the
 smoothed heights, which would otherwise split a flat cut face into many peaks."""
 
+MIN_GRAIN_NODES = 5
+"""Least grain diameter in nodes of the coarser spacing. The sphere fit needs six
+nodes above half a grain's protrusion p within fit_radius (0.3 d) of its tip: the
+cap of depth p/2 of a sphere of d/2 has area pi (d p/2 - p²/4), so for p = d/4 the
+disc of 0.3 d, 0.28 (d/h)² nodes, six at d/h = 4.6; for p = d/10, 0.15 (d/h)², six at
+d/h = 6.3. Below five nodes no grain's sphere is found (each falls back to the
+expected radius, its tip and count still found)."""
+WHOLE = 1e-9
+"""Slack of a whole number of nodes computed from a ratio of spacings."""
 SMOOTHING_REACH = 3.0
 """Standard deviations of the Gaussian within which smoothing moves a height: the
 nodes this close to a cut face's edge may lie on the face, not on the flank."""
@@ -182,6 +191,18 @@ def _apart(x: np.ndarray, y: np.ndarray, height: np.ndarray, radius: float) -> n
     return np.array(sorted(kept), dtype=np.int64)
 
 
+def check_footprint(grain_diameter: float, dx: float, dy: float, source: str = "") -> None:
+    """A clear error where the grains are too small for the grid: a grain must span
+    MIN_GRAIN_NODES nodes along each axis, or its tip and sphere cannot be found."""
+    coarse = max(dx, dy)
+    if grain_diameter < MIN_GRAIN_NODES * coarse:
+        where = f"{source}: " if source else ""
+        raise ValueError(f"{where}grains of {grain_diameter * 1e6:.3g} µm span "
+                         f"{grain_diameter / coarse:.2g} nodes of {coarse * 1e6:.3g} µm: at "
+                         f"least {MIN_GRAIN_NODES} are needed to find them (measure a finer "
+                         "map, or less downsampled)")
+
+
 def find_grains(surface: MeasuredSurface, grain_diameter: float,
                 settings: FinderSettings = FinderSettings()) -> tuple[GrainTips, float]:
     """The grains of a prepared (levelled, filled) surface, and its bond level (m)."""
@@ -191,8 +212,13 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
                          "(fill) before looking for grains")
     if not (math.isfinite(grain_diameter) and grain_diameter > 0):
         raise ValueError(f"grain diameter {grain_diameter!r} m must be positive")
-    h, d = surface.spacing, grain_diameter
-    smooth = ndimage.gaussian_filter(z, settings.smooth_nodes) if settings.smooth_nodes else z
+    dx, dy, d = surface.dx, surface.dy, grain_diameter
+    h = min(dx, dy)  # lengths in nodes are nodes of the finer spacing; windows per axis
+    check_footprint(d, dx, dy, surface.source)
+    sx, sy = h / dx, h / dy  # a node of the finer spacing, in nodes along x and along y
+    # (1.0 exactly on a square grid, so that its windows are the nodes they always were)
+    sigma = (settings.smooth_nodes * sy, settings.smooth_nodes * sx)  # (rows, columns)
+    smooth = ndimage.gaussian_filter(z, sigma) if settings.smooth_nodes else z
     bond = float(np.median(z))
     least = settings.min_prominence * d
     around = ndimage.maximum_filter(smooth, size=3, mode="nearest")
@@ -206,32 +232,39 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
     labels = np.where(np.isin(labels, index[grain]), labels, 0)
     labels, n_peaks = ndimage.label(labels > 0, structure=np.ones((3, 3), bool))
     jj, ii, size = _plateau_centres(labels, n_peaks)
-    keep = _apart(ii * h, jj * h, smooth[jj, ii], settings.separation * d)
+    keep = _apart(ii * dx, jj * dy, smooth[jj, ii], settings.separation * d)
     jj, ii, size, region = jj[keep], ii[keep], size[keep], keep + 1
     peaks = peak_of[jj, ii]  # each grain's peak node (of a plateau: its first node)
     ny, nx = z.shape
     fit_k = max(int(round(settings.fit_radius * d / h)), 1)
     edge = int(math.ceil(SMOOTHING_REACH * settings.smooth_nodes))
+    # the cut face's edge that smoothing rounded: a diamond of ``edge`` fine nodes
+    ex, ey = int(edge * sx + WHOLE), int(edge * sy + WHOLE)
+    ej, ei = np.mgrid[-ey:ey + 1, -ex:ex + 1]
+    rim = np.abs(ei) / sx + np.abs(ej) / sy <= edge + WHOLE
     lo, hi = (f * 0.5 * d for f in settings.radius_range)
     out = []
     for lab, j, i, nodes, mine in zip(region, jj, ii, size, peaks):
         tip = float(smooth[j, i])
         # the fit reaches past a cut face to the flanks; the face is not the sphere
-        kk = fit_k + int(math.ceil(math.sqrt(nodes / math.pi)))
-        j0, j1, i0, i1 = max(j - kk, 0), min(j + kk + 1, ny), max(i - kk, 0), \
-            min(i + kk + 1, nx)
+        # (reach in fine nodes: the fit radius and the face's equal-area radius)
+        kk = fit_k + int(math.ceil(math.sqrt(nodes / (sx * sy) / math.pi)))
+        kx, ky = int(kk * sx + WHOLE), int(kk * sy + WHOLE)
+        j0, j1, i0, i1 = max(j - ky, 0), min(j + ky + 1, ny), max(i - kx, 0), \
+            min(i + kx + 1, nx)
         py, px = np.mgrid[j0:j1, i0:i1]
         pz = z[j0:j1, i0:i1]
-        near = ((px - i) ** 2 + (py - j) ** 2 <= kk * kk) & (pz > bond + 0.5 * (tip - bond))
+        near = (((px - i) / sx) ** 2 + ((py - j) / sy) ** 2 <= kk * kk + WHOLE) \
+            & (pz > bond + 0.5 * (tip - bond))
         # not the nodes that rise to another grain's peak: a neighbour's flank
         theirs = peak_of[j0:j1, i0:i1]
         near &= (theirs == mine) | ~np.isin(theirs, peaks)
         face = labels[j0:j1, i0:i1] == lab
         if nodes > 1:  # a cut face is not on the sphere, nor its edge that smoothing rounded
-            near &= ~ndimage.binary_dilation(face, iterations=edge) if edge else ~face
-        x0, y0, r = (i + 0.5) * h, (j + 0.5) * h, math.nan
+            near &= ~ndimage.binary_dilation(face, structure=rim) if edge else ~face
+        x0, y0, r = (i + 0.5) * dx, (j + 0.5) * dy, math.nan
         if near.sum() >= 6:
-            cx, cy, cz, r = _sphere((px[near] + 0.5) * h, (py[near] + 0.5) * h, pz[near])
+            cx, cy, cz, r = _sphere((px[near] + 0.5) * dx, (py[near] + 0.5) * dy, pz[near])
         if not lo <= r <= hi or not math.isfinite(r):
             r, cz = 0.5 * d, tip - 0.5 * d
         else:

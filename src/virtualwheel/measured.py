@@ -56,7 +56,7 @@ def measure_surface(surface: MeasuredSurface, grain_diameter: float,
     tips, bond = find_grains(ready, grain_diameter, finder)
     z = ready.heights - bond
     hm = HeightMap(heights=z, owner=np.full(z.shape, -1, np.int64), spacing=ready.spacing,
-                   origin=(0.0, 0.0))
+                   origin=(0.0, 0.0), spacing_y=ready.spacing_y)
     tips = GrainTips(x=tips.x, y=tips.y, tip=tips.tip - bond, centre_z=tips.centre_z - bond,
                      radius=tips.radius)
     area = hm.area
@@ -69,6 +69,7 @@ def measure_surface(surface: MeasuredSurface, grain_diameter: float,
         source=surface.source, grain_diameter=float(grain_diameter), steps=steps,
         height_map=hm, tips=tips, standard=layer_measures(hm, tips, measures.standard_depth, area),
         alternative=layer_measures(hm, tips, alt, area),
-        alternative_35=layer_measures(hm, tips, alt35, area), areal=areal_parameters(z, hm.spacing),
+        alternative_35=layer_measures(hm, tips, alt35, area),
+        areal=areal_parameters(z, hm.dx, hm.dy),
         depth_curve=(depths, grain_count_against_depth(tips, depths, area)),
         material_ratio=material_ratio_curve(z), measured_fraction=surface.measured_fraction)

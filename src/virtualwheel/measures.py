@@ -14,7 +14,7 @@ z_b. For each layer grain:
 - effective pore volume: the empty volume in front of it in the grinding
   direction (+x), on the height map: the sum over nodes with x from the grain's
   tip to the tip of the next layer grain ahead whose width overlaps it (or the
-  end of the sample), and y within its width, of max(0, tip - max(H, z_b)) · h².
+  end of the sample), and y within its width, of max(0, tip - max(H, z_b)) · h_x h_y.
   The empty space is bounded below by the bond level, above by the tip, at the
   sides by the grain's width and in front by the next grain's crest.
 
@@ -103,13 +103,14 @@ class LayerMeasures:
 
 
 @nb.njit(cache=True)
-def _pore_kernel(hm, x0, y0, h, gx, gy, tip, half, front, level, out):  # pragma: no cover
+def _pore_kernel(hm, x0, y0, hx, hy, gx, gy, tip, half, front, level,
+                 out):  # pragma: no cover
     ny, nx = hm.shape
     for k in range(len(gx)):
-        i0 = max(int(np.ceil((gx[k] - x0) / h - 0.5)), 0)
-        i1 = min(int(np.ceil((front[k] - x0) / h - 0.5)) - 1, nx - 1)
-        j0 = max(int(np.ceil((gy[k] - half[k] - y0) / h - 0.5)), 0)
-        j1 = min(int(np.floor((gy[k] + half[k] - y0) / h - 0.5)), ny - 1)
+        i0 = max(int(np.ceil((gx[k] - x0) / hx - 0.5)), 0)
+        i1 = min(int(np.ceil((front[k] - x0) / hx - 0.5)) - 1, nx - 1)
+        j0 = max(int(np.ceil((gy[k] - half[k] - y0) / hy - 0.5)), 0)
+        j1 = min(int(np.floor((gy[k] + half[k] - y0) / hy - 0.5)), ny - 1)
         v = 0.0
         for j in range(j0, j1 + 1):
             for i in range(i0, i1 + 1):
@@ -118,7 +119,7 @@ def _pore_kernel(hm, x0, y0, h, gx, gy, tip, half, front, level, out):  # pragma
                     z = level
                 if tip[k] > z:
                     v += tip[k] - z
-        out[k] = v * h * h
+        out[k] = v * hx * hy
 
 
 def pore_volumes(hmap: HeightMap, x: np.ndarray, y: np.ndarray, tip: np.ndarray,
@@ -138,7 +139,7 @@ def pore_volumes(hmap: HeightMap, x: np.ndarray, y: np.ndarray, tip: np.ndarray,
         if len(hit):
             front[order[a]] = xs[a + 1 + hit[0]]
     out = np.zeros(g)
-    _pore_kernel(hmap.heights, hmap.origin[0], hmap.origin[1], hmap.spacing,
+    _pore_kernel(hmap.heights, hmap.origin[0], hmap.origin[1], hmap.dx, hmap.dy,
                  np.asarray(x, float), np.asarray(y, float), np.asarray(tip, float),
                  np.asarray(half_width, float), front, float(level), out)
     return out
@@ -155,7 +156,7 @@ def layer_measures(hmap: HeightMap, tips: GrainTips, surface_depth: float,
     layer = tips.tip >= z_b
     idx = np.flatnonzero(layer)
     half = tips.half_width_at(z_b)[idx]
-    end_x = hmap.origin[0] + hmap.shape[1] * hmap.spacing
+    end_x = hmap.origin[0] + hmap.shape[1] * hmap.dx
     pores = pore_volumes(hmap, tips.x[idx], tips.y[idx], tips.tip[idx], half, z_b, end_x)
     return LayerMeasures(surface_depth=float(surface_depth), surface_height=z_s, bond_level=z_b,
                          area=float(area), in_layer=layer, protrusion=tips.tip[idx] - z_b,

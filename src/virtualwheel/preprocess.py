@@ -6,8 +6,10 @@ In order, each step optional and reported:
 1. crop: drop a margin on each side (instruments are least reliable at the edge
    of the field);
 2. spikes: a node further than ``spike_mads`` robust standard deviations
-   (1.4826 x the median absolute deviation) from the median of its 5 x 5
-   neighbourhood is an outlier and becomes "not measured" (Hampel's filter);
+   (1.4826 x the median absolute deviation) from the median of its neighbourhood
+   is an outlier and becomes "not measured" (Hampel's filter); the neighbourhood is
+   SPIKE_WINDOW nodes of the finer spacing on a side, in physical units: 5 x 5
+   nodes on a square grid, 5 x 3 where the y spacing is 2.5 times the x one;
 3. levelling: a form is subtracted (ISO 25178-2's F-operator). ``plane`` and
    ``poly2``: a least-squares plane (or second-order polynomial) through the
    bond: a wheel surface is mostly bond with grains standing out of it, so the fit
@@ -22,6 +24,9 @@ In order, each step optional and reported:
    benchmarks/RESULTS.md); the envelope does not;
 4. filling: nodes not measured get the mean of their measured neighbours, ring by
    ring inwards (a harmonic-like fill that never creates new extremes).
+
+Every step works on the grid as it is, square or not (the spacings along x and y
+apart: lengths in m, windows in nodes per axis from them); none resamples.
 
 SI units: heights and lengths in m.
 """
@@ -38,6 +43,9 @@ from .surface import MeasuredSurface
 
 __all__ = ["PreprocessSettings", "PreprocessStep", "preprocess"]
 
+SPIKE_WINDOW = 5
+"""Side of the spike filter's neighbourhood in nodes of the finer spacing: the
+smallest window whose median a lone spike or a pair of them cannot move."""
 ROBUST_SIGMA = 1.4826
 """Median absolute deviation x this = standard deviation, for normal noise."""
 LEVEL_ORDERS = {"none": None, "plane": 1, "poly2": 2, "envelope": 1}
@@ -89,30 +97,43 @@ class PreprocessStep:
     nodes_changed: int
 
 
-def _crop(z: np.ndarray, spacing: float, margin: float) -> np.ndarray:
-    k = int(round(margin / spacing))
-    if k == 0:
+def _crop(z: np.ndarray, dx: float, dy: float, margin: float) -> np.ndarray:
+    kx, ky = int(round(margin / dx)), int(round(margin / dy))
+    if kx == 0 and ky == 0:
         return z
-    if 2 * k >= min(z.shape) - 1:
+    if 2 * kx >= z.shape[1] - 1 or 2 * ky >= z.shape[0] - 1:
         raise ValueError(f"a crop of {margin:g} m leaves nothing of a {z.shape[1]} x "
-                         f"{z.shape[0]} map at {spacing:g} m")
-    return z[k:-k, k:-k]
+                         f"{z.shape[0]} map at {dx:g} x {dy:g} m")
+    return z[ky:z.shape[0] - ky, kx:z.shape[1] - kx]
 
 
-def _spikes(z: np.ndarray, mads: float) -> np.ndarray:
-    """Mask of Hampel outliers (5 x 5 median and MAD, NaN ignored)."""
+def _window(dx: float, dy: float) -> tuple[int, int]:
+    """The spike filter's (rows, columns): SPIKE_WINDOW nodes of the finer spacing on
+    a side in physical units, odd, at least 3."""
+    side = SPIKE_WINDOW * min(dx, dy)
+
+    def odd(n: float) -> int:
+        k = max(int(round(n)), 3)
+        return k if k % 2 else k + 1
+
+    return odd(side / dy), odd(side / dx)
+
+
+def _spikes(z: np.ndarray, mads: float, window: tuple[int, int]) -> np.ndarray:
+    """Mask of Hampel outliers (median and MAD over ``window`` nodes, NaN ignored)."""
     filled = np.where(np.isfinite(z), z, np.nanmedian(z))
-    med = ndimage.median_filter(filled, size=5, mode="nearest")
+    med = ndimage.median_filter(filled, size=window, mode="nearest")
     dev = np.abs(filled - med)
-    mad = ndimage.median_filter(dev, size=5, mode="nearest")
+    mad = ndimage.median_filter(dev, size=window, mode="nearest")
     scale = ROBUST_SIGMA * np.maximum(mad, np.nanmedian(dev) * 1e-3 + 1e-15)
     return np.isfinite(z) & (dev > mads * scale)
 
 
-def _form(z: np.ndarray, spacing: float, order: int, passes: int) -> np.ndarray:
+def _form(z: np.ndarray, dx: float, dy: float, order: int, passes: int) -> np.ndarray:
     """The fitted form (same shape as z) of the given polynomial order."""
     ny, nx = z.shape
-    y, x = np.mgrid[0:ny, 0:nx] * spacing
+    j, i = np.mgrid[0:ny, 0:nx]
+    x, y = i * dx, j * dy
     terms = [np.ones_like(x), x, y] + ([x * x, x * y, y * y] if order == 2 else [])
     a = np.stack([t.ravel() for t in terms], axis=1)
     zz = z.ravel()
@@ -135,19 +156,19 @@ def _form(z: np.ndarray, spacing: float, order: int, passes: int) -> np.ndarray:
     return form.reshape(z.shape)
 
 
-def _envelope(z: np.ndarray, spacing: float, tile: float) -> np.ndarray:
+def _envelope(z: np.ndarray, dx: float, dy: float, tile: float) -> np.ndarray:
     """The envelope plane (same shape as z): quantile regression of the tiles' tops."""
     from scipy.optimize import linprog
 
     ny, nx = z.shape
-    k = max(int(round(tile / spacing)), 2)
+    kx, ky = max(int(round(tile / dx)), 2), max(int(round(tile / dy)), 2)
     tops = []
-    for j0 in range(0, ny - k // 2, k):  # a last tile shorter than half a tile is left out
-        for i0 in range(0, nx - k // 2, k):
-            block = z[j0:j0 + k, i0:i0 + k]
+    for j0 in range(0, ny - ky // 2, ky):  # a last tile shorter than half a tile is left out
+        for i0 in range(0, nx - kx // 2, kx):
+            block = z[j0:j0 + ky, i0:i0 + kx]
             if np.isfinite(block).any():
                 jj, ii = np.unravel_index(np.nanargmax(block), block.shape)
-                tops.append(((i0 + ii) * spacing, (j0 + jj) * spacing, block[jj, ii]))
+                tops.append(((i0 + ii) * dx, (j0 + jj) * dy, block[jj, ii]))
     if len(tops) < 6:
         raise ValueError(f"a {nx} x {ny} map holds {len(tops)} tiles of {tile:.3g} m: too "
                          "few for envelope levelling (6 at least); level by plane")
@@ -162,8 +183,8 @@ def _envelope(z: np.ndarray, spacing: float, tile: float) -> np.ndarray:
     if not res.success:
         raise ValueError(f"envelope levelling failed ({res.message}); level by plane")
     c0, cx, cy = res.x[:3]
-    y, x = np.mgrid[0:ny, 0:nx] * spacing
-    return c0 + cx * x + cy * y
+    j, i = np.mgrid[0:ny, 0:nx]
+    return c0 + cx * (i * dx) + cy * (j * dy)
 
 
 def _fill(z: np.ndarray) -> np.ndarray:
@@ -187,31 +208,33 @@ def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = Preproce
     """The prepared surface and what each step did (see the module docstring);
     ``grain_diameter`` (m) sizes the tiles of envelope levelling."""
     z = np.asarray(surface.heights, dtype=float)
-    h = surface.spacing
+    dx, dy = surface.dx, surface.dy
     steps = []
     if settings.crop > 0:
         before = z.shape
-        z = _crop(z, h, settings.crop)
+        z = _crop(z, dx, dy, settings.crop)
         steps.append(PreprocessStep("crop", f"{before[1]} x {before[0]} -> {z.shape[1]} x "
                                     f"{z.shape[0]} nodes", before[0] * before[1] - z.size))
     if settings.spike_mads is not None:
-        bad = _spikes(z, settings.spike_mads)
+        window = _window(dx, dy)
+        bad = _spikes(z, settings.spike_mads, window)
         z = np.where(bad, np.nan, z)
         steps.append(PreprocessStep("spikes", f"{int(bad.sum())} nodes beyond "
-                                    f"{settings.spike_mads:g} robust SD of their 5 x 5 "
-                                    "neighbourhood set to not measured", int(bad.sum())))
+                                    f"{settings.spike_mads:g} robust SD of their {window[1]} x "
+                                    f"{window[0]} neighbourhood set to not measured",
+                                    int(bad.sum())))
     order = LEVEL_ORDERS[settings.level]
     if settings.level == "envelope":
         if grain_diameter is None or not grain_diameter > 0:
             raise ValueError("envelope levelling needs the grain diameter")
-        form = _envelope(z, h, ENVELOPE_TILE * grain_diameter)
+        form = _envelope(z, dx, dy, ENVELOPE_TILE * grain_diameter)
     elif order is not None:
-        form = _form(z, h, order, settings.level_passes)
+        form = _form(z, dx, dy, order, settings.level_passes)
     if order is not None:
         z = z - form
         ny, nx = z.shape
-        slope_x = (form[0, -1] - form[0, 0]) / ((nx - 1) * h)
-        slope_y = (form[-1, 0] - form[0, 0]) / ((ny - 1) * h)
+        slope_x = (form[0, -1] - form[0, 0]) / ((nx - 1) * dx)
+        slope_y = (form[-1, 0] - form[0, 0]) / ((ny - 1) * dy)
         steps.append(PreprocessStep("level", f"{settings.level} removed (slopes {slope_x:.4g} "
                                     f"in x, {slope_y:.4g} in y)", int(np.isfinite(z).sum())))
     if settings.fill:

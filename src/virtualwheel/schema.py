@@ -320,8 +320,9 @@ def measured_summary(m: SurfaceMeasures, version: str) -> dict:
         "preparation": [{"step": s.name, "detail": s.detail, "nodes": s.nodes_changed}
                         for s in m.steps],
         "grains_found": m.tips.count,
-        "height_map": {"spacing_mm": hm.spacing / MM, "nodes_x": hm.shape[1],
-                       "nodes_y": hm.shape[0], "area_mm2": hm.area / MM ** 2},
+        "height_map": {"spacing_mm": hm.dx / MM, "spacing_y_mm": hm.dy / MM,
+                       "nodes_x": hm.shape[1], "nodes_y": hm.shape[0],
+                       "area_mm2": hm.area / MM ** 2},
         **{name: layer_record(lay, m.grain_diameter, None, histogram=True)
            for name, lay in m.layers.items()},
         "areal": areal_record(m.areal),

@@ -1,7 +1,9 @@
 """The height map of a dressed wheel surface (docs/model.md §10, the paper's Figure 14).
 
 A regular grid over the sample's top face, nodes at the cell centres
-x_i = x0 + (i + 1/2) h, y_j = y0 + (j + 1/2) h; ``heights[j, i]`` is the highest
+x_i = x0 + (i + 1/2) h_x, y_j = y0 + (j + 1/2) h_y (a simulated map's cells are
+square, h_x = h_y; a measured one's need not be: optical instruments' pixels are
+0.04 % off square, some exports 2.5x); ``heights[j, i]`` is the highest
 material point above node (x_i, y_j): the upper spherical surface
 z_p + sqrt(R_p² - r²) of every remaining particle, capped by the dresser's cut for a
 cut one (its flat, or its thread: :mod:`.diamond`). ``owner[j, i]`` is the particle
@@ -25,30 +27,57 @@ DEFAULT_SPACING_FRACTION = 1.0 / 25.0
 """Grid spacing / mean grain diameter (docs/model.md §10)."""
 
 
-@dataclass(frozen=True)
-class HeightMap:
-    """Heights on a regular grid (m); see the module docstring."""
+class _Grid:
+    """The grid of a map with fields ``heights`` (ny, nx), ``spacing`` (the node
+    spacing along x, m) and ``spacing_y`` (along y, m; None: the same)."""
 
-    heights: np.ndarray  # (ny, nx) m, NaN where no particle lies above the node
-    owner: np.ndarray  # (ny, nx) int64 particle index, -1 for none
-    spacing: float  # m
-    origin: tuple[float, float]  # (x0, y0) of the grid's lower-left corner, m
+    heights: np.ndarray
+    spacing: float
+    spacing_y: float | None
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.heights.shape
 
     @property
-    def x(self) -> np.ndarray:
-        return self.origin[0] + (np.arange(self.shape[1]) + 0.5) * self.spacing
+    def dx(self) -> float:
+        return self.spacing
 
     @property
-    def y(self) -> np.ndarray:
-        return self.origin[1] + (np.arange(self.shape[0]) + 0.5) * self.spacing
+    def dy(self) -> float:
+        return self.spacing if self.spacing_y is None else self.spacing_y
+
+    @property
+    def finest(self) -> float:
+        """The smaller of the two spacings (m): the grid's resolution."""
+        return min(self.dx, self.dy)
+
+    @property
+    def cell_area(self) -> float:
+        return self.dx * self.dy
 
     @property
     def area(self) -> float:
-        return self.shape[0] * self.shape[1] * self.spacing ** 2
+        return self.shape[0] * self.shape[1] * self.cell_area
+
+
+@dataclass(frozen=True)
+class HeightMap(_Grid):
+    """Heights on a regular grid (m); see the module docstring."""
+
+    heights: np.ndarray  # (ny, nx) m, NaN where no particle lies above the node
+    owner: np.ndarray  # (ny, nx) int64 particle index, -1 for none
+    spacing: float  # m, along x
+    origin: tuple[float, float]  # (x0, y0) of the grid's lower-left corner, m
+    spacing_y: float | None = None  # m, along y; None: square cells
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.origin[0] + (np.arange(self.shape[1]) + 0.5) * self.dx
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.origin[1] + (np.arange(self.shape[0]) + 0.5) * self.dy
 
     @property
     def covered(self) -> np.ndarray:
@@ -118,19 +147,21 @@ def height_map(positions: np.ndarray, radii: np.ndarray, caps: np.ndarray | None
 
 
 @dataclass(frozen=True)
-class MeasuredSurface:
+class MeasuredSurface(_Grid):
     """A measured height map: ``heights`` (ny, nx) in m, NaN where not measured;
-    node (j, i) is the centre of its cell, x = (i + 1/2) spacing, y = (j + 1/2)
-    spacing (m), as on a simulated :class:`HeightMap`; read by
-    :func:`virtualwheel.states.topography.read_surface`."""
+    node (j, i) is the centre of its cell, x = (i + 1/2) dx, y = (j + 1/2) dy (m),
+    as on a simulated :class:`HeightMap`; ``spacing`` is dx, ``spacing_y`` dy (None:
+    the same); read by :func:`virtualwheel.states.topography.read_surface`."""
 
     heights: np.ndarray
     spacing: float
     source: str
+    spacing_y: float | None = None
 
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.heights.shape
+    def __post_init__(self) -> None:
+        for name, v in (("spacing", self.spacing), ("spacing_y", self.spacing_y)):
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{self.source}: grid {name} {v!r} m must be positive")
 
     @property
     def measured_fraction(self) -> float:

@@ -93,17 +93,66 @@ def clean_surface(g: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return z
 
 
-def measured(z: np.ndarray, rng: np.random.Generator, spacing: float = SPACING) -> np.ndarray:
-    """What the instrument gives: tilt, noise, spikes, points not measured (NaN)."""
+BOND_WAVES = (0.23e-3, 0.17e-3)
+"""Wavelengths (m) along x and y of the analytic bond of :func:`sampled_surface`."""
+
+
+def sampled_surface(g: np.ndarray, dx: float, dy: float) -> np.ndarray:
+    """The grains ``g`` on an analytic bond (BOND_ROUGHNESS x sin x cos, no random
+    nodes), sampled at node spacings ``dx`` and ``dy`` over the field: the same
+    surface on any grid, square or not, for twins that differ by their sampling alone."""
+    nx, ny = int(round(SIZE_X / dx)), int(round(SIZE_Y / dy))
+    X, Y = np.meshgrid((np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dy)
+    z = BOND_ROUGHNESS * np.sin(2 * np.pi * X / BOND_WAVES[0]) \
+        * np.cos(2 * np.pi * Y / BOND_WAVES[1])
+    for gx, gy, gz, r, _ in g:
+        rr = r * r - (X - gx) ** 2 - (Y - gy) ** 2
+        inside = rr > 0
+        z[inside] = np.maximum(z[inside], gz + np.sqrt(rr[inside]))
+    return z
+
+
+def measured(z: np.ndarray, rng: np.random.Generator, spacing: float = SPACING,
+             spacing_y: float | None = None) -> np.ndarray:
+    """What the instrument gives: tilt, noise, spikes, points not measured (NaN);
+    ``spacing`` along x, ``spacing_y`` along y (None: the same)."""
     ny, nx = z.shape
-    gy, gx = np.gradient(z, spacing)
+    dy = spacing if spacing_y is None else spacing_y
+    gy, gx = np.gradient(z, dy, spacing)
     steep = np.hypot(gx, gy) > STEEP_SLOPE
-    X, Y = np.meshgrid(np.arange(nx) * spacing, np.arange(ny) * spacing)
+    X, Y = np.meshgrid(np.arange(nx) * spacing, np.arange(ny) * dy)
     m = z + TILT_X * X + TILT_Y * Y + rng.normal(0.0, NOISE, z.shape)
     spikes = rng.random(z.shape) < SPIKE_FRACTION
     m[spikes] += rng.uniform(-SPIKE_HEIGHT, SPIKE_HEIGHT, int(spikes.sum()))
     m[steep | (rng.random(z.shape) < MISSING_FRACTION)] = np.nan
     return m
+
+
+def x3ptools_layout(source: Path, out: Path, folder: str = "land") -> Path:
+    """``source`` (an x3p file) repacked as R's x3ptools lays its files out: everything
+    inside one folder of the zip, main.xml's root ``<ISO5436>`` without a namespace,
+    a ``mask.png`` beside the data (its colours mark regions for annotation, not
+    points not measured) and no checksum file."""
+    import re
+    import zipfile
+
+    with zipfile.ZipFile(source) as zin, atomic_open(out, "wb") as fh:
+        with zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zout:
+            for name in zin.namelist():
+                data = zin.read(name)
+                if name == "main.xml":
+                    text = re.sub(r"<p:ISO5436_2[^>]*>", "<ISO5436>", data.decode("utf-8"))
+                    data = text.replace("</p:ISO5436_2>", "</ISO5436>").encode("utf-8")
+                if name != "md5checksum.hex":
+                    zout.writestr(f"{folder}/{name}", data)
+            zout.writestr(f"{folder}/bindata/mask.png", PNG_1X1)
+    return out
+
+
+PNG_1X1 = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010802000000907753"
+                        "de0000000c4944415408d763f8ffff3f0005fe02fea7d6a5d70000000049454e44"
+                        "ae426082")
+"""A 1 x 1 RGB PNG image, x3ptools' mask as a stand-in."""
 
 
 def _x3p(path: Path, z: np.ndarray, comment: str) -> None:

@@ -31,7 +31,7 @@ def write_measured_files(m: SurfaceMeasures, out: str | os.PathLike) -> dict:
     mr, z = m.material_ratio
     write_csv(out / "abbott.csv", {"material_ratio_percent": mr, "height_mm": z / MM})
     hm = m.height_map
-    write_x3p(out / "surface.x3p", hm.heights, hm.spacing, f"virtualwheel {__version__}",
+    write_x3p(out / "surface.x3p", hm.heights, hm.dx, f"virtualwheel {__version__}",
               f"{m.source}, prepared: " + "; ".join(s.name for s in m.steps)
-              + ", heights above the bond level")
+              + ", heights above the bond level", spacing_y=hm.dy)
     return summary

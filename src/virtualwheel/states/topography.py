@@ -3,7 +3,10 @@
 Every reader returns a :class:`MeasuredSurface`: heights on a regular grid in m,
 NaN where the instrument measured nothing, and the grid spacing. Formats:
 
-- ISO 25178-72 ``.x3p`` (x3pio, a dependency);
+- ISO 25178-72 ``.x3p`` (x3pio, a dependency): heights as floats or as integers
+  with their increment, points not measured as NaN or in a validity file, a list
+  of points on a regular grid; a main.xml inside a folder of the zip, or with the
+  root ``<ISO5436>`` without namespace as R's x3ptools writes it, is read too;
 - a plain CSV grid (``.csv``): heights in mm, rows y and columns x, an empty
   cell not measured, ``#`` comment lines first; the spacing from a comment
   ``spacing <value> mm`` or given by the caller;
@@ -12,6 +15,10 @@ NaN where the instrument measured nothing, and the grid spacing. Formats:
 - Digital Surf ``.sur``, Gwyddion ``.gwy``, Keyence ``.vk4/.vk6/.vk7`` through
   surfalize, a maintained reader under the GPL: an optional extra
   (``pip install "virtualwheel[measured]"``), not installed by default.
+
+Grids need not be square: the spacings along x and y are read as the file gives
+them (optical instruments' pixels are a fraction of a percent off square) and kept
+through the measures.
 
 A file that cannot be read is a :class:`TopographyError` naming it, in one line.
 """
@@ -41,30 +48,112 @@ class TopographyError(ValueError):
     """A surface file that cannot be read; the message names the file."""
 
 
-def _checked(path: Path, z: np.ndarray, spacing: float) -> MeasuredSurface:
+def _checked(path: Path, z: np.ndarray, spacing: float,
+             spacing_y: float | None = None) -> MeasuredSurface:
+    """The surface, its spacings along x and y (m; y None or equal: a square grid)."""
     z = np.asarray(z, dtype=float)
     if z.ndim != 2 or min(z.shape) < 2:
         raise TopographyError(f"{path}: a height map needs at least 2 x 2 points, "
                               f"got shape {z.shape}")
-    if not (math.isfinite(spacing) and spacing > 0):
-        raise TopographyError(f"{path}: grid spacing {spacing!r} m must be positive")
+    for v in (spacing, spacing if spacing_y is None else spacing_y):
+        if not (math.isfinite(v) and v > 0):
+            raise TopographyError(f"{path}: grid spacing {v!r} m must be positive")
     if not np.isfinite(z).any():
         raise TopographyError(f"{path}: no point was measured")
-    return MeasuredSurface(heights=z, spacing=float(spacing), source=str(path))
+    dy = None if spacing_y is None or spacing_y == spacing else float(spacing_y)
+    return MeasuredSurface(heights=z, spacing=float(spacing), source=str(path), spacing_y=dy)
+
+
+X3P_ROOT = "ISO5436_2"
+X3P_NAMESPACE = "http://www.opengps.eu/2008/ISO5436_2"
+"""The root element of an x3p file's main.xml (ISO 25178-72) and its namespace."""
+
+
+def _x3p_with_standard_root(path: Path):
+    """The x3p file read once its main.xml's root is the standard's: R's x3ptools has
+    written ``<ISO5436>`` without a namespace, which x3pio refuses; the elements
+    inside are the standard's, so only the root is renamed (in memory, the file is
+    not touched) and the checksum file of the old main.xml left out (the data files'
+    checksums in main.xml are still verified)."""
+    import io
+    import zipfile
+    from xml.etree import ElementTree
+
+    import x3pio
+
+    with zipfile.ZipFile(path) as zin:
+        names = [n for n in zin.namelist() if not n.endswith("/")]
+        mains = [n for n in names if n.rsplit("/", 1)[-1] == "main.xml"]
+        if len(mains) != 1:
+            raise TopographyError(f"{path}: {len(mains)} main.xml in the archive, expected one")
+        text = zin.read(mains[0])
+        root = ElementTree.fromstring(text)
+        local = root.tag.rsplit("}", 1)[-1]
+        if not local.startswith("ISO5436"):
+            raise TopographyError(f"{path}: main.xml's root element is <{local}>, not an "
+                                  f"x3p file's <{X3P_ROOT}>")
+        root.tag = f"{{{X3P_NAMESPACE}}}{X3P_ROOT}"
+        ElementTree.register_namespace("p", X3P_NAMESPACE)
+        fixed = ElementTree.tostring(root, encoding="utf-8", xml_declaration=True)
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zout:
+            for n in names:
+                if n.rsplit("/", 1)[-1].lower() != "md5checksum.hex":
+                    zout.writestr(n, fixed if n == mains[0] else zin.read(n))
+    return x3pio.X3pFile.loads(buf.getvalue())
 
 
 def _read_x3p(path: Path) -> MeasuredSurface:
+    """An x3p surface (float or integer heights with their increment and offset, points
+    not measured as NaN or in a validity file: x3pio), or a list of points on a
+    regular grid; a profile is refused."""
     import x3pio
 
     try:
-        layer = x3pio.read(path).layers[0]
+        try:
+            f = x3pio.read(path)
+        except x3pio.X3pFormatError as exc:
+            if "unexpected root element" not in str(exc):
+                raise
+            f = _x3p_with_standard_root(path)
+    except TopographyError:
+        raise
+    except x3pio.X3pChecksumError as exc:
+        raise TopographyError(f"{path}: changed or damaged after it was written (a checksum "
+                              f"does not match: {exc})") from None
     except Exception as exc:  # x3pio raises many kinds for a damaged zip or XML
         raise TopographyError(f"{path}: not a readable x3p file ({exc})") from None
-    sx, sy = (float(v) for v in np.broadcast_to(np.asarray(layer.spacing, float), (2,)))
-    if not math.isclose(sx, sy, rel_tol=1e-6):
-        raise TopographyError(f"{path}: spacings {sx:g} and {sy:g} m differ: only square "
-                              "grids are supported")
-    return _checked(path, np.asarray(layer.z, dtype=float), sx)
+    layer = f.layers[0]
+    if isinstance(f, x3pio.Profile):
+        raise TopographyError(f"{path}: a profile (one line of {layer.z.size} points), not a "
+                              "surface: an areal measurement is needed")
+    if isinstance(f, x3pio.Surface) and layer.is_regular_grid:
+        sx, sy = (float(v) for v in np.broadcast_to(np.asarray(layer.spacing, float), (2,)))
+        return _checked(path, np.asarray(layer.z, dtype=float), sx, sy)
+    # a point list, or a surface whose x and y are stored for each point: on a grid?
+    pts = np.asarray(layer.points(), float).reshape(-1, 3)
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    return _gridded(path, pts[:, 0], pts[:, 1], pts[:, 2])
+
+
+def _gridded(path: Path, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> MeasuredSurface:
+    """Points (m) as a height map, if they lie on a regular grid (each axis's spacing
+    its smallest step; nodes without a point are not measured)."""
+    if len(x) < 4:
+        raise TopographyError(f"{path}: {len(x)} points: a height map needs at least 4")
+    steps = [np.diff(np.unique(v)) for v in (x, y)]
+    if any(s.size == 0 for s in steps):
+        raise TopographyError(f"{path}: the points lie on a line, not a grid")
+    hx, hy = (float(s.min()) for s in steps)
+    i = np.rint((x - x.min()) / hx).astype(int)
+    j = np.rint((y - y.min()) / hy).astype(int)
+    off = max(np.abs((x - x.min()) / hx - i).max(), np.abs((y - y.min()) / hy - j).max())
+    if off > GRID_TOLERANCE:
+        raise TopographyError(f"{path}: the points are not on a regular grid (a point lies "
+                              f"{off:.2g} spacings off its node)")
+    grid = np.full((j.max() + 1, i.max() + 1), np.nan)
+    grid[j, i] = z
+    return _checked(path, grid, hx, hy)
 
 
 _SPACING = re.compile(r"spacing\s+([0-9.eE+-]+)\s*mm")
@@ -106,19 +195,7 @@ def _read_xyz(path: Path) -> MeasuredSurface:
         raise TopographyError(f"{path}: expected lines of x y z (mm), got "
                               f"{pts.shape[0]} lines of {pts.shape[1]} values")
     x, y, z = (pts[:, k] * MM for k in range(3))
-    steps = [np.diff(np.unique(v)) for v in (x, y)]
-    if any(s.size == 0 for s in steps):
-        raise TopographyError(f"{path}: the points lie on a line, not a grid")
-    h = float(min(s.min() for s in steps))
-    i = np.rint((x - x.min()) / h).astype(int)
-    j = np.rint((y - y.min()) / h).astype(int)
-    off = max(np.abs((x - x.min()) / h - i).max(), np.abs((y - y.min()) / h - j).max())
-    if off > GRID_TOLERANCE:
-        raise TopographyError(f"{path}: the points are not on a regular grid (a point lies "
-                              f"{off:.2g} spacings off its node)")
-    grid = np.full((j.max() + 1, i.max() + 1), np.nan)
-    grid[j, i] = z
-    return _checked(path, grid, h)
+    return _gridded(path, x, y, z)
 
 
 def _read_surfalize(path: Path) -> MeasuredSurface:
@@ -131,10 +208,8 @@ def _read_surfalize(path: Path) -> MeasuredSurface:
         s = surfalize.Surface.load(path)
     except Exception as exc:  # its readers raise many kinds for a damaged file
         raise TopographyError(f"{path}: not a readable {path.suffix} file ({exc})") from None
-    if not math.isclose(s.step_x, s.step_y, rel_tol=1e-6):
-        raise TopographyError(f"{path}: spacings {s.step_x:g} and {s.step_y:g} µm differ: "
-                              "only square grids are supported")
-    return _checked(path, np.asarray(s.data, float) * UM, s.step_x * UM)  # surfalize: µm
+    return _checked(path, np.asarray(s.data, float) * UM, s.step_x * UM,  # surfalize: µm
+                    s.step_y * UM)
 
 
 def read_surface(path: str | os.PathLike, spacing: float | None = None) -> MeasuredSurface:
@@ -162,8 +237,10 @@ def read_surface(path: str | os.PathLike, spacing: float | None = None) -> Measu
 
 
 def write_x3p(path: str | os.PathLike, heights: np.ndarray, spacing: float, creator: str,
-              comment: str, software_probe: bool = False) -> None:
+              comment: str, software_probe: bool = False,
+              spacing_y: float | None = None) -> None:
     """Write a height map (m, NaN not measured) as ISO 25178-72 .x3p, atomically;
+    ``spacing`` along x, ``spacing_y`` along y (None: the same);
     ``software_probe``: the heights come from a simulation, not an instrument."""
     import x3pio
 
@@ -172,5 +249,5 @@ def write_x3p(path: str | os.PathLike, heights: np.ndarray, spacing: float, crea
         if software_probe else {}
     meta = x3pio.Metadata(creator=creator, comment=comment, **probe)
     with atomic_path(Path(path)) as tmp:
-        x3pio.write(tmp, np.asarray(heights, float), x_scale=spacing, y_scale=spacing,
-                    metadata=meta)
+        x3pio.write(tmp, np.asarray(heights, float), x_scale=spacing,
+                    y_scale=spacing if spacing_y is None else spacing_y, metadata=meta)
