@@ -3,6 +3,7 @@
 import csv
 import json
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -217,7 +218,7 @@ def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
 
 
 def test_the_grain_finder_on_the_simulated_map_finds_the_particle_layers(run_out, tmp_path):
-    """The run's own height map (surface.x3p) measured as if it came from a
+    """The run's own height map (surface-whole.x3p) measured as if it came from a
     microscope (no levelling: a simulated map is level) gives the run's layer grain
     counts and protrusions. On A80K5V (n_edge 12 and 25, benchmarks/RESULTS.md) the
     layers matched to 0-2 grains of 48-220: so here, on a small sample (23-32 grains
@@ -230,8 +231,8 @@ def test_the_grain_finder_on_the_simulated_map_finds_the_particle_layers(run_out
     layer differs by design (a measurement knows no bond shell: d/2), so only the
     standard one is held."""
     out, _ = run_out
-    res = CliRunner().invoke(main, ["compare", str(out), str(out / "surface.x3p"), "--level",
-                                    "none", "--out", str(tmp_path)])
+    res = CliRunner().invoke(main, ["compare", str(out), str(out / "surface-whole.x3p"),
+                                    "--level", "none", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
     rows = _rows(tmp_path)
     count = rows["standard: static grain count"]
@@ -283,3 +284,39 @@ def test_a_bad_config_file_is_one_line(tmp_path):
     assert res.exit_code == EXIT_USAGE
     assert "[firing] time: unit 'm/s' does not fit a time" in res.output
     assert len(res.output.strip().splitlines()) == 1
+
+
+def test_an_independent_reader_of_the_runs_surface_gets_the_summarys_parameters(run_out):
+    """surface.x3p holds the region the summary's areal parameters are computed on, so
+    an independent implementation (surfalize, GPL, a test dependency only) computes
+    them from the file: the height parameters to 1e-9 (the same formulas, summed in
+    another order), and Sdq and Sdr to 1e-9 of our forward-difference and
+    triangulated-area variants, which name the estimators it uses (ours by central
+    differences are lower on a surface of steps: docs/outputs.md). surfalize takes the
+    slopes only of a map without points not measured, so those two are compared on the
+    file's map with its few uncovered nodes filled by their nearest neighbour, and the
+    summary's own against our variants on the file's map as it is."""
+    surfalize = pytest.importorskip("surfalize")
+    from scipy import ndimage
+
+    from virtualwheel.areal import forward_slopes
+    from virtualwheel.states.topography import read_surface
+
+    out, _ = run_out
+    summary = json.loads((out / "summary.json").read_text())
+    a, region = summary["areal"], summary["height_map"]["evaluated_region"]
+    s = surfalize.Surface.load(out / "surface.x3p")
+    assert s.data.shape == (region["nodes_y"], region["nodes_x"])
+    for key, theirs in (("Sa_um", s.Sa()), ("Sq_um", s.Sq()), ("Sz_um", s.Sz()),
+                        ("Ssk", s.Ssk()), ("Sku", s.Sku())):
+        assert theirs == pytest.approx(a[key], rel=1e-9), key
+    ours = read_surface(out / "surface.x3p")
+    sdq, sdr = forward_slopes(ours.heights, ours.dx, ours.dy)
+    assert (sdq, sdr) == pytest.approx((a["Sdq_forward"], a["Sdr_triangles_percent"]), rel=1e-9)
+    hole = np.isnan(ours.heights)
+    near = ndimage.distance_transform_edt(hole, return_distances=False, return_indices=True)
+    filled = ours.heights[tuple(near)]
+    theirs = surfalize.Surface(filled * 1e6, ours.dx * 1e6, ours.dy * 1e6)
+    assert (theirs.Sdq(), theirs.Sdr()) == pytest.approx(forward_slopes(filled, ours.dx, ours.dy),
+                                                         rel=1e-9)
+    assert a["Sdq"] < a["Sdq_forward"] and a["Sdr_percent"] < a["Sdr_triangles_percent"]

@@ -7,7 +7,19 @@ central differences (one-sided at the borders), as ``numpy.gradient``.
 
 - Sa = mean |z|, Sq = sqrt(mean z²), Sp = max z, Sv = -min z, Sz = Sp + Sv,
   Ssk = mean z³ / Sq³, Sku = mean z⁴ / Sq⁴;
-- Sdq = sqrt(mean |grad z|²), Sdr = (mean sqrt(1 + |grad z|²) - 1) · 100 %;
+- Sdq = sqrt(mean |grad z|²), Sdr = (mean sqrt(1 + |grad z|²) - 1) · 100 %, the
+  gradient by central differences at every node (one-sided at the borders);
+- Sdq_forward and Sdr_triangles, as metrology software (MountainsMap, surfalize)
+  computes them, from the same heights: Sdq_forward = sqrt(mean (Δ_x z / h_x)² +
+  mean (Δ_y z / h_y)²), each mean over that axis's forward differences between
+  neighbouring nodes; Sdr_triangles = (true area / projected area - 1) · 100 % over
+  the cells between four nodes, each cell's area the mean of its two triangulations
+  (along either diagonal), that is a quarter of the sum of the four triangles at its
+  corners, each spanned by the corner's x and y edges (ISO 25178-2:2021, annex D).
+  On a surface of steps (a dressed wheel's grains standing out of the bond) the two
+  estimators differ by a factor near sqrt 2: central differences spread a step over
+  two spacings, forward ones take it whole (the default A46K5V sample: Sdq 6.15 by
+  central, 8.58 by forward differences, 2026-12-22);
 - the Sk family (ISO 25178-2 §4.4 after ISO 13565-2): the equivalent straight line is
   the secant of the material ratio curve with the least slope over a window of 40 %
   material ratio; Sk is its height between material ratios 0 and 100 %; Smr1 and
@@ -21,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ArealParameters", "areal_parameters", "material_ratio_curve"]
+__all__ = ["ArealParameters", "areal_parameters", "material_ratio_curve", "forward_slopes"]
 
 SK_WINDOW_PERCENT = 40.0
 """Width of the material-ratio window of the Sk equivalent line (ISO 13565-2)."""
@@ -47,6 +59,8 @@ class ArealParameters:
     Svk: float
     Smr1: float
     Smr2: float
+    Sdq_forward: float = float("nan")
+    Sdr_triangles: float = float("nan")
 
 
 def material_ratio_curve(z: np.ndarray, points: int = MATERIAL_RATIO_POINTS
@@ -78,6 +92,24 @@ def _sk_family(mr: np.ndarray, c: np.ndarray) -> tuple[float, float, float, floa
     return float(sk), float(spk), float(svk), smr1, smr2
 
 
+def forward_slopes(z: np.ndarray, dx: float, dy: float) -> tuple[float, float]:
+    """(Sdq, Sdr in %) by forward differences and the triangulated area (see the module
+    docstring); differences and cells that touch a NaN node are left out."""
+    ddx = np.diff(z, axis=1) / dx
+    ddy = np.diff(z, axis=0) / dy
+    fx, fy = ddx[np.isfinite(ddx)], ddy[np.isfinite(ddy)]
+    sdq = float(np.sqrt((np.mean(fx * fx) if fx.size else 0.0)
+                        + (np.mean(fy * fy) if fy.size else 0.0)))
+    # each corner's triangle: half |(dx, 0, dz_x) x (0, dy, dz_y)| / (dx dy), per unit area
+    bottom, top = ddx[:-1, :] ** 2, ddx[1:, :] ** 2  # the cell's two x edges
+    left, right = ddy[:, :-1] ** 2, ddy[:, 1:] ** 2  # and its two y edges
+    cell = 0.25 * (np.sqrt(1.0 + bottom + left) + np.sqrt(1.0 + bottom + right)
+                   + np.sqrt(1.0 + top + left) + np.sqrt(1.0 + top + right))
+    cell = cell[np.isfinite(cell)]
+    sdr = float(100.0 * (np.mean(cell) - 1.0)) if cell.size else 0.0
+    return sdq, sdr
+
+
 def areal_parameters(heights: np.ndarray, spacing: float,
                      spacing_y: float | None = None) -> ArealParameters:
     """The parameters of a height map (m) with node ``spacing`` along x and
@@ -102,4 +134,6 @@ def areal_parameters(heights: np.ndarray, spacing: float,
         Ssk=float(np.mean(v ** 3) / sq ** 3) if sq > 0 else 0.0,
         Sku=float(np.mean(v ** 4) / sq ** 4) if sq > 0 else 0.0,
         Sdq=float(np.sqrt(np.mean(g2))), Sdr=float(100.0 * (np.mean(np.sqrt(1.0 + g2)) - 1.0)),
-        Sk=sk, Spk=spk, Svk=svk, Smr1=smr1, Smr2=smr2)
+        Sk=sk, Spk=spk, Svk=svk, Smr1=smr1, Smr2=smr2,
+        **dict(zip(("Sdq_forward", "Sdr_triangles"),
+                   forward_slopes(z, spacing, spacing if spacing_y is None else spacing_y))))

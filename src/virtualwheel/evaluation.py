@@ -122,6 +122,15 @@ class WheelMeasures(SurfaceLayers):
     mean_grain_diameter: float  # m, of the sample
     mean_fired_radius: float  # m
     uncovered_nodes: int
+    evaluated_region: tuple[int, int, int, int] = (0, 0, 0, 0)
+    """(i0, i1, j0, j1): the height map's nodes [j0:j1, i0:i1] the areal parameters are
+    computed on, the map less the band along the mould walls (areal_wall_margin)."""
+
+    @property
+    def evaluated_heights(self) -> np.ndarray:
+        """The heights the areal parameters are computed on (uncovered nodes NaN)."""
+        i0, i1, j0, j1 = self.evaluated_region
+        return self.height_map.heights[j0:j1, i0:i1]
 
 
 def grain_tips(dressed: DressedBody) -> tuple[GrainTips, np.ndarray]:
@@ -147,16 +156,17 @@ def _fractions(dressed: DressedBody) -> BodyFractions:
                          structure_number=structure_for_grain_fraction(grain), body_volume=volume)
 
 
-def _interior(hm: HeightMap, margin: float) -> np.ndarray:
-    """The heights at least ``margin`` from the sides of the map (uncovered nodes NaN)."""
+def interior_region(hm: HeightMap, margin: float) -> tuple[int, int, int, int]:
+    """(i0, i1, j0, j1): the nodes [j0:j1, i0:i1] at least ``margin`` from the sides of
+    the map (a rectangle: the map less a band along each side)."""
     x, y = hm.x - hm.origin[0], hm.y - hm.origin[1]
-    lx, ly = hm.shape[1] * hm.spacing, hm.shape[0] * hm.spacing
-    ix = (x >= margin) & (x <= lx - margin)
-    iy = (y >= margin) & (y <= ly - margin)
-    if ix.sum() < 2 or iy.sum() < 2:
+    lx, ly = hm.shape[1] * hm.dx, hm.shape[0] * hm.dy
+    ix = np.flatnonzero((x >= margin) & (x <= lx - margin))
+    iy = np.flatnonzero((y >= margin) & (y <= ly - margin))
+    if ix.size < 2 or iy.size < 2:
         raise ValueError(f"the wall margin {margin:.3g} m leaves no interior on a "
                          f"{lx:.3g} m sample")
-    return hm.heights[np.ix_(iy, ix)]
+    return int(ix[0]), int(ix[-1]) + 1, int(iy[0]), int(iy[-1]) + 1
 
 
 def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings()) -> WheelMeasures:
@@ -172,6 +182,7 @@ def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings())
     hm = HeightMap(heights=hm.heights, owner=owner, spacing=hm.spacing, origin=hm.origin)
     tips, idx = grain_tips(dressed)
     area = snap.side ** 2
+    i0, i1, j0, j1 = interior_region(hm, settings.areal_wall_margin * 2.0 * r_fired)
     alt_depth = settings.alternative_depth if settings.alternative_depth is not None else r_fired
     layers = {
         "standard": layer_measures(hm, tips, settings.standard_depth, area),
@@ -185,11 +196,10 @@ def measure(dressed: DressedBody, settings: MeasureSettings = MeasureSettings())
         settings=settings, height_map=hm, tips=tips, tip_particles=idx, **layers,
         mean_bonding_strength=float(np.mean(dressed.fired.bonding_force)),
         surface_bonding_strength=surf_bond, fractions=_fractions(dressed),
-        areal=areal_parameters(_interior(hm, settings.areal_wall_margin * 2.0 * r_fired),
-                               hm.spacing),
+        areal=areal_parameters(hm.heights[j0:j1, i0:i1], hm.spacing),
         depth_curve=(depths, grain_count_against_depth(tips, depths, area)),
         mean_grain_diameter=d_grain, mean_fired_radius=r_fired,
-        uncovered_nodes=int(np.sum(~hm.covered)))
+        uncovered_nodes=int(np.sum(~hm.covered)), evaluated_region=(i0, i1, j0, j1))
 
 
 def count_states(dressed: DressedBody) -> dict[str, int]:

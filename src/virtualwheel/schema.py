@@ -180,8 +180,12 @@ AREAL_FIELDS: tuple[Field, ...] = (
     Field("Sz_um", "Sz", "µm", lambda a: a.Sz * M_TO_UM),
     Field("Ssk", "Ssk", "1", lambda a: a.Ssk),
     Field("Sku", "Sku", "1", lambda a: a.Sku),
-    Field("Sdq", "Sdq", "1", lambda a: a.Sdq),
-    Field("Sdr_percent", "Sdr", "%", lambda a: a.Sdr),
+    Field("Sdq", "Sdq (central differences)", "1", lambda a: a.Sdq),
+    Field("Sdr_percent", "Sdr (central differences)", "%", lambda a: a.Sdr),
+    Field("Sdq_forward", "Sdq (forward differences, as metrology software)", "1",
+          lambda a: a.Sdq_forward),
+    Field("Sdr_triangles_percent", "Sdr (triangulated area, as metrology software)", "%",
+          lambda a: a.Sdr_triangles),
     Field("Sk_um", "Sk", "µm", lambda a: a.Sk * M_TO_UM),
     Field("Spk_um", "Spk", "µm", lambda a: a.Spk * M_TO_UM),
     Field("Svk_um", "Svk", "µm", lambda a: a.Svk * M_TO_UM),
@@ -283,6 +287,14 @@ def _layers(m: WheelMeasures, histogram: bool) -> dict[str, dict]:
                                histogram) for name, lay in m.layers.items()}
 
 
+def _region(region: tuple[int, int, int, int], hm) -> dict:
+    """Where on the map the areal parameters are computed (surface.x3p holds it)."""
+    i0, i1, j0, j1 = region
+    return {"x_from_mm": i0 * hm.dx / MM, "x_to_mm": i1 * hm.dx / MM,
+            "y_from_mm": j0 * hm.dy / MM, "y_to_mm": j1 * hm.dy / MM,
+            "nodes_x": i1 - i0, "nodes_y": j1 - j0}
+
+
 def wheel_summary(snapshot: Snapshot, fired: FiredBody, dressed: DressedBody,
                   m: WheelMeasures) -> dict:
     """The measures of a simulated sample by section, as ``summary.json`` holds them."""
@@ -295,7 +307,8 @@ def wheel_summary(snapshot: Snapshot, fired: FiredBody, dressed: DressedBody,
         **_layers(m, histogram=True),
         "areal": areal_record(m.areal),
         "height_map": {"spacing_mm": hm.spacing / MM, "nodes_x": hm.shape[1],
-                       "nodes_y": hm.shape[0], "uncovered_nodes": m.uncovered_nodes},
+                       "nodes_y": hm.shape[0], "uncovered_nodes": m.uncovered_nodes,
+                       "evaluated_region": _region(m.evaluated_region, hm)},
         "grain_count_against_depth": _depth_curve(m.depth_curve),
     }
 

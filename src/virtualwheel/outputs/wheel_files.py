@@ -5,7 +5,10 @@
 - ``grains.csv``: one row per grain in either surface layer;
 - ``particles.vtp``: every particle with its dressing state, bonding force,
   protrusion and surface-layer flag; ``necks.vtp``: the necks as lines with their radius;
-- ``surface.vti`` (ParaView) and ``surface.x3p`` (ISO 25178-72) of the height map;
+- ``surface.vti`` (ParaView) of the height map; ``surface.x3p`` (ISO 25178-72) of the
+  region the areal parameters are computed on (the map less the band along the mould
+  walls: metrology software reading it gets the summary's Sa ... Sku, and Sdq, Sdr as
+  its ``Sdq_forward``, ``Sdr_triangles``), ``surface-whole.x3p`` of the whole map;
 - ``surface_height.png``, ``surface_protrusion.png``, ``surface_bonding.png``: contour
   maps like the paper's Figures 38-43;
 - ``grain_count_vs_depth.csv``: the cumulative grain count against depth;
@@ -79,9 +82,15 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
                "protrusion": np.nan_to_num(prot_map, nan=0.0),
                "bonding_force": np.nan_to_num(bond_map, nan=0.0),
                "particle": owner.astype(np.int64)})
-    write_x3p(out / "surface.x3p", hm.heights, hm.spacing, f"virtualwheel {__version__}",
-              f"{marking}, seed {cfg.sample.seed}, {snap.label}, dressing "
-              f"{d.settings.describe()}", software_probe=True)
+    what = f"{marking}, seed {cfg.sample.seed}, {snap.label}, dressing {d.settings.describe()}"
+    i0, i1, j0, j1 = m.evaluated_region
+    write_x3p(out / "surface.x3p", m.evaluated_heights, hm.spacing, f"virtualwheel {__version__}",
+              f"{what}; the evaluated region, x {i0 * hm.dx / MM:.4f}-{i1 * hm.dx / MM:.4f} mm, "
+              f"y {j0 * hm.dy / MM:.4f}-{j1 * hm.dy / MM:.4f} mm of the sample (the band "
+              "along the mould walls left out, as for the summary's areal parameters)",
+              software_probe=True)
+    write_x3p(out / "surface-whole.x3p", hm.heights, hm.spacing, f"virtualwheel {__version__}",
+              f"{what}; the whole sample", software_probe=True)
     comp = f"{snap.compression_percent:.2f} %" if math.isfinite(snap.compression_percent) \
         else "unknown"
     title = (f"{marking}, {comp} compression, dressing "
