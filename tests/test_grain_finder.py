@@ -108,7 +108,10 @@ def test_measure_command_on_measured_files(tmp_path):
                                       "--out", str(out)])
         assert r.exit_code == 0, r.output
         got[name] = json.loads((out / "summary.json").read_text())
-        assert (out / "grains.csv").exists() and (out / "abbott.csv").exists()
+        for f in ("grains.csv", "abbott.csv", "grains_found.png", "preparation.md"):
+            assert (out / f).stat().st_size > 0, f
+        report = (out / "preparation.md").read_text()
+        assert all(st["detail"] in report for st in got[name]["preparation"])
     a, b = got.values()
     assert a["grains_found"] == b["grains_found"] == 54
     for lay in ("standard", "alternative", "alternative_35"):
@@ -119,6 +122,10 @@ def test_measure_command_on_measured_files(tmp_path):
     bad.write_bytes(b"PK\x03\x04 broken")
     r = CliRunner().invoke(main, ["measure", str(bad), "--out", str(tmp_path / "o")])
     assert r.exit_code == EXIT_USAGE and "bad.x3p" in r.output and "Traceback" not in r.output
+    # a copy downsampled until a grain spans fewer than five nodes: refused in one line
+    r = CliRunner().invoke(main, ["measure", str(DATA / "surface_measured.x3p"), "--marking",
+                                  "C80K5V", "--downsample", "4", "--out", str(tmp_path / "d")])
+    assert r.exit_code == EXIT_USAGE and "at least 5 are needed" in r.output
 
 
 def test_prominence_by_hand():

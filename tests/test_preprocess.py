@@ -9,6 +9,7 @@ import pytest
 
 from virtualwheel.states.topography import read_surface
 from virtualwheel.preprocess import PreprocessSettings, preprocess
+from virtualwheel.surface import MeasuredSurface
 
 DATA = Path(__file__).parent / "validation"
 TILT = (0.006, -0.003)  # tests/validation/make_surfaces.py: TILT_X, TILT_Y
@@ -67,7 +68,9 @@ def test_grain_tips_survive_the_spike_filter(prepared):
 
 @pytest.mark.parametrize("kw, words", [({"crop": -1.0}, "crop"), ({"level": "cubic"}, "level"),
                                        ({"spike_mads": 0.0}, "spike_mads"),
-                                       ({"level_passes": 0}, "level_passes")])
+                                       ({"level_passes": 0}, "level_passes"),
+                                       ({"downsample": 0}, "downsample"),
+                                       ({"region": (1e-3, 0.0, 0.5e-3, 1e-3)}, "region")])
 def test_bad_settings(kw, words):
     with pytest.raises(ValueError, match=words):
         PreprocessSettings(**kw)
@@ -79,6 +82,27 @@ def test_crop_and_no_steps():
                                                   fill=False))
     assert out.shape == (140, 190) and [st.name for st in steps] == ["crop"]
     assert np.array_equal(out.heights, s.heights[5:-5, 5:-5])
+
+
+def test_a_region_and_a_downsampled_copy_by_hand():
+    """A region keeps the nodes whose centres lie in it; a downsampled copy is the mean
+    of each block's measured nodes at k times the spacing (a block with none is not
+    measured), and the report says it resampled."""
+    z = np.arange(48.0).reshape(6, 8) * 1e-6
+    z[0, 0] = z[0, 1] = z[1, 0] = z[1, 1] = np.nan  # one block not measured at all
+    z[2, 2] = np.nan
+    s = MeasuredSurface(z, 1e-6, "hand", 2e-6)
+    out, steps = preprocess(s, PreprocessSettings(region=(1.5e-6, 2e-6, 6.5e-6, 9e-6),
+                                                  spike_mads=None, level="none", fill=False))
+    assert np.array_equal(out.heights, z[1:5, 1:7], equal_nan=True)  # x 1.5-6.5, y 3-9 µm
+    assert steps[0].name == "region" and steps[0].nodes_changed == 48 - 24
+    out, steps = preprocess(s, PreprocessSettings(downsample=2, spike_mads=None, level="none",
+                                                  fill=False))
+    assert (out.dx, out.dy) == (2e-6, 4e-6) and out.shape == (3, 4)
+    assert np.isnan(out.heights[0, 0])
+    assert out.heights[1, 1] == pytest.approx(np.mean([19, 26, 27]) * 1e-6)  # (2,2) left out
+    assert out.heights[2, 3] == pytest.approx(np.mean([38, 39, 46, 47]) * 1e-6)
+    assert "resampled" in steps[0].detail
 
 
 def _dressed(rng, tilt, n=240, h=5e-6, d=160e-6):

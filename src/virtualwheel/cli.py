@@ -518,6 +518,12 @@ def _surface_file_options(f):
     """How a measured surface file is read, prepared and sized (measure, compare)."""
     f = click.option("--spacing", default=None, type=float, metavar="MM",
                      help="Grid spacing of a CSV grid that does not say it.")(f)
+    f = click.option("--downsample", default=1, show_default=True, type=click.IntRange(1),
+                     metavar="K", help="For a large measured map: measure a copy averaged "
+                     "over K x K nodes.")(f)
+    f = click.option("--region", default=None, metavar="X0,Y0,X1,Y1",
+                     help="For a large measured map: measure only this rectangle (mm from "
+                     "its lower-left corner).")(f)
     f = click.option("--no-spike-filter", is_flag=True,
                      help="For a measured surface: keep spikes.")(f)
     f = click.option("--crop", default=0.0, show_default=True, type=click.FloatRange(min=0.0),
@@ -536,7 +542,8 @@ def _surface_file_options(f):
     return f
 
 
-def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter):
+def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter,
+                   region=None, downsample=1):
     """(expected grain diameter m, preparation) of a measured surface file."""
     from .preprocess import PreprocessSettings
 
@@ -546,9 +553,16 @@ def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter)
         d = grain_diameter * MM
     else:
         d = cfg.mix().grains.d_mean
+    box = None
+    if region is not None:
+        box = tuple(v * MM for v in _levels(region, "--region"))
+        if len(box) != 4:
+            raise click.BadParameter("expected four lengths in mm: X0,Y0,X1,Y1",
+                                     param_hint="--region")
     prep = PreprocessSettings(crop=crop * MM, level=level,
                               spike_mads=None if no_spike_filter else
-                              PreprocessSettings().spike_mads)
+                              PreprocessSettings().spike_mads, region=box,
+                              downsample=downsample)
     return d, prep
 
 
@@ -557,7 +571,7 @@ def _file_settings(cfg: RunConfig, grain_diameter, level, crop, no_spike_filter)
 @_surface_file_options
 @_stage_options
 def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter, spacing,
-                config_file, out, quiet, debug):
+                region, downsample, config_file, out, quiet, debug):
     """Measure SNAPSHOT and write the summary, tables, surfaces and maps into DIR.
 
     SNAPSHOT is a simulated state (.npz: dressed; a pressed or fired one is first fired
@@ -568,7 +582,7 @@ def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter,
 
     if Path(snapshot).suffix.lower() in FORMATS:
         _measure_file(snapshot, marking, grain_diameter, level, crop, no_spike_filter, spacing,
-                      config_file, out, debug)
+                      config_file, out, debug, region, downsample)
         return
     from .dressing import dress
     from .evaluation import measure
@@ -594,7 +608,7 @@ def measure_cmd(snapshot, marking, grain_diameter, level, crop, no_spike_filter,
 
 
 def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, spacing,
-                  config_file, out, debug) -> None:
+                  config_file, out, debug, region=None, downsample=1) -> None:
     """``measure`` on a measured surface file."""
     from .outputs.measured_files import write_measured_files
     from .states.topography import read_surface
@@ -603,7 +617,8 @@ def _measure_file(path, marking, grain_diameter, level, crop, no_spike_filter, s
     t0 = time.perf_counter()
     try:
         cfg = _with_options(_config(config_file), marking=marking)
-        d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter)
+        d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter, region,
+                                 downsample)
         surface = read_surface(path, None if spacing is None else spacing * MM)
         m = measure_surface(surface, d, cfg.measures, prep)
         summary = write_measured_files(m, out)
@@ -665,7 +680,7 @@ def _quantity_option(value, kind: str, name: str):
 def grind_cmd(source, wheel_diameter, wheel_speed, work_speed, depth_of_cut, mode, work_length,
               work_width, grid_spacing, workpiece_diameter, min_chip, pile_up, seed, marking,
               grain_diameter, level, crop,
-              no_spike_filter, spacing, config_file, out, quiet, debug):
+              no_spike_filter, spacing, region, downsample, config_file, out, quiet, debug):
     """Grind a workpiece with the wheel whose surface SOURCE is: the output folder of
     `virtualwheel run` (its dressed.npz), a state file (.npz; pressed or fired ones are
     fired and dressed by the configuration first) or a measured surface file (its
@@ -709,7 +724,8 @@ def grind_cmd(source, wheel_diameter, wheel_speed, work_speed, depth_of_cut, mod
             from .measured import measure_surface
             from .states.topography import read_surface
 
-            d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter)
+            d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter, region,
+                                     downsample)
             surface = read_surface(path, None if spacing is None else spacing * MM)
             patch = patch_of_measured(measure_surface(surface, d, cfg.measures, prep))
         else:
@@ -741,7 +757,7 @@ def grind_cmd(source, wheel_diameter, wheel_speed, work_speed, depth_of_cut, mod
 @_surface_file_options
 @_stage_options
 def compare_cmd(first, second, marking, grain_diameter, level, crop, no_spike_filter, spacing,
-                config_file, out, quiet, debug):
+                region, downsample, config_file, out, quiet, debug):
     """Compare surfaces A and B, simulated or measured: each an output folder of `run`
     or `measure`, or a surface file (.x3p, .csv, .xyz, ...; measured as `measure FILE`
     does). Prints the table of every measure with B - A, and writes compare.csv,
@@ -755,7 +771,8 @@ def compare_cmd(first, second, marking, grain_diameter, level, crop, no_spike_fi
 
     try:
         cfg = _with_options(_config(config_file), marking=marking)
-        d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter)
+        d, prep = _file_settings(cfg, grain_diameter, level, crop, no_spike_filter, region,
+                                 downsample)
         paths = (first, second)
         folders = {p: surface_from_output(p) for p in paths if Path(p).is_dir()}
         if grain_diameter is None and marking is None and folders:

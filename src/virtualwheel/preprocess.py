@@ -3,6 +3,11 @@ a microscope needs before it can be compared with a simulated one.
 
 In order, each step optional and reported:
 
+0. region and downsample, for large maps (a stitched confocal or Keyence scan of
+   4000 x 4000 points): measure a rectangle of the map only, and / or a copy of
+   it averaged over blocks of k x k nodes (the one step that resamples; the report
+   says so, and the grain finder refuses a copy on which a grain spans fewer than
+   MIN_GRAIN_NODES nodes);
 1. crop: drop a margin on each side (instruments are least reliable at the edge
    of the field);
 2. spikes: a node further than ``spike_mads`` robust standard deviations
@@ -40,6 +45,7 @@ import numpy as np
 from scipy import ndimage
 
 from .surface import MeasuredSurface
+from .units import MM
 
 __all__ = ["PreprocessSettings", "PreprocessStep", "preprocess"]
 
@@ -64,6 +70,12 @@ a spike the filter left sets it."""
 class PreprocessSettings:
     """Settings of the preparation of a measured surface."""
 
+    region: tuple[float, float, float, float] | None = None
+    """(x0, y0, x1, y1), m from the map's lower-left corner: only the nodes whose
+    centres lie in this rectangle are measured; None: the whole map."""
+    downsample: int = 1
+    """Measure a copy averaged over blocks of this many nodes along each axis (the
+    mean of the measured ones; a block with none is not measured); 1: the map as it is."""
     crop: float = 0.0
     """Margin dropped on every side (m)."""
     spike_mads: float | None = 6.0
@@ -78,6 +90,14 @@ class PreprocessSettings:
     """Fill the nodes not measured from their neighbours."""
 
     def __post_init__(self) -> None:
+        if self.region is not None:
+            x0, y0, x1, y1 = self.region
+            if not (all(math.isfinite(v) for v in self.region) and x1 > x0 >= 0
+                    and y1 > y0 >= 0):
+                raise ValueError(f"region {self.region!r}: expected x0, y0, x1, y1 with "
+                                 "0 <= x0 < x1 and 0 <= y0 < y1 (m)")
+        if not (isinstance(self.downsample, int) and self.downsample >= 1):
+            raise ValueError(f"downsample {self.downsample!r}: expected a whole number >= 1")
         if not (math.isfinite(self.crop) and self.crop >= 0):
             raise ValueError(f"crop {self.crop!r} m must be >= 0")
         if self.spike_mads is not None and not self.spike_mads > 0:
@@ -95,6 +115,34 @@ class PreprocessStep:
     name: str
     detail: str
     nodes_changed: int
+
+
+def _region(z: np.ndarray, dx: float, dy: float,
+            region: tuple[float, float, float, float]) -> np.ndarray:
+    """The nodes whose centres lie in the rectangle (x0, y0, x1, y1), m."""
+    x0, y0, x1, y1 = region
+    ny, nx = z.shape
+    xc, yc = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dy
+    ix, iy = np.flatnonzero((xc >= x0) & (xc <= x1)), np.flatnonzero((yc >= y0) & (yc <= y1))
+    if ix.size < 2 or iy.size < 2:
+        raise ValueError(f"the region x {x0:g}-{x1:g} m, y {y0:g}-{y1:g} m holds fewer than "
+                         f"2 x 2 nodes of the {nx * dx:g} x {ny * dy:g} m map")
+    return z[iy[0]:iy[-1] + 1, ix[0]:ix[-1] + 1]
+
+
+def _downsampled(z: np.ndarray, k: int) -> np.ndarray:
+    """Means of the measured nodes of each k x k block (a last partial row or column of
+    blocks is left out; a block with no measured node is not measured)."""
+    ny, nx = (n // k * k for n in z.shape)
+    if ny < 2 * k or nx < 2 * k:
+        raise ValueError(f"a {z.shape[1]} x {z.shape[0]} map has fewer than 2 x 2 blocks of "
+                         f"{k} x {k} nodes")
+    blocks = z[:ny, :nx].reshape(ny // k, k, nx // k, k)
+    ok = np.isfinite(blocks)
+    count = ok.sum(axis=(1, 3))
+    total = np.where(ok, blocks, 0.0).sum(axis=(1, 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / count, np.nan)
 
 
 def _crop(z: np.ndarray, dx: float, dy: float, margin: float) -> np.ndarray:
@@ -210,6 +258,21 @@ def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = Preproce
     z = np.asarray(surface.heights, dtype=float)
     dx, dy = surface.dx, surface.dy
     steps = []
+    if settings.region is not None:
+        before = z.shape
+        z = _region(z, dx, dy, settings.region)
+        x0, y0, x1, y1 = (v / MM for v in settings.region)
+        steps.append(PreprocessStep("region", f"x {x0:g}-{x1:g} mm, y {y0:g}-{y1:g} mm: "
+                                    f"{before[1]} x {before[0]} -> {z.shape[1]} x "
+                                    f"{z.shape[0]} nodes", before[0] * before[1] - z.size))
+    if settings.downsample > 1:
+        k, before = settings.downsample, z.shape
+        z = _downsampled(z, k)
+        dx, dy = k * dx, k * dy
+        steps.append(PreprocessStep("downsample", f"resampled: means of {k} x {k} nodes, "
+                                    f"{before[1]} x {before[0]} -> {z.shape[1]} x "
+                                    f"{z.shape[0]} nodes of {dx * 1e6:.4g} x {dy * 1e6:.4g} µm",
+                                    before[0] * before[1]))
     if settings.crop > 0:
         before = z.shape
         z = _crop(z, dx, dy, settings.crop)
@@ -242,4 +305,5 @@ def preprocess(surface: MeasuredSurface, settings: PreprocessSettings = Preproce
         z = _fill(z)
         steps.append(PreprocessStep("fill", f"{missing} nodes not measured filled from their "
                                     "neighbours", missing))
-    return replace(surface, heights=z), tuple(steps)
+    sy = None if dy == dx else dy
+    return replace(surface, heights=z, spacing=dx, spacing_y=sy), tuple(steps)

@@ -1,7 +1,10 @@
 """What ``virtualwheel measure FILE`` writes for a measured surface: summary.json
-(every measure with its unit, the preparation steps), grains.csv (the grains
-found), abbott.csv (the Abbott-Firestone curve) and surface.x3p (the prepared
-height map, heights above the bond level: what ``virtualwheel compare`` reads)."""
+(every measure with its unit, the preparation steps), preparation.md (the same
+steps for a reader: the grid, crop, spikes, form removed, holes filled),
+grains.csv (the grains found), grains_found.png (the prepared map with every grain
+marked: tip, fitted radius, layer), abbott.csv (the Abbott-Firestone curve) and
+surface.x3p (the prepared height map, heights above the bond level: what
+``virtualwheel compare`` reads)."""
 
 from __future__ import annotations
 
@@ -11,9 +14,11 @@ from pathlib import Path
 from .. import __version__
 from ..io.tables import write_csv, write_json
 from ..states.topography import write_x3p
+from ..io.atomic import write_text
 from ..measured import SurfaceMeasures
+from ..report.grains_found import plot_grains_found
 from ..schema import measured_summary
-from ..units import MM
+from ..units import MM, UM
 
 __all__ = ["write_measured_files"]
 
@@ -34,4 +39,23 @@ def write_measured_files(m: SurfaceMeasures, out: str | os.PathLike) -> dict:
     write_x3p(out / "surface.x3p", hm.heights, hm.dx, f"virtualwheel {__version__}",
               f"{m.source}, prepared: " + "; ".join(s.name for s in m.steps)
               + ", heights above the bond level", spacing_y=hm.dy)
+    plot_grains_found(out / "grains_found.png", m)
+    write_text(out / "preparation.md", preparation_report(m))
     return summary
+
+
+def preparation_report(m: SurfaceMeasures) -> str:
+    """What was done to the map before it was measured, as Markdown."""
+    hm = m.height_map
+    square = hm.dx == hm.dy
+    lines = [f"# Preparation of {m.source}", "",
+             f"- grid: {hm.shape[1]} x {hm.shape[0]} nodes after the crop, pixel "
+             f"{hm.dx / UM:.6g} x {hm.dy / UM:.6g} µm"
+             + ("" if square else " (not square: measured on its own grid, not resampled)"),
+             f"- measured: {100.0 * m.measured_fraction:.2f} % of the file's points",
+             f"- expected grain diameter d = {m.grain_diameter / MM:.4f} mm: "
+             f"{m.grain_diameter / hm.dx:.1f} x {m.grain_diameter / hm.dy:.1f} nodes per grain",
+             f"- grains found: {m.tips.count}", "",
+             "| step | what it did | nodes |", "|---|---|---|"]
+    lines += [f"| {s.name} | {s.detail} | {s.nodes_changed} |" for s in m.steps]
+    return "\n".join(lines) + "\n"

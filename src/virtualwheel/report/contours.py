@@ -20,8 +20,8 @@ def plot_surface_map(path: str | os.PathLike, hmap: HeightMap, values: np.ndarra
     NaN values are left white. The colour scale starts at ``low_percentile`` of the
     values, so that a few deep holes do not wash out the surface."""
     x0, y0 = hmap.origin
-    extent = (x0 / MM, (x0 + hmap.shape[1] * hmap.spacing) / MM,
-              y0 / MM, (y0 + hmap.shape[0] * hmap.spacing) / MM)
+    extent = (x0 / MM, (x0 + hmap.shape[1] * hmap.dx) / MM,
+              y0 / MM, (y0 + hmap.shape[0] * hmap.dy) / MM)
     fig, ax = subplots(figsize=(5.6, 4.8), dpi=130)
     finite = values[np.isfinite(values)]
     vmin = float(np.percentile(finite, low_percentile)) if finite.size else None
