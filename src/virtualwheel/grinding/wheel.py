@@ -147,7 +147,7 @@ def patch_of_measured(m: SurfaceMeasures) -> PatchGrains:
     return PatchGrains(x=np.asarray(t.x, float), y=np.asarray(t.y, float),
                        tip=np.asarray(t.tip, float), radius=np.asarray(t.radius, float),
                        flat=_flat_radius(t.radius, t.centre_z, t.tip),
-                       length=nx * m.height_map.spacing, width=ny * m.height_map.spacing,
+                       length=nx * m.height_map.dx, width=ny * m.height_map.dy,
                        source=m.source)
 
 
