@@ -51,25 +51,30 @@ def _rel(a: float, b: float) -> float:
     return abs(a / b - 1.0)
 
 
+def _assert_alike(m, ref) -> None:
+    """Grains, layer measures and height parameters of ``m`` as ``ref``'s (SAME_TOLERANCE)."""
+    tol = SAME_TOLERANCE
+    assert abs(m.tips.count - ref.tips.count) <= tol["count"] * ref.tips.count
+    for name in ("standard", "alternative"):
+        a, b = getattr(m, name), getattr(ref, name)
+        assert _rel(a.grains_per_area, b.grains_per_area) < tol["count"], name
+        assert _rel(a.mean_protrusion, b.mean_protrusion) < tol["protrusion"], name
+        assert _rel(a.mean_pore_volume, b.mean_pore_volume) < tol["pore"], name
+    for k in AREAL_HEIGHTS:
+        assert _rel(getattr(m.areal, k), getattr(ref.areal, k)) < tol["height"], k
+
+
 @pytest.mark.parametrize("dx, dy", [(H, 1.01 * H), (H, 2.5 * H), (2.5 * H, H)])
 def test_twins_on_rectangular_pixels_measure_as_the_square_grid(square, dx, dy):
     fine, coarse = square
     m = _measured(dx, dy)
     assert m.height_map.dx == dx and m.height_map.dy == dy
     assert m.height_map.area == pytest.approx(fine.height_map.area, rel=0.01)
-    tol = SAME_TOLERANCE
-    assert abs(m.tips.count - fine.tips.count) <= tol["count"] * fine.tips.count
-    for name in ("standard", "alternative"):
-        a, b = getattr(m, name), getattr(fine, name)
-        assert _rel(a.grains_per_area, b.grains_per_area) < tol["count"], name
-        assert _rel(a.mean_protrusion, b.mean_protrusion) < tol["protrusion"], name
-        assert _rel(a.mean_pore_volume, b.mean_pore_volume) < tol["pore"], name
-    for k in AREAL_HEIGHTS:
-        assert _rel(getattr(m.areal, k), getattr(fine.areal, k)) < tol["height"], k
+    _assert_alike(m, fine)
     for k in ("Sdq", "Sdr"):
         got, hi, lo = getattr(m.areal, k), getattr(fine.areal, k), getattr(coarse.areal, k)
         if max(dx, dy) / min(dx, dy) < 1.05:
-            assert _rel(got, hi) < tol["slope_1pc"], k
+            assert _rel(got, hi) < SAME_TOLERANCE["slope_1pc"], k
         else:
             assert lo < got < hi, k
 
@@ -97,15 +102,7 @@ def test_a_float32_scan_with_masked_points_on_its_own_pixels_measures_as_its_squ
     twin = _scanned(tmp_path, PIXEL[0], PIXEL[0])
     assert (m.height_map.dx, m.height_map.dy) == PIXEL
     assert 0.9 < m.measured_fraction < 0.99  # the masked points came back as not measured
-    tol = SAME_TOLERANCE
-    assert abs(m.tips.count - twin.tips.count) <= tol["count"] * twin.tips.count
-    for name in ("standard", "alternative"):
-        a, b = getattr(m, name), getattr(twin, name)
-        assert _rel(a.grains_per_area, b.grains_per_area) < tol["count"], name
-        assert _rel(a.mean_protrusion, b.mean_protrusion) < tol["protrusion"], name
-        assert _rel(a.mean_pore_volume, b.mean_pore_volume) < tol["pore"], name
-    for k in AREAL_HEIGHTS:
-        assert _rel(getattr(m.areal, k), getattr(twin.areal, k)) < tol["height"], k
+    _assert_alike(m, twin)
 
 
 def test_grains_smaller_than_a_few_pixels_are_a_clear_error():
