@@ -112,7 +112,8 @@ def assert_same_press_files(a: dict, b: dict) -> None:
 
 
 LONGEST_FIRST = ("test_convergence.py", "test_study.py", "test_lammps_engine.py",
-                 "test_lammps_resume.py", "test_resume.py", "test_cli.py", "test_compression.py", "test_faults.py",
+                 "test_lammps_resume.py", "test_resume.py", "test_cli.py", "test_compression.py",
+                 "test_faults.py",
                  "test_packing.py")
 """Modules run first, longest first, so that the two workers of ``make test``
 (``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time

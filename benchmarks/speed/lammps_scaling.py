@@ -154,13 +154,14 @@ def standard_steps(folder: Path) -> dict:
 def estimate(n: int, ranks: int, s: dict, std: dict) -> dict:
     """Expected wall seconds of pour, drain and press of ``n`` particles on ``ranks``.
 
-    Steps: the standard run's (``std``, :func:`standard_steps`), the pour's scaled by the square root of the mould's
-    linear size (the fall and settle times), the drain's by the linear size (sound
-    crosses the bed), the press's as they are (its strain rate sets them). Rate: the
-    1-rank rate per particle-step at ~250 000 particles times the ranks times the
-    2-rank weak-scaling efficiency (an assumption beyond 2 ranks: a rank of an x-y
-    grid has up to 8 neighbours, here 1). The press's record analysis runs on every
-    rank over the whole bed: its time does not fall with the ranks."""
+    Steps: the standard run's (``std``, :func:`standard_steps`), the pour's scaled by
+    the square root of the mould's linear size (the fall and settle times), the
+    drain's by the linear size (sound crosses the bed), the press's as they are (its
+    strain rate sets them). Rate: the 1-rank rate per particle-step at ~250 000
+    particles times the ranks times the 2-rank weak-scaling efficiency (an assumption
+    beyond 2 ranks: a rank of an x-y grid has up to 8 neighbours, here 1). The
+    press's record analysis runs on every rank over the whole bed: its time does not
+    fall with the ranks."""
     size = (n / std["particles"]) ** (1.0 / 3.0)
     rate = s["rate_per_rank"] * ranks * (s["weak_2"] if ranks > 1 else 1.0)
     pour = std["pour_steps"] * math.sqrt(size) * n / rate
