@@ -18,7 +18,8 @@ TEST_WORKERS ?= 2
 OTHER_CPU := NPY_DISABLE_CPU_FEATURES="X86_V3 AVX2 FMA3 F16C AVX BMI BMI2 LZCNT MOVBE" \
 	NUMBA_CPU_NAME=generic
 
-.PHONY: install install-lammps run test test-other-cpu validate bench bench-study bench-engines clean
+.PHONY: install install-lammps run test test-other-cpu validate bench bench-study bench-engines \
+	bench-scaling bench-measure clean
 
 $(VENV)/.installed: pyproject.toml $(CONSTRAINTS)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -50,10 +51,25 @@ validate: install
 bench: install
 	$(PY) benchmarks/speed/throughput.py --threads 1 2
 
+# the backend against a plain LAMMPS deck on 1 and 2 ranks (~22 min), the engines side
+# by side at their best (~15 min), the presses of both (~17 min)
 bench-engines: install-lammps
-	$(PY) benchmarks/speed/lammps_deck.py --steps 6000
-	$(VENV)/bin/mpiexec -n 2 $(PY) benchmarks/speed/lammps_deck.py --steps 6000 --ranks-label 2
+	$(PY) benchmarks/speed/lammps_deck.py --cases plain,backend --steps 20000 --repeats 3
+	$(VENV)/bin/mpiexec -n 2 $(PY) benchmarks/speed/lammps_deck.py --cases plain,backend \
+		--steps 20000 --repeats 3 --ranks-label 2
+	$(PY) benchmarks/speed/engine_ratio.py
 	$(PY) benchmarks/speed/engines.py --out benchmarks/out/engines
+
+# LAMMPS' weak and strong scaling and the 1e6 / 1e7 estimate (~12 min; the standard
+# command's steps from benchmarks/out/standard-lammps, made first if missing)
+bench-scaling: install-lammps
+	test -f benchmarks/out/standard-lammps/press.json || $(VENV)/bin/virtualwheel press \
+		A46K5V --engine lammps --np 2 --quiet --out benchmarks/out/standard-lammps
+	$(PY) benchmarks/speed/lammps_scaling.py
+
+# measured maps of 1000-4000 points square: peak memory and wall (~3 min)
+bench-measure: install
+	$(PY) benchmarks/speed/measure_large.py
 
 bench-study: install
 	$(PY) benchmarks/speed/paper_study.py --preset paper --out benchmarks/out/paper
