@@ -80,13 +80,13 @@ PLATE_FIX, FLOOR_FIX, XWALL_FIX, YWALL_FIX = "vwplate", "vwfloor", "vwxwall", "v
 WALL_COMPUTES = {FLOOR_FIX: "vwfl", PLATE_FIX: "vwpl", XWALL_FIX: "vwxw", YWALL_FIX: "vwyw"}
 """Each wall fix and the compute that sums its z force on the particles."""
 CONTACT_FZ = 4
+"""Column (1-based) of the z force on the particle in a granular wall's contacts array."""
 FORCE_RECORD_FIX = "vwavg"
 """The fix that averages the walls' computes over the steps of the runs (ave/time)."""
 RESTART_ELSEWHERE = "vw-restart-on-rank-0"
 """The restart file's name on ranks other than 0: LAMMPS opens it on rank 0 alone."""
 FLAG_GROUP = "vwflag"
 """Group (and atom variable) through which the ranks agree on a flag (any_rank)."""
-"""Column (1-based) of the z force on the particle in a granular wall's contacts array."""
 
 
 class LammpsUnavailableError(RuntimeError):
@@ -529,7 +529,8 @@ class LammpsSimulation(SimulationMeasures):
         n0, n1 = self._avg_count, self._avg_count + int(nsteps)
         out = {}
         for k, c in enumerate(names):
-            mean = float(self.lmp.extract_fix(FORCE_RECORD_FIX, 0, 1, k, 0))  # over all n1 samples
+            # the running mean over all n1 samples
+            mean = float(self.lmp.extract_fix(FORCE_RECORD_FIX, 0, 1, k, 0))
             out[c] = (mean * n1 - self._avg_mean[k] * n0) / (n1 - n0)
             self._avg_mean[k] = mean
         self._avg_count = n1
@@ -598,7 +599,7 @@ class LammpsSimulation(SimulationMeasures):
         their tangential histories; or, ``exact``, this engine's checkpoint with its
         restart file (histories, plate and time step as they were). A run resumed so
         continues as the saving run did after its save, bit for bit on the same ranks
-        (tests/test_lammps_engine.py)."""
+        (tests/test_lammps_resume.py)."""
         if exact:
             if cp.native is None:
                 raise ValueError("this checkpoint holds no LAMMPS restart file to restore "
