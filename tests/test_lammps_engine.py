@@ -56,7 +56,7 @@ def _lammps_sim(box_side=12 * R, **kw):
     law = make_law(**kw)
     dt = stable_time_step(R, RHO, law)
     return LammpsSimulation(Box(box_side, box_side, 200 * R), law, RHO, dt,
-                            EngineSettings(skin=0.1 * R))
+                            EngineSettings(skin=0.1 * R), side_wall_forces=True)
 
 
 @needs_lammps
@@ -98,7 +98,8 @@ def test_a_drained_bed_rests_on_floor_and_walls():
     dt = stable_time_step(float(bed.checkpoint.radii.min()), mix.particle_density, mix.law)
     sim = LammpsSimulation(Box(bed.side, bed.side, bed.side * 4), mix.law,
                            mix.particle_density, dt,
-                           EngineSettings(skin=0.05 * mix.mean_particle_diameter))
+                           EngineSettings(skin=0.05 * mix.mean_particle_diameter),
+                           side_wall_forces=True)
     sim.restore(bed.checkpoint)
     sim.run(5000)
     st = sim.run(40000)

@@ -18,8 +18,8 @@ central differences (one-sided at the borders), as ``numpy.gradient``.
   corners, each spanned by the corner's x and y edges (ISO 25178-2:2021, annex D).
   On a surface of steps (a dressed wheel's grains standing out of the bond) the two
   estimators differ by a factor near sqrt 2: central differences spread a step over
-  two spacings, forward ones take it whole (the default A46K5V sample: Sdq 6.15 by
-  central, 8.58 by forward differences, 2026-12-22);
+  two spacings, forward ones take it whole (the README's A46K5V sample: Sdq 5.80 by
+  central, 8.10 by forward differences, Sdr 224 % and 262 %, 2026-12-22);
 - the Sk family (ISO 25178-2 §4.4 after ISO 13565-2): the equivalent straight line is
   the secant of the material ratio curve with the least slope over a window of 40 %
   material ratio; Sk is its height between material ratios 0 and 100 %; Smr1 and
@@ -128,12 +128,13 @@ def areal_parameters(heights: np.ndarray, spacing: float,
     g2 = g2[np.isfinite(g2)]
     mr, c = material_ratio_curve(v)
     sk, spk, svk, smr1, smr2 = _sk_family(mr, c)
+    sdq_forward, sdr_triangles = forward_slopes(
+        z, spacing, spacing if spacing_y is None else spacing_y)
     return ArealParameters(
         Sa=float(np.mean(np.abs(v))), Sq=sq, Sp=float(v.max()), Sv=float(-v.min()),
         Sz=float(v.max() - v.min()),
         Ssk=float(np.mean(v ** 3) / sq ** 3) if sq > 0 else 0.0,
         Sku=float(np.mean(v ** 4) / sq ** 4) if sq > 0 else 0.0,
         Sdq=float(np.sqrt(np.mean(g2))), Sdr=float(100.0 * (np.mean(np.sqrt(1.0 + g2)) - 1.0)),
-        Sk=sk, Spk=spk, Svk=svk, Smr1=smr1, Smr2=smr2,
-        **dict(zip(("Sdq_forward", "Sdr_triangles"),
-                   forward_slopes(z, spacing, spacing if spacing_y is None else spacing_y))))
+        Sk=sk, Spk=spk, Svk=svk, Smr1=smr1, Smr2=smr2, Sdq_forward=sdq_forward,
+        Sdr_triangles=sdr_triangles)

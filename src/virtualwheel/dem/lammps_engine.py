@@ -197,9 +197,13 @@ class LammpsSimulation(SimulationMeasures):
     read-only: change the state through the methods."""
 
     def __init__(self, box: Box, law: ContactLaw, density: float, dt: float,
-                 settings: EngineSettings):
+                 settings: EngineSettings, side_wall_forces: bool = False):
+        """``side_wall_forces``: record the side walls' vertical force too (their
+        ``contacts`` arrays and sums cost ~5 % of a step, and no stage reads them: the
+        tests of the bed's force balance do); without it ``RunStats`` holds NaN."""
         lammps = _load_lammps()
         self.box = box
+        self.side_wall_forces = bool(side_wall_forces)
         self.settings = settings
         self.density = float(density)
         self.time = 0.0
@@ -293,10 +297,11 @@ class LammpsSimulation(SimulationMeasures):
                 self._command(f"unfix {fix}")
         self._command(f"fix {FLOOR_FIX} all wall/gran {wall} zplane 0.0 NULL contacts")
         if self.box.side_walls:
+            read = " contacts" if self.side_wall_forces else ""
             self._command(f"fix {XWALL_FIX} all wall/gran {wall} xplane 0.0 "
-                          f"{self.box.lx!r} contacts")
+                          f"{self.box.lx!r}{read}")
             self._command(f"fix {YWALL_FIX} all wall/gran {wall} yplane 0.0 "
-                          f"{self.box.ly!r} contacts")
+                          f"{self.box.ly!r}{read}")
         if self.plate_height is not None:
             self._sync_plate()
             self.set_plate(self.plate_height, self.plate_velocity)
@@ -487,7 +492,8 @@ class LammpsSimulation(SimulationMeasures):
         """(wall fix, compute of its summed z force) of the walls in place."""
         walls = [(f, c) for f, c in WALL_COMPUTES.items()
                  if f == FLOOR_FIX or (f == PLATE_FIX and self.plate_height is not None)
-                 or (f in (XWALL_FIX, YWALL_FIX) and self.box.side_walls)]
+                 or (f in (XWALL_FIX, YWALL_FIX) and self.box.side_walls
+                     and self.side_wall_forces)]
         for fix, c in walls:
             if not self.lmp.has_id("compute", c):
                 self._command(f"compute {c} all reduce sum f_{fix}[{CONTACT_FZ}]")
@@ -529,8 +535,9 @@ class LammpsSimulation(SimulationMeasures):
         n0, n1 = self._avg_count, self._avg_count + int(nsteps)
         out = {}
         for k, c in enumerate(names):
-            # the running mean over all n1 samples
-            mean = float(self.lmp.extract_fix(FORCE_RECORD_FIX, 0, 1, k, 0))
+            # the running mean over all n1 samples (ave/time of one value is a scalar)
+            mean = float(self.lmp.extract_fix(FORCE_RECORD_FIX, 0, 0) if len(names) == 1
+                         else self.lmp.extract_fix(FORCE_RECORD_FIX, 0, 1, k, 0))
             out[c] = (mean * n1 - self._avg_mean[k] * n0) / (n1 - n0)
             self._avg_mean[k] = mean
         self._avg_count = n1
@@ -573,7 +580,8 @@ class LammpsSimulation(SimulationMeasures):
         return RunStats(steps=int(nsteps), plate_force=-mean.get(c[PLATE_FIX], 0.0),
                         floor_force=mean[c[FLOOR_FIX]],
                         side_wall_vertical_force=mean.get(c[XWALL_FIX], 0.0)
-                        + mean.get(c[YWALL_FIX], 0.0), rebuilds=0)
+                        + mean.get(c[YWALL_FIX], 0.0) if self.side_wall_forces
+                        or not self.box.side_walls else math.nan, rebuilds=0)
 
     # ------------------------------------------------------------------ state
     def checkpoint(self, exact: bool = False) -> EngineCheckpoint:
