@@ -52,7 +52,7 @@ bench: install
 	$(PY) benchmarks/speed/throughput.py --threads 1 2
 
 # the backend against a plain LAMMPS deck on 1 and 2 ranks (~22 min), the engines side
-# by side at their best (~15 min), the presses of both (~17 min)
+# by side at their best (~18 min), the presses of both (~17 min)
 bench-engines: install-lammps
 	$(PY) benchmarks/speed/lammps_deck.py --cases plain,backend --steps 20000 --repeats 3
 	$(VENV)/bin/mpiexec -n 2 $(PY) benchmarks/speed/lammps_deck.py --cases plain,backend \
@@ -60,7 +60,7 @@ bench-engines: install-lammps
 	$(PY) benchmarks/speed/engine_ratio.py
 	$(PY) benchmarks/speed/engines.py --out benchmarks/out/engines
 
-# LAMMPS' weak and strong scaling and the 1e6 / 1e7 estimate (~12 min; the standard
+# LAMMPS' weak and strong scaling and the 1e6 / 1e7 estimate (~7 min; the standard
 # command's steps from benchmarks/out/standard-lammps, made first if missing)
 bench-scaling: install-lammps
 	test -f benchmarks/out/standard-lammps/press.json || $(VENV)/bin/virtualwheel press \

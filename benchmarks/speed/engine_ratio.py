@@ -17,7 +17,7 @@ trades list builds against list length), each case and skin a fresh child proces
 (``mpiexec -n 2`` for two ranks). ``--rounds`` rounds, every other one reversed, so
 that a slow minute of this shared machine falls on all cases alike; each case's best
 round at its best skin counts. Writes ``<out>/ratio.json`` and prints the tables for
-benchmarks/RESULTS.md and the README. Takes ~15 min on 2 cores (3 rounds, 3 skins).
+benchmarks/RESULTS.md and the README. Takes ~18 min on 2 cores (3 rounds, 3 skins).
 """
 
 from __future__ import annotations

@@ -16,9 +16,10 @@ by ``fix wall/gran`` without ``contacts``, the plate a ``fix wall/gran/region`` 
 plain deck plus one difference:
 
 - ``ave_time``: ``fix ave/time 1 1 1`` over ``compute reduce sum`` of every wall's
-  force, every step (the backend's force record; the reduce reads each wall's
-  ``contacts`` array, so this case has them too);
-- ``contacts``: ``contacts`` on the floor and side walls too;
+  force, every step (the backend's force record until 2026-12-22, which now sums the
+  floor's and the plate's alone; the reduce reads each wall's ``contacts`` array, so
+  this case has them too);
+- ``contacts``: ``contacts`` on the floor and side walls too (the backend: the floor);
 - ``skin``: the backend's skin, 0.05 mean diameters;
 - ``margin``: the backend's box, 5 % of the side beyond each wall;
 - ``chunks``: the steps as ``run 20 post no`` calls (the press records every 20 steps
@@ -29,7 +30,8 @@ The cases run ``--repeats`` rounds, every other round in reverse order (the firs
 LAMMPS of a process ran slower), and each case's best round is reported. Writes
 ``<out>/deck-<ranks>.json`` (particle-steps per second per case, every round) and
 prints a table for benchmarks/RESULTS.md. Takes ~6 min on one rank and ~3 min on two
-on 2 cores (3000 steps, 7 cases, two rounds).
+on 2 cores (3000 steps, 7 cases, two rounds); as ``make bench-engines`` runs it
+(plain and backend, 20 000 steps, three rounds) ~14 and ~7 min.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ calls, timed; then the press's record analysis (the gathers, ``core_contacts``,
 ``kinetic_ratio``) ``ANALYSES`` times, timed: it runs on every rank, on the whole
 bed. The cases run ``--repeats`` rounds, every other one reversed; each case's best
 round counts. Writes ``<out>/scaling.json`` and prints the tables for
-benchmarks/RESULTS.md and the README. Takes ~12 min on 2 cores (two rounds).
+benchmarks/RESULTS.md and the README. Takes ~7 min on 2 cores (two rounds; 2026-12-22).
 """
 
 from __future__ import annotations

@@ -213,7 +213,7 @@ def find_grains(surface: MeasuredSurface, grain_diameter: float,
     if not (math.isfinite(grain_diameter) and grain_diameter > 0):
         raise ValueError(f"grain diameter {grain_diameter!r} m must be positive")
     dx, dy, d = surface.dx, surface.dy, grain_diameter
-    h = min(dx, dy)  # lengths in nodes are nodes of the finer spacing; windows per axis
+    h = surface.finest  # lengths in nodes are nodes of the finer spacing; windows per axis
     check_footprint(d, dx, dy, surface.source)
     sx, sy = h / dx, h / dy  # a node of the finer spacing, in nodes along x and along y
     # (1.0 exactly on a square grid, so that its windows are the nodes they always were)

@@ -32,9 +32,10 @@ no force pass) while no command has changed anything since; every command that
 changes the state or the set-up goes through ``_command`` and marks the next run for
 a set-up (a new plate speed excepted: the plate's region reads its variable at every
 step). The wall-force record is kept across such runs, each run's mean the
-difference of its running means. On the standard bed this brought the backend from
-1.3x to 1.1x of a plain LAMMPS deck (RESULTS.md, "Where the LAMMPS backend's time
-goes").
+difference of its running means; it holds the floor's and the plate's summed forces,
+the side walls' only where asked (``side_wall_forces``). On the standard bed this
+brought the backend from 1.29x / 1.34x to 1.08x / 1.15x of a plain LAMMPS deck on 1 / 2
+ranks (20 000 steps; RESULTS.md, "Where the LAMMPS backend's time goes").
 
 Under MPI (``mpirun -np N``) every rank runs the same Python and holds the same
 gathered arrays (LAMMPS' gathers are collective), so every rank takes the same
@@ -621,13 +622,14 @@ class LammpsSimulation(SimulationMeasures):
             self.quench = bool(cp.quench)
             self._histories_listed = False
             self._as_restored = cp.native
+            self._core = np.zeros(int(cp.ids.max()) + 1 if len(cp.ids) else 0)
+            self._core[cp.ids] = cp.core_radii
         else:
             if self.count:
                 self.remove(np.ones(self.count, bool))
+            self._core = np.zeros(0)
             self._create(cp.ids, cp.positions, cp.radii, cp.core_radii, cp.velocities,
                          cp.angular_velocities)
-        self._core = np.zeros(int(cp.ids.max()) + 1 if len(cp.ids) else 0)
-        self._core[cp.ids] = cp.core_radii
         self._next_id = cp.next_id
         self.time = cp.time
 
