@@ -40,7 +40,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .checkpoints import Checkpoints, Saved, pack, pack_list, unpack, unpack_list
-from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, WALL_FLOOR, WALL_PLATE, Box,
+from .core_readings import CORE_CRITERIA, CoreContacts, contact_plane_distances, core_contacts
+from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box,
                          EngineCheckpoint, EngineFactory, EngineSettings, Frame, Simulation,
                          stable_time_step)
 from .geometry import touching_pairs
@@ -57,6 +58,7 @@ __all__ = [
     "CompressionError",
     "press",
     "CoreContacts",
+    "ReadingStop",
     "CORE_CRITERIA",
     "core_contacts",
     "contact_plane_distances",
@@ -72,11 +74,11 @@ MIN_RECORD_STEPS = 20
 """Fewest steps between records (the record's contact analysis costs about one step)."""
 INERTIAL_NUMBER_LIMIT = 1e-3
 """Quasi-static when the inertial number stays below this (docs/model.md)."""
-RECORD_FIELDS = 12
-"""Values per record: the fields of :class:`CompressionRecord`."""
-CORE_CRITERIA = ("all", "pairs")
-"""Contacts that count for the maximum feasible compression: every contact (particle
-pairs, floor, side walls, plate), or particle pairs only."""
+RECORD_SCALARS = 12
+"""Scalar values per record: the fields of :class:`CompressionRecord` before its
+readings."""
+RECORD_FIELDS = RECORD_SCALARS + len(CORE_CRITERIA)
+"""Values per record: the scalars, then the value of every reading of the criterion."""
 
 RELAX_CRITERIA = ("kinetic", "inertial")
 """What marks a kept state as unsteady (CompressionSettings.relax_criterion)."""
@@ -106,6 +108,10 @@ class CompressionSettings:
     """Upper bound of plate speed / bed height (1/s)."""
     time_step_fraction: float = DEFAULT_TIME_STEP_FRACTION
     """Time step / Rayleigh time of the smallest particle."""
+    time_step: float | None = None
+    """s: a time step fixed in seconds, as a LIGGGHTS input gives it, instead of
+    ``time_step_fraction`` of the Rayleigh time (a grit's contact time then sets how
+    finely its contacts are resolved); None: the fraction."""
     skin_fraction: float = 0.05
     """Verlet skin in mean particle diameters (slow motion: small skin, short lists)."""
     record_every_percent: float = 0.02
@@ -119,9 +125,12 @@ class CompressionSettings:
     core_share_limit: float = DEFAULT_CORE_SHARE_LIMIT
     """Share of particles with a core contact that marks the maximum feasible compression."""
     core_criterion: str = "all"
-    """Contacts that count for that share: "all" (particle pairs and the mould's floor,
-    side walls and plate: the paper's criterion names no kind), or "pairs" (particle
-    pairs only: what the bed itself bears, a diagnostic)."""
+    """The reading of the paper's stop criterion (core_readings.CORE_CRITERIA): "all",
+    the share of particles with a contact in the grain core over particle pairs and the
+    mould's floor, side walls and plate (the paper's criterion names no kind); "pairs",
+    the same over particle pairs only; "contacts", the share of contacts; "radius", one
+    particle's compressed radius 0.5 % below its grain radius; "mean-overlap", the mean
+    one; each with "-pairs" for particle pairs alone."""
     press_on_to_pairs_alone: bool = True
     """Once the maximum feasible compression is reached by all contacts, press on (the
     bed past the maximum is not kept) to the record where particle pairs alone pass
@@ -129,6 +138,14 @@ class CompressionSettings:
     and plate advance the stop. On A46K5V (n_edge 10, seed 0, steel walls) the press
     stopped at 7.26 % and 1269 PSI, 4 of its 5 particles over the share by the plate;
     pairs alone passed it at 7.96 % and 1575 PSI."""
+    press_on_to_every_reading: bool = False
+    """Once the criterion's stop is reached, press on (nothing of the bed past it is
+    kept but the states below) until every reading of CORE_CRITERIA has passed the
+    share, or the pressure limit: one press then gives every reading's stop, its
+    compression, plate and floor pressure and, with ``keep_reading_states``, its bed."""
+    keep_reading_states: bool = False
+    """Keep a snapshot of the bed where each reading first passes the share
+    (CompressionResult.reading_stops), to fire and measure every reading's stop."""
     target_percent: float | None = None
     """Stop at this compression (%); None: press to the maximum feasible compression."""
     levels_percent: tuple[float, ...] = ()
@@ -184,6 +201,9 @@ class CompressionSettings:
         if self.core_criterion not in CORE_CRITERIA:
             raise ValueError(f"core_criterion {self.core_criterion!r}: expected one of "
                              f"{', '.join(CORE_CRITERIA)}")
+        if self.time_step is not None and not (math.isfinite(self.time_step)
+                                               and self.time_step > 0):
+            raise ValueError(f"time_step {self.time_step!r} s must be positive")
         if not (isinstance(self.max_relax_steps, int) and self.max_relax_steps > 0):
             raise ValueError(f"max_relax_steps {self.max_relax_steps!r} must be a positive "
                              "integer")
@@ -207,6 +227,17 @@ class CompressionRecord:
     max_overlap_ratio: np.ndarray  # largest overlap / particle radius
     pair_core_share: np.ndarray  # the share counting particle-pair contacts only
     kinetic_ratio: np.ndarray  # non-affine kinetic energy / contacts' elastic energy
+    readings: np.ndarray  # (n, len(CORE_CRITERIA)): every reading's value
+
+    @classmethod
+    def from_rows(cls, rows: list[tuple]) -> "CompressionRecord":
+        arr = np.array(rows, dtype=float).reshape(-1, RECORD_FIELDS)
+        return cls(*[arr[:, k].copy() for k in range(RECORD_SCALARS)],
+                   readings=arr[:, RECORD_SCALARS:].copy())
+
+    def reading(self, criterion: str) -> np.ndarray:
+        """The values of the reading ``criterion`` along the press."""
+        return self.readings[:, CORE_CRITERIA.index(criterion)]
 
 
 @dataclass(frozen=True)
@@ -240,6 +271,23 @@ class Snapshot:
 
 
 @dataclass(frozen=True)
+class ReadingStop:
+    """Where one reading of the stop criterion first passed the share."""
+
+    criterion: str
+    compression_percent: float
+    plate_pressure: float  # Pa: plate force / mould area
+    floor_pressure: float  # Pa: floor force / mould area
+    snapshot: Snapshot | None = None  # the bed there (keep_reading_states)
+    contacts: CoreContacts | None = None  # the contacts in cores there (None if resumed past)
+
+    @property
+    def mean_pressure(self) -> float:
+        """Pa: the mean of the plate's and the floor's pressure."""
+        return 0.5 * (self.plate_pressure + self.floor_pressure)
+
+
+@dataclass(frozen=True)
 class CompressionResult:
     settings: CompressionSettings
     record: CompressionRecord
@@ -261,81 +309,14 @@ class CompressionResult:
     None if not pressed on, or the press stopped before it)."""
     pairs_alone_pressure: float | None = None  # Pa, at pairs_alone_percent
     pairs_alone_contacts: CoreContacts | None = None  # the contacts in cores there
+    beyond: CompressionRecord | None = None
+    """The records pressed on past the stop (press_on_to_pairs_alone or
+    press_on_to_every_reading; nothing of that bed is kept but reading_stops)."""
+    reading_stops: tuple[ReadingStop, ...] = ()
+    """Every reading of the criterion that passed the share in this press, with where."""
 
-
-def contact_plane_distances(r: np.ndarray, ri: np.ndarray, rj: np.ndarray) -> np.ndarray:
-    """Distances of the two centres from the radical plane of their contact (m).
-
-    d_i = (r² + R_i² - R_j²) / (2 r), d_j = r - d_i (docs/model.md).
-    """
-    d_i = (r * r + ri * ri - rj * rj) / (2.0 * r)
-    return np.stack([d_i, r - d_i], axis=1)
-
-
-@dataclass(frozen=True)
-class CoreContacts:
-    """Which contacts reach a grain core: the press's stop criterion, by contact kind.
-    Counts are particles; one particle can be reached by several kinds."""
-
-    particles: int  # in the bed
-    any: int  # reached by any contact: the criterion
-    pairs: int  # by a particle-particle contact
-    floor: int
-    side_walls: int
-    plate: int
-    max_overlap_ratio: float  # largest overlap / particle radius (pairs: the smaller one)
-
-    @property
-    def share(self) -> float:
-        """Share of the particles reached by any contact (the press's criterion)."""
-        return self.any / self.particles if self.particles else 0.0
-
-    @property
-    def pair_share(self) -> float:
-        """Share of the particles reached by a particle-particle contact."""
-        return self.pairs / self.particles if self.particles else 0.0
-
-    def share_of(self, criterion: str) -> float:
-        """The share that the criterion ``criterion`` (CORE_CRITERIA) counts."""
-        return self.pair_share if criterion == "pairs" else self.share
-
-    def counts(self) -> dict[str, int]:
-        return {"any": self.any, "pairs": self.pairs, "floor": self.floor,
-                "side_walls": self.side_walls, "plate": self.plate}
-
-
-def core_contacts(sim: Simulation) -> CoreContacts:
-    """The contacts of ``sim`` now that lie inside a particle's grain core.
-
-    A pair's contact plane is the radical plane of the two spheres (docs/model.md);
-    it reaches particle i's core when it lies closer to i's centre than i's grain
-    radius. Against a wall, the particle's own surface gives way by its share s of
-    the approach delta (Hertz between two materials, ContactLaw.
-    particle_share_against_wall): the contact reaches the core when R - s delta < R_g.
-    """
-    n = sim.count
-    i, j, r = sim.contact_pairs()
-    by_pair = np.zeros(n, dtype=bool)
-    worst = 0.0
-    if len(i):
-        d = contact_plane_distances(r, sim.radius[i], sim.radius[j])
-        by_pair[i[d[:, 0] < sim.core_radius[i]]] = True
-        by_pair[j[d[:, 1] < sim.core_radius[j]]] = True
-        worst = float(np.max((sim.radius[i] + sim.radius[j] - r) / np.minimum(
-            sim.radius[i], sim.radius[j])))
-    by_wall = np.zeros((n, 3), dtype=bool)  # floor, side walls, plate
-    p, wl, dist = sim.wall_contacts()
-    if len(p):
-        delta = sim.radius[p] - dist
-        own = sim.law.particle_share_against_wall * delta
-        reached = sim.radius[p] - own < sim.core_radius[p]
-        kind = np.where(wl == WALL_FLOOR, 0, np.where(wl == WALL_PLATE, 2, 1))
-        by_wall[p[reached], kind[reached]] = True
-        worst = max(worst, float(np.max(delta / sim.radius[p])))
-    hit = by_pair | by_wall.any(axis=1)
-    return CoreContacts(particles=n, any=int(hit.sum()), pairs=int(by_pair.sum()),
-                        floor=int(by_wall[:, 0].sum()), side_walls=int(by_wall[:, 1].sum()),
-                        plate=int(by_wall[:, 2].sum()), max_overlap_ratio=worst)
+    def reading_stop(self, criterion: str) -> ReadingStop | None:
+        return next((r for r in self.reading_stops if r.criterion == criterion), None)
 
 
 @dataclass(frozen=True)
@@ -409,6 +390,7 @@ class _PressState:
     def __init__(self, speed: float, levels: list[float]):
         self.rows: list[tuple] = []
         self.snaps: list[Snapshot] = []
+        self.reading_snaps: list[Snapshot] = []  # labelled by their criterion
         self.kept: list[_Kept] = []
         self.frames: list[Frame] = []
         self.next_keep = 0.0
@@ -424,6 +406,7 @@ class _PressState:
         return meta, {"rows": np.array(self.rows, dtype=float).reshape(-1, RECORD_FIELDS),
                       **pack_list(self.snaps, "snap."), **pack_list(self.kept, "kept."),
                       **pack_list(self.frames, "frame."),
+                      **pack_list(self.reading_snaps, "rsnap."),
                 **pack(sim.checkpoint(exact=True), "engine.")}
 
     def restore(self, saved: Saved, sim: Simulation) -> None:
@@ -434,6 +417,7 @@ class _PressState:
         self.snaps = unpack_list(Snapshot, a, "snap.")
         self.kept = unpack_list(_Kept, a, "kept.")
         self.frames = unpack_list(Frame, a, "frame.")
+        self.reading_snaps = unpack_list(Snapshot, a, "rsnap.")
         sim.restore(unpack(EngineCheckpoint, a, "engine."), exact=True)
 
 
@@ -453,7 +437,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     rho = mix.particle_density
     law = mix.law
     r_min = float(packing.checkpoint.radii.min())
-    dt = stable_time_step(r_min, rho, law, settings.time_step_fraction)
+    dt = settings.time_step if settings.time_step is not None else stable_time_step(
+        r_min, rho, law, settings.time_step_fraction)
     box = Box(lx=side, ly=side, ceiling=packing.fill_height * 4)
     sim = engine(box, law, rho, dt,
                  EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
@@ -510,6 +495,20 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
 
     rows, snaps, kept, frames, levels = (state.rows, state.snaps, state.kept, state.frames,
                                          state.levels)
+    limit = settings.core_share_limit
+    passed = {k for row in rows for k, v in enumerate(row[RECORD_SCALARS:]) if v > limit}
+    stop_cores: dict[str, CoreContacts] = {}  # not kept across a resume
+
+    def note_readings(core: CoreContacts, c, p, h, inertial, kinetic) -> None:
+        """Keep the bed where a reading first passes the share (keep_reading_states)."""
+        for k, v in enumerate(core.readings):
+            if v > limit and k not in passed:
+                passed.add(k)
+                stop_cores[CORE_CRITERIA[k]] = core
+                if settings.keep_reading_states:
+                    state.reading_snaps.append(snap(CORE_CRITERIA[k], None, None, c, p, h,
+                                                    inertial, kinetic, sim.state().positions))
+
     stop = ""
     max_c = max_p = None
     while True:
@@ -527,7 +526,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         inertial = speed / h * d_p * math.sqrt(rho / p) if p > 0 else math.inf
         kinetic = kinetic_ratio(sim)
         rows.append((state.t_press, h, c, speed, st.plate_force, st.floor_force, p, inertial,
-                     share, core.max_overlap_ratio, core.pair_share, kinetic))
+                     share, core.max_overlap_ratio, core.pair_share, kinetic, *core.readings))
+        note_readings(core, c, p, h, inertial, kinetic)
         if c >= state.next_keep and levels_max:
             kept.append(_Kept(c, p, h, inertial, kinetic, sim.state().positions))
             state.next_keep = c + settings.keep_every_percent
@@ -580,36 +580,75 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
                                       k.pressure, k.plate_height, k.inertial_number,
                                       k.kinetic_ratio, k.positions))
     frames.append(sim.frame())
-    arr = np.array(rows, dtype=float).reshape(-1, RECORD_FIELDS)
-    record = CompressionRecord(*[arr[:, k].copy() for k in range(RECORD_FIELDS)])
+    record = CompressionRecord.from_rows(rows)
     progress("press", 1.0, f"stopped at c = {c:.3f} % ({stop}) after {state.steps} steps; "
              f"{core.any} particles over the core criterion (pairs {core.pairs}, floor "
              f"{core.floor}, side walls {core.side_walls}, plate {core.plate})")
     stop_contacts = core
-    alone: tuple[float, float, CoreContacts] | None = None
-    if stop == "maximum feasible compression" and settings.core_criterion == "all" \
-            and settings.press_on_to_pairs_alone:
+    pairs = CORE_CRITERIA.index("pairs")
+    wanted = (set(range(len(CORE_CRITERIA))) if settings.press_on_to_every_reading
+              else {pairs} if settings.press_on_to_pairs_alone and settings.core_criterion == "all"
+              else set())
+    beyond: list[tuple] = []
+    if stop == "maximum feasible compression" and not wanted <= passed:
         # past the maximum, for the record only: nothing of the bed is kept from here
-        while core.pair_share <= settings.core_share_limit:
+        # but the states where readings pass (keep_reading_states)
+        while not wanted <= passed:
             if p >= settings.pressure_limit or c > settings.max_compression_percent:
                 break
-            st = sim.run(steps_per_record(state.speed))
+            speed = state.speed
+            st = sim.run(steps_per_record(speed))
+            state.t_press += st.steps * dt
             h = float(sim.plate_height)
             c = max((h0 - h) / h0 * 100.0, 0.0)
             p = st.plate_force / area
             core = core_contacts(sim)
+            inertial = speed / h * d_p * math.sqrt(rho / p) if p > 0 else math.inf
+            kinetic = kinetic_ratio(sim)
+            beyond.append((state.t_press, h, c, speed, st.plate_force, st.floor_force, p,
+                           inertial, core.share_of(settings.core_criterion),
+                           core.max_overlap_ratio, core.pair_share, kinetic, *core.readings))
+            note_readings(core, c, p, h, inertial, kinetic)
             state.speed = plate_speed(h, p)
             sim.set_plate_velocity(-state.speed)
-        if core.pair_share > settings.core_share_limit:
-            alone = (c, p, core)
-            progress("press", 1.0, f"particle pairs alone pass the share at c = {c:.3f} %, "
-                     f"p = {p / N_PER_MM2:.3f} N/mm²")
+        progress("press", 1.0, f"pressed on to c = {c:.3f} %, p = {p / N_PER_MM2:.3f} N/mm²: "
+                 f"{len(passed)} of {len(CORE_CRITERIA)} readings passed the share")
+    beyond_record = CompressionRecord.from_rows(beyond) if beyond else None
+    reading_stops = _reading_stops(record, beyond_record, limit, area, state.reading_snaps,
+                                   stop_cores)
+    alone = next((r for r in reading_stops if r.criterion == "pairs"), None) \
+        if pairs in wanted and settings.core_criterion == "all" else None
+    if alone is not None:
+        progress("press", 1.0, f"particle pairs alone pass the share at c = "
+                 f"{alone.compression_percent:.3f} %, p = "
+                 f"{alone.plate_pressure / N_PER_MM2:.3f} N/mm²")
     return CompressionResult(
         settings=settings, record=record, snapshots=tuple(snaps) + (final,), h0=h0, side=side,
         stop_reason=stop, max_feasible_percent=max_c, max_feasible_pressure=max_p,
         particle_count=sim.count, time_step=dt, steps=state.steps,
         wall_seconds=state.wall + time.perf_counter() - t_wall, frames=tuple(frames),
         stop_contacts=stop_contacts,
-        pairs_alone_percent=None if alone is None else alone[0],
-        pairs_alone_pressure=None if alone is None else alone[1],
-        pairs_alone_contacts=None if alone is None else alone[2])
+        pairs_alone_percent=None if alone is None else alone.compression_percent,
+        pairs_alone_pressure=None if alone is None else alone.plate_pressure,
+        pairs_alone_contacts=None if alone is None else alone.contacts,
+        beyond=beyond_record, reading_stops=reading_stops)
+
+
+def _reading_stops(record: CompressionRecord, beyond: CompressionRecord | None, limit: float,
+                   area: float, snaps: list[Snapshot],
+                   cores: dict[str, CoreContacts]) -> tuple[ReadingStop, ...]:
+    """Where each reading first passed ``limit`` along the press and past its stop."""
+    parts = [record] + ([beyond] if beyond is not None else [])
+    c = np.concatenate([r.compression_percent for r in parts])
+    plate = np.concatenate([r.plate_force for r in parts]) / area
+    floor = np.concatenate([r.floor_force for r in parts]) / area
+    values = np.concatenate([r.readings for r in parts])
+    by_label = {s.label: s for s in snaps}
+    stops = []
+    for k, criterion in enumerate(CORE_CRITERIA):
+        over = np.nonzero(values[:, k] > limit)[0]
+        if len(over):
+            n = over[0]
+            stops.append(ReadingStop(criterion, float(c[n]), float(plate[n]), float(floor[n]),
+                                     by_label.get(criterion), cores.get(criterion)))
+    return tuple(stops)
