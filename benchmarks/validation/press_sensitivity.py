@@ -1,33 +1,38 @@
-"""What sets the press's pressure and the bonding strength: one bed per grit and seed,
-pressed under variants of the model, side by side; prints the table for the README
-and benchmarks/RESULTS.md (mean and sample standard deviation over the seeds).
+"""What sets the press's stop, pressure and bonding strength: one bed per grit and
+seed, pressed under variants of the model, side by side; prints the table for
+docs/paper-comparison.md and benchmarks/RESULTS.md (mean and sample standard deviation
+over the seeds).
 
     python benchmarks/validation/press_sensitivity.py --grits 20 46 80 --seeds 0 1 2 \\
-        --variants steel bond pairs --threads 2 --out benchmarks/out/sensitivity
+        --variants steel bond mu=0.1 --threads 1 --out benchmarks/out/sensitivity
 
-Variants (each a press of the same poured bed, but `bond`, whose walls are poured too):
-  steel        the model: mould and plate of steel, the core criterion over all contacts
-  bond         walls and plate of the bond's material (the model before steel walls),
-               the same criterion (the particle's share of a wall approach: 1/2)
-  pairs        steel walls, the criterion over particle pairs only
-  I=<x>        steel, the plate at inertial number x (the plate's speed bound lifted)
-  v=<x>        steel, the plate at a fixed speed of x m/s, as a LIGGGHTS deck would
-               move it (the strain rate then grows as the grain shrinks)
-  mono         steel, every grain of the grit's mean size (Table 2's spread removed;
-               its own pour)
-  before       the code of another commit (--before-src: its src/ folder, e.g. of a
-               `git worktree` at that commit), run as `virtualwheel press`; its
-               maximum's snapshot is fired here
+Every press is a survey: it goes on past the model's stop to the latest stop of every
+reading of the criterion (core_readings.CORE_CRITERIA) or the pressure limit, and each
+reading's stop is fired: one press per bed gives every reading's compression, plate,
+floor and mean pressure and body bonding strength. Variants, joined with "+" to combine
+(e.g. "dt=2e-8+v=0.05"):
+  steel        the model: mould and plate of steel
+  bond         walls and plate of the bond's material (the paper's one-material Table 1;
+               its own pour); its "pairs" reading is bond walls with the pairs-only criterion
+  mono         every grain of the grit's mean size (Table 2's spread removed; own pour)
+  mu=<x>       friction between particles and with the walls x (own pour)
+  muw=<x>      friction with the walls alone x (own pour)
+  e=<x>        coefficient of restitution x (own pour)
+  rho=<x>      grain and bond densities times x (own pour)
+  drop=<x>     the insertion region x mould sides high above the bed (default 1: poured
+               from height above 1, gently below; own pour)
+  I=<x>        the plate at inertial number x (the plate's speed bound lifted)
+  v=<x>        the plate at a fixed speed of x m/s, as a LIGGGHTS deck would move it
+  dt=<x>       the press's time step fixed at x seconds, as a LIGGGHTS input gives it
 
-Every row is kept in ROWS (default benchmarks/validation/sensitivity/, kept in the repository)
-as it is done, with the processor that made it; the beds in OUT. A killed run rerun
-with the same ROWS goes on where it stopped. On another processor the beds poured
-again are other realisations (README, Reproducibility): the variants of one seed are
-then no longer paired on one bed, so finish a table on one machine. The body bonding strength is the mean bonding force of the
-fired maximum (every particle, firing's defaults).
-
-Takes about 5 min a press on 2 cores (n_edge 25): 9 presses, ~45 min, a variant of three
-grits and three seeds; rows already kept are not pressed again.
+Every row is kept in ROWS (default benchmarks/validation/readings-n<N_EDGE>/, kept in the
+repository) as it is done, with the processor that made it; the beds in OUT. A killed
+run rerun with the same ROWS goes on where it stopped. On another processor the beds
+poured again are other realisations (README, Reproducibility): the variants of one seed
+are then no longer paired on one bed, so finish a table on one machine. The body
+bonding strength is the mean bonding force of the fired state (every particle, firing's
+defaults). The rows of benchmarks/validation/sensitivity/ are the older presses that
+stopped at the model's stop (no survey).
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from virtualwheel.compression import CompressionSettings, press
+from virtualwheel.core_readings import CORE_CRITERIA
 from virtualwheel.firing import fire
 from virtualwheel.grains import GrainSizeDistribution
 from virtualwheel.io.atomic import atomic_path
@@ -76,10 +82,49 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-def _bed(mix: Mix, grit: int, seed: int, n_edge: int, threads: int, walls: str, out: Path):
-    """The poured bed of (grit, seed, walls), poured once and kept in OUT/beds/."""
-    f = out / "beds" / f"{grit}-{seed}-{walls}.npz"
-    settings = PackingSettings(n_edge=n_edge, frames=0)
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop")
+"""Variant parts that change the poured bed (each pours its own)."""
+
+
+def _parts(variant: str) -> list[tuple[str, str]]:
+    """"mu=0.1+dt=2e-8" -> [("mu", "0.1"), ("dt", "2e-8")]."""
+    return [tuple(p.split("=", 1)) if "=" in p else (p, "") for p in variant.split("+")]
+
+
+def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
+    """The mix and pour settings of ``variant``, and the name of its bed."""
+    spec = parse_marking(marking(grit))
+    mix = mix_of(spec)
+    pour_settings = {}
+    poured = []
+    for key, value in _parts(variant):
+        if key == "bond":
+            mix = mix_of(spec, mould=BOND_WALLS)
+        elif key == "mono":
+            mix = replace(mix, grains=GrainSizeDistribution.monodisperse(mix.grains.d_mean))
+        elif key == "mu":
+            mix = replace(mix, friction=float(value), wall_friction=float(value))
+        elif key == "muw":
+            mix = replace(mix, wall_friction=float(value))
+        elif key == "e":
+            mix = replace(mix, restitution=float(value))
+        elif key == "rho":
+            mix = replace(mix, grain_density=mix.grain_density * float(value),
+                          bond_density=mix.bond_density * float(value))
+        elif key == "drop":
+            pour_settings["batch_height_factor"] = float(value)
+        elif key not in ("steel", "I", "v", "dt"):
+            raise SystemExit(f"unknown variant {key!r} in {variant!r}")
+        if key in POUR_KEYS:
+            poured.append(f"{key}{value}")
+    return mix, pour_settings, "-".join(poured) or "steel"
+
+
+def _bed(variant: str, grit: int, seed: int, n_edge: int, threads: int, out: Path):
+    """The poured bed of (variant's pour, grit, seed), poured once and kept in OUT/beds/."""
+    mix, extra, poured = _mix_and_pour(variant, grit)
+    f = out / "beds" / f"{grit}-{seed}-{poured}-n{n_edge}.npz"
+    settings = PackingSettings(n_edge=n_edge, frames=0, **extra)
     if f.exists():
         with np.load(f, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
@@ -95,43 +140,50 @@ def _bed(mix: Mix, grit: int, seed: int, n_edge: int, threads: int, walls: str, 
 
 
 def _settings(variant: str, bed) -> CompressionSettings:
-    base = CompressionSettings()
-    if variant in ("steel", "bond", "mono"):
-        return base
-    if variant == "pairs":
-        return replace(base, core_criterion="pairs")
-    if variant.startswith("I="):
-        return replace(base, inertial_number=float(variant[2:]),
-                       max_strain_rate=UNBOUNDED_STRAIN_RATE)
-    if variant.startswith("v="):
-        h0 = float(np.max(bed.checkpoint.positions[:, 2] + bed.checkpoint.radii))
-        rate = float(variant[2:]) / h0
-        return replace(base, min_strain_rate=rate, max_strain_rate=rate)
-    raise SystemExit(f"unknown variant {variant!r}")
+    """The survey press of ``variant``: every reading's stop, each with its bed."""
+    base = CompressionSettings(press_on_to_every_reading=True, keep_reading_states=True)
+    for key, value in _parts(variant):
+        if key == "I":
+            base = replace(base, inertial_number=float(value),
+                           max_strain_rate=UNBOUNDED_STRAIN_RATE)
+        elif key == "v":
+            h0 = float(np.max(bed.checkpoint.positions[:, 2] + bed.checkpoint.radii))
+            rate = float(value) / h0
+            base = replace(base, min_strain_rate=rate, max_strain_rate=rate)
+        elif key == "dt":
+            base = replace(base, time_step=float(value))
+    return base
 
 
 def _row_ours(grit, seed, variant, a) -> dict:
-    spec = parse_marking(marking(grit))
-    mix = mix_of(spec, mould=BOND_WALLS if variant == "bond" else None)
-    if variant == "mono":
-        mix = replace(mix, grains=GrainSizeDistribution.monodisperse(mix.grains.d_mean))
-    poured = variant if variant in ("bond", "mono") else "steel"
-    bed = _bed(mix, grit, seed, a.n_edge, a.threads, poured, Path(a.out))
+    bed = _bed(variant, grit, seed, a.n_edge, a.threads, Path(a.out))
     t0 = time.perf_counter()
     r = press(bed, _settings(variant, bed), threads=a.threads)
-    maximum = r.snapshots[-1]
-    core = r.stop_contacts
+    press_seconds = time.perf_counter() - t0
+    readings = {}
+    for stop in r.reading_stops:
+        readings[stop.criterion] = {
+            "percent": stop.compression_percent, "plate_psi": stop.plate_pressure / PSI,
+            "floor_psi": stop.floor_pressure / PSI, "mean_psi": stop.mean_pressure / PSI,
+            "body_bonding_n": float(np.mean(fire(stop.snapshot).bonding_force)),
+            "contacts": None if stop.contacts is None else stop.contacts.counts()}
+    last = r.beyond if r.beyond is not None else r.record
+    alone = readings.get("pairs")
     return {
         "max_percent": r.max_feasible_percent,
         "pressure_psi": None if r.max_feasible_pressure is None
         else r.max_feasible_pressure / PSI,
-        "body_bonding_n": float(np.mean(fire(maximum).bonding_force)),
-        "pairs_alone_percent": r.pairs_alone_percent,
-        "pairs_alone_psi": None if r.pairs_alone_pressure is None
-        else r.pairs_alone_pressure / PSI,
-        "stop_contacts": core.counts(), "particles": r.particle_count,
-        "stop_reason": r.stop_reason, "press_steps": r.steps,
-        "press_seconds": time.perf_counter() - t0,
+        "body_bonding_n": readings["all"]["body_bonding_n"] if "all" in readings else None,
+        "pairs_alone_percent": None if alone is None else alone["percent"],
+        "pairs_alone_psi": None if alone is None else alone["plate_psi"],
+        "readings": readings,
+        "readings_at_end": dict(zip(CORE_CRITERIA, last.readings[-1].tolist())),
+        "end_percent": float(last.compression_percent[-1]),
+        "end_psi": float(last.pressure[-1] / PSI),
+        "packing_fraction": bed.packing_fraction, "time_step": r.time_step,
+        "stop_contacts": r.stop_contacts.counts(), "particles": r.particle_count,
+        "stop_reason": r.stop_reason, "press_steps": r.steps, "press_seconds": press_seconds,
+        "n_edge": a.n_edge, "threads": a.threads,
     }
 
 
@@ -163,20 +215,61 @@ def _mean_sd(values) -> str:
     return f"{v.mean():.{digits}f}{sd}"
 
 
+PAPER_PSI = 2750.0
+"""The middle of the paper's 2500-3000 PSI at the maximum feasible compression (Figure 17)."""
+PAPER_BONDING_N = {20: 330.0, 80: 11.0}
+"""The paper's body bonding strength at the maximum, grits 20 and 80 (Figure 19)."""
+
+
+def _ratio(values, paper: float) -> str:
+    v = np.array([x for x in values if x is not None], dtype=float)
+    return "-" if not len(v) else f"{v.mean() / paper:.2f}"
+
+
+def readings_table(rows: dict, variants, grits, seeds) -> None:
+    """Every variant x reading: compression by grit, plate / floor / mean pressure over
+    the paper's 2750 PSI (all grits), bonding over the paper's (grits 20, 80)."""
+    print("| variant | reading | n | " + " | ".join(f"c grit {g} (%)" for g in grits)
+          + " | plate p / paper | floor p / paper | mean p / paper | "
+          + " | ".join(f"bonding {g} / paper" for g in PAPER_BONDING_N) + " |")
+    print("|---" * (6 + len(grits) + len(PAPER_BONDING_N)) + "|")
+    for variant in variants:
+        got = {(g, s): rows[variant, g, s] for g in grits for s in seeds
+               if (variant, g, s) in rows and "readings" in rows[variant, g, s]}
+        if not got:
+            continue
+        for criterion in CORE_CRITERIA:
+            at = {k: r["readings"].get(criterion) for k, r in got.items()}
+            if not any(at.values()):
+                ends = [r["end_psi"] for r in got.values()]
+                print(f"| {variant} | {criterion} | {len(got)} | not passed by "
+                      f"{min(ends):.0f}-{max(ends):.0f} PSI (the end of the survey) |")
+                continue
+            cells = [_mean_sd([at[g, s]["percent"] for s in seeds if at.get((g, s))])
+                     for g in grits]
+            for key in ("plate_psi", "floor_psi", "mean_psi"):
+                cells.append(_ratio([x[key] for x in at.values() if x], PAPER_PSI))
+            for g, paper in PAPER_BONDING_N.items():
+                cells.append(_ratio([at[g, s]["body_bonding_n"] for s in seeds
+                                     if at.get((g, s))], paper))
+            n = sum(1 for x in at.values() if x)
+            print(f"| {variant} | {criterion} | {n} | " + " | ".join(cells) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--grits", type=int, nargs="+", default=[20, 46, 80])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--variants", nargs="+", default=["steel", "bond", "pairs"])
+    ap.add_argument("--variants", nargs="+", default=["steel", "bond"])
     ap.add_argument("--n-edge", type=int, default=25)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--before-src", default=None)
     ap.add_argument("--out", default="benchmarks/out/sensitivity")
-    ap.add_argument("--rows", default=str(Path(__file__).parent / "sensitivity"))
+    ap.add_argument("--rows", default=None, help="default: readings-n<N_EDGE>/ beside this file")
     ap.add_argument("--table-only", action="store_true",
                     help="print the table of the rows kept so far; press nothing")
     a = ap.parse_args()
-    rows_dir = Path(a.rows)
+    rows_dir = Path(a.rows or Path(__file__).parent / f"readings-n{a.n_edge}")
     rows_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     rows = {}
@@ -200,9 +293,12 @@ def main() -> None:
                 print(f"[{time.perf_counter() - t_start:7.0f} s] {variant:>8} grit {grit:>3} "
                       f"seed {seed}: {row['max_percent']:.3f} % at {row['pressure_psi']:.0f} "
                       f"PSI, body bonding {row['body_bonding_n']:.3g} N, stopped by "
-                      f"{row.get('stop_contacts')}", flush=True)
+                      f"{row.get('stop_contacts')}; survey to {row.get('end_psi', 0):.0f} PSI",
+                      flush=True)
     print(f"\nn_edge {a.n_edge}, {a.threads} threads, seeds {a.seeds}; mean ± SD over the "
           "seeds done (n)")
+    readings_table(rows, a.variants, a.grits, a.seeds)
+    print()
     print("| variant | grit | n | max feasible compression (%) | pressure there (PSI) | "
           "body bonding strength (N) | pairs alone: compression (%) | pairs alone: "
           "pressure (PSI) |")
