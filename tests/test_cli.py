@@ -58,7 +58,11 @@ def test_press_writes_every_file(press_out):
     over = stop["at_stop"]["particles_over_the_criterion"]
     assert over["any"] > 0.005 * stop["at_stop"]["particles_in_bed"]
     assert set(over) == {"any", "pairs", "floor", "side_walls", "plate"}
-    assert stop["pairs_alone"]["compression_percent"] >= r["max_feasible_compression_percent"]
+    assert r["pairs_alone_compression_percent"] >= r["max_feasible_compression_percent"]
+    assert stop["pairs_alone"]["particles_over_the_criterion"]["pairs"] > \
+        0.005 * stop["pairs_alone"]["particles_in_bed"]
+    # the floor carries less than the plate (the side walls' friction holds some)
+    assert 0 < r["floor_pressure_at_max_psi"] < r["pressure_at_max_psi"]
     assert summary["settings"]["mould"] == {"youngs_modulus": 210e9, "poisson_ratio": 0.3}
     labels = {s["label"] for s in summary["snapshots"]}
     assert {"c1", "c2", "m0", "m50", "m100", "max"} <= labels

@@ -39,6 +39,7 @@ from .schema import AREAL_FIELDS, LAYER_FIELDS, measured_summary
 from .units import CM, MM
 
 __all__ = ["COMPARED_MEASURES", "ComparedSurface", "ComparisonRow", "is_surface_file",
+           "surfaces_of",
            "surface_from_file", "surface_from_output", "compare_surfaces"]
 
 UNCOMPARED_LAYER_KEYS = ("surface_height_mm", "bond_level_mm", "static_grain_count")
@@ -146,6 +147,25 @@ def surface_from_file(path: str | os.PathLike, grain_diameter: float,
 def is_surface_file(path: str | os.PathLike) -> bool:
     """Whether ``path`` names a surface file (by its suffix), not a folder."""
     return Path(path).suffix.lower() in FORMATS and not Path(path).is_dir()
+
+
+def surfaces_of(paths, grain_diameter: float, measures: MeasureSettings = MeasureSettings(),
+                prep: PreprocessSettings = PreprocessSettings(), spacing: float | None = None,
+                diameter_of_folder: bool = False) -> list[ComparedSurface]:
+    """The surfaces of ``paths``: output folders of ``run`` or ``measure`` as they are,
+    surface files measured as ``measure FILE`` does for grains of ``grain_diameter``
+    (m; with ``diameter_of_folder``, that of the first folder among ``paths`` instead)."""
+    folders = {p: surface_from_output(p) for p in paths if Path(p).is_dir()}
+    if diameter_of_folder and folders:
+        grain_diameter = next(iter(folders.values())).grain_diameter
+    out = []
+    for p in paths:
+        if p not in folders and not is_surface_file(p):
+            raise ValueError(f"{p}: neither an output folder of run or measure nor a "
+                             "surface file")
+        out.append(folders[p] if p in folders else
+                   surface_from_file(p, grain_diameter, measures, prep, spacing))
+    return out
 
 
 def compare_surfaces(a: ComparedSurface, b: ComparedSurface) -> list[ComparisonRow]:

@@ -364,11 +364,19 @@ def with_overrides(cfg: RunConfig, *, marking: str | None = None, seed: int | No
                    compression_percent: float | None = None,
                    compression_of_max_percent: float | None = None,
                    dressing: str | float | None = None, engine: str | None = None,
-                   where: str = "") -> RunConfig:
+                   levels_percent: tuple[float, ...] | None = None,
+                   levels_of_max_percent: tuple[float, ...] | None = None,
+                   grains: tuple[float, float, float, float] | None = None,
+                   grinding: dict[str, Any] | None = None, where: str = "") -> RunConfig:
     """``cfg`` with the settings a command line or a Python call names (None: keep),
-    checked: the marking, the recipe's mix and the thread count. ``dressing`` is a
-    depth text ("10 %", "0.1 mm") or a percentage; ``where`` prefixes option names
-    in messages (the command line gives ``"--"``)."""
+    checked: the marking, the recipe's mix and the thread count. The one way every
+    command lays its options over a configuration.
+
+    ``dressing`` is a depth text ("10 %", "0.1 mm") or a percentage; ``levels_percent``
+    and ``levels_of_max_percent`` the press's snapshot levels (either replaces both);
+    ``grains`` a truncated normal distribution (mean, sigma, min, max in m);
+    ``grinding`` changes to the grinding settings by name (SI); ``where`` prefixes
+    option names in messages (the command line gives ``"--"``)."""
     if compression_percent is not None and compression_of_max_percent is not None:
         raise ConfigError(f"give {where}compression or {where}compression-of-max, not both"
                           if where else "give compression_percent or "
@@ -387,11 +395,18 @@ def with_overrides(cfg: RunConfig, *, marking: str | None = None, seed: int | No
         run = replace(run, compression_percent=None,
                       compression_of_max_percent=compression_of_max_percent)
     packing = cfg.packing if n_edge is None else replace(cfg.packing, n_edge=n_edge)
+    compression = cfg.compression
+    if levels_percent is not None or levels_of_max_percent is not None:
+        compression = replace(compression, levels_percent=levels_percent or (),
+                              levels_of_max_percent=levels_of_max_percent or ())
     dressing_cfg = cfg.dressing
     if dressing is not None:
         text = f"{dressing:g} %" if isinstance(dressing, (int, float)) else dressing
         dressing_cfg = replace(cfg.dressing, **dressing_depth(text, f"{where}dressing"))
-    out = replace(cfg, sample=sample, run=run, packing=packing, dressing=dressing_cfg)
+    out = replace(cfg, sample=sample, run=run, packing=packing, compression=compression,
+                  dressing=dressing_cfg,
+                  grains=cfg.grains if grains is None else GrainSettings(*grains),
+                  grinding=cfg.grinding if not grinding else replace(cfg.grinding, **grinding))
     out.mix()
     check_thread_count(out.run.threads)
     return out

@@ -27,17 +27,17 @@ from .mix import Mix, MouldSettings, mix_of
 from .io.tables import to_jsonable
 from .packing import PackingResult, PackingSettings, packing_from_arrays, pour
 from .progress import Progress, silent
-from .schema import wheel_rows, wheel_summary
+from .schema import curve_columns, press_record, wheel_rows, wheel_summary
 from .config import RunConfig, load_config, with_overrides
 from .dem.backends import engine_factory
 from .spec import WheelSpec, parse_marking
-from .units import MM, N_PER_MM2, PSI
+from .units import MM
 
 if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job",
-           "press_job_of", "finish_wheel", "run_wheel", "run"]
+           "press_job_of", "finish_wheel", "measure_state", "run_wheel", "run"]
 
 
 @dataclass(frozen=True)
@@ -68,25 +68,15 @@ class PressOutcome:
     wall_seconds: dict[str, float]
 
     def to_dict(self) -> dict:
-        """The press's results in the paper's units (what ``press.json`` reports)."""
-        c = self.compression
-        return {"marking": self.spec.marking, "seed": self.job.seed,
-                "particle_count": c.particle_count, "mould_side_mm": c.side / MM,
-                "poured_packing_fraction": self.packing.packing_fraction,
-                "stop_reason": c.stop_reason,
-                "max_feasible_compression_percent": c.max_feasible_percent,
-                "pressure_at_max_psi": None if c.max_feasible_pressure is None
-                else c.max_feasible_pressure / PSI,
-                "snapshots": [s.label for s in c.snapshots], "wall_seconds": self.wall_seconds}
+        """The press's results in the paper's units, as ``press.json``'s results hold them
+        (the results schema's press section, :mod:`virtualwheel.schema`)."""
+        return {**press_record(self), "snapshots": [s.label for s in self.compression.snapshots]}
 
     def to_frame(self) -> pd.DataFrame:
-        """The press curve: one row per record, pressure against compression."""
+        """The press curve: one row per record (the columns of compression.csv)."""
         import pandas as pd
 
-        rec = self.compression.record
-        return pd.DataFrame({"compression_percent": rec.compression_percent,
-                             "pressure_psi": rec.pressure / PSI,
-                             "pressure_n_mm2": rec.pressure / N_PER_MM2})
+        return pd.DataFrame(curve_columns(self.compression.record))
 
 
 def job_digest(job: PressJob) -> str:
@@ -193,6 +183,19 @@ def finish_wheel(snapshot: Snapshot, cfg: RunConfig, progress: Progress = silent
     times.update({"fire": t1 - t0, "dress": t2 - t1, "measure": t3 - t2})
     return WheelOutcome(snapshot=snapshot, fired=fired, dressed=dressed, measures=measures,
                         wall_seconds=times, press=press_outcome)
+
+
+def measure_state(path: str | Path, cfg: RunConfig) -> WheelOutcome:
+    """The measures of any state file: a pressed or fired one is first fired and
+    dressed by ``cfg``, a dressed one is measured as it is (its own firing and
+    dressing settings)."""
+    from .states.stages import dressed_state
+
+    t0 = time.perf_counter()
+    dressed = dressed_state(path, cfg.firing, cfg.dressing)
+    m = measure(dressed, cfg.measures)
+    return WheelOutcome(snapshot=dressed.fired.snapshot, fired=dressed.fired, dressed=dressed,
+                        measures=m, wall_seconds={"total": time.perf_counter() - t0})
 
 
 def run_wheel(cfg: RunConfig, progress: Progress = silent,

@@ -27,15 +27,18 @@ import numpy as np
 
 from .areal import ArealParameters
 from .compression import Snapshot
+from .core_readings import CORE_CRITERIA
 from .dressing import DressedBody, ParticleState
 from .evaluation import WheelMeasures
 from .firing import FiredBody
+from .geometry import sphere_volume
 from .grinding.stage import GrindingResult
 from .measured import SurfaceMeasures
 from .measures import LayerMeasures
 from .units import CM, MM, N_PER_MM2, PSI, UM
 
-__all__ = ["Field", "LayerView", "COMPRESSION_FIELDS", "FIRING_FIELDS", "DRESSING_FIELDS",
+__all__ = ["Field", "LayerView", "PRESS_FIELDS", "CURVE_FIELDS", "READING_FIELDS",
+           "MIX_FIELDS", "mix_record", "press_record", "curve_columns", "reading_records", "COMPRESSION_FIELDS", "FIRING_FIELDS", "DRESSING_FIELDS",
            "BODY_FIELDS", "LAYER_FIELDS", "AREAL_FIELDS", "GRINDING_FIELDS", "SECTIONS",
            "ALL_FIELDS", "grinding_record",
            "PROTRUSION_BINS", "record", "compression_record", "firing_record",
@@ -83,6 +86,7 @@ def _initial_neck_share(f: FiredBody) -> float | None:
 COMPRESSION_FIELDS: tuple[Field, ...] = (
     Field("label", "snapshot", "", lambda s: s.label),
     Field("compression_percent", "compression", "%", lambda s: s.compression_percent),
+    Field("requested_percent", "level asked for", "%", lambda s: s.requested_percent),
     Field("requested_of_max_percent", "level asked for, of the maximum", "%",
           lambda s: s.requested_of_max_percent),
     Field("pressure_n_mm2", "pressure", "N/mm²", lambda s: s.pressure / N_PER_MM2),
@@ -94,6 +98,10 @@ COMPRESSION_FIELDS: tuple[Field, ...] = (
           lambda s: s.kinetic_ratio),
     Field("relaxation_steps", "relaxation steps at the held plate", "1",
           lambda s: s.relaxation_steps),
+    Field("contacts", "contacts in the bed", "1", lambda s: int(len(s.contacts))),
+    Field("bed_grain_fraction_percent", "grain volume / mould volume below the plate", "%",
+          lambda s: 100.0 * float(np.sum(sphere_volume(s.grain_radii)))
+          / (s.side ** 2 * s.plate_height)),
 )
 """A pressed snapshot (:class:`~virtualwheel.compression.Snapshot`)."""
 
@@ -120,6 +128,121 @@ FIRING_FIELDS: tuple[Field, ...] = (
           lambda f: float(np.mean(f.radii)) / MM),
 )
 """A fired body (:class:`~virtualwheel.firing.FiredBody`)."""
+
+def _pressure(value: float | None, unit: float) -> float | None:
+    return None if value is None else value / unit
+
+
+def _max_floor_pressure(o) -> float | None:
+    """Pa: the floor's pressure at the record where the press stopped at its maximum."""
+    c = o.compression
+    if c.max_feasible_percent is None:
+        return None
+    return float(c.record.floor_force[-1]) / (c.side * c.side)
+
+
+def _under_load(o) -> float | None:
+    rec = o.compression.record
+    loaded = rec.pressure > 0.01 * max(float(rec.pressure.max()), 1e-300)
+    return float(rec.inertial_number[loaded].max()) if np.any(loaded) else None
+
+
+MIX_FIELDS: tuple[Field, ...] = (
+    Field("grain_d_mean_mm", "mean grain diameter of the distribution", "mm",
+          lambda m: m.grains.d_mean / MM),
+    Field("grain_sigma_mm", "spread of the grain diameters", "mm", lambda m: m.grains.sigma / MM),
+    Field("grain_d_min_mm", "smallest grain diameter", "mm", lambda m: m.grains.d_min / MM),
+    Field("grain_d_max_mm", "largest grain diameter", "mm", lambda m: m.grains.d_max / MM),
+    Field("grain_size_source", "where the grain sizes come from", "", lambda m: m.grains.source),
+    Field("particle_d_mean_mm", "mean particle diameter (grain and bond shell)", "mm",
+          lambda m: m.mean_particle_diameter / MM),
+    Field("particle_density_kg_m3", "particle density", "kg/m³", lambda m: m.particle_density),
+    Field("bond_youngs_modulus_pa", "bond's Young's modulus", "Pa",
+          lambda m: m.bond.youngs_modulus),
+    Field("wall_youngs_modulus_pa", "walls' Young's modulus", "Pa",
+          lambda m: m.wall.youngs_modulus),
+    Field("wall_poisson_ratio", "walls' Poisson ratio", "1", lambda m: m.wall.poisson_ratio),
+    Field("particle_share_of_wall_approach", "particle's share of a wall approach", "1",
+          lambda m: m.law.particle_share_against_wall),
+)
+"""The composite particles of a sample (:class:`~virtualwheel.mix.Mix`)."""
+
+PRESS_FIELDS: tuple[Field, ...] = (
+    Field("inserted", "particles inserted", "1", lambda o: o.packing.inserted),
+    Field("removed_above_fill_height", "particles removed above the fill height", "1",
+          lambda o: o.packing.removed),
+    Field("bed_height_h0_mm", "bed height at first contact h0", "mm",
+          lambda o: o.compression.h0 / MM),
+    Field("poured_packing_fraction", "poured packing fraction", "1",
+          lambda o: o.packing.packing_fraction),
+    Field("pour_time_s", "simulated time of the pour", "s", lambda o: o.packing.pour_time),
+    Field("pour_steps", "steps of the pour", "1", lambda o: o.packing.pour_steps),
+    Field("drain_steps", "steps of the drain", "1", lambda o: o.packing.drain_steps),
+    Field("core_criterion", "reading of the stop criterion", "",
+          lambda o: o.compression.settings.core_criterion),
+    Field("stop_reason", "what stopped the press", "", lambda o: o.compression.stop_reason),
+    Field("max_feasible_compression_percent", "maximum feasible compression", "%",
+          lambda o: o.compression.max_feasible_percent),
+    Field("pressure_at_max_n_mm2", "plate pressure at the maximum", "N/mm²",
+          lambda o: _pressure(o.compression.max_feasible_pressure, N_PER_MM2)),
+    Field("pressure_at_max_psi", "plate pressure at the maximum", "PSI",
+          lambda o: _pressure(o.compression.max_feasible_pressure, PSI)),
+    Field("floor_pressure_at_max_psi", "floor pressure at the maximum", "PSI",
+          lambda o: _pressure(_max_floor_pressure(o), PSI)),
+    Field("final_compression_percent", "compression at the press's end", "%",
+          lambda o: float(o.compression.record.compression_percent[-1])),
+    Field("final_pressure_n_mm2", "plate pressure at the press's end", "N/mm²",
+          lambda o: float(o.compression.record.pressure[-1] / N_PER_MM2)),
+    Field("inertial_number_max_under_load", "largest inertial number under load", "1",
+          _under_load),
+    Field("time_step_s", "time step of the press", "s", lambda o: o.compression.time_step),
+    Field("press_steps", "steps of the press", "1", lambda o: o.compression.steps),
+    Field("pairs_alone_compression_percent", "where particle pairs alone pass the share", "%",
+          lambda o: o.compression.pairs_alone_percent),
+    Field("pairs_alone_pressure_n_mm2", "plate pressure there", "N/mm²",
+          lambda o: _pressure(o.compression.pairs_alone_pressure, N_PER_MM2)),
+    Field("pairs_alone_pressure_psi", "plate pressure there", "PSI",
+          lambda o: _pressure(o.compression.pairs_alone_pressure, PSI)),
+)
+"""A pour and press (:class:`~virtualwheel.pipeline.PressOutcome`): ``press.json``'s
+results, the study's press columns."""
+
+BED_KEYS = ("particle_count", "mould_side_mm")
+"""The press's bed, read off its last snapshot (fields of the compression section)."""
+
+CURVE_FIELDS: tuple[Field, ...] = (
+    Field("time_s", "time since the press started", "s", lambda r: r.time),
+    Field("plate_height_mm", "plate height", "mm", lambda r: r.plate_height / MM),
+    Field("compression_percent", "compression", "%", lambda r: r.compression_percent),
+    Field("plate_speed_mm_s", "plate speed", "mm/s", lambda r: r.plate_speed / MM),
+    Field("plate_force_n", "plate force", "N", lambda r: r.plate_force),
+    Field("floor_force_n", "floor force", "N", lambda r: r.floor_force),
+    Field("pressure_n_mm2", "plate pressure", "N/mm²", lambda r: r.pressure / N_PER_MM2),
+    Field("pressure_psi", "plate pressure", "PSI", lambda r: r.pressure / PSI),
+    Field("inertial_number", "inertial number", "1", lambda r: r.inertial_number),
+    Field("core_contact_share_percent", "the criterion's reading", "%",
+          lambda r: 100.0 * r.core_share),
+    Field("pair_core_contact_share_percent", "share of particles reached by pairs", "%",
+          lambda r: 100.0 * r.pair_core_share),
+    Field("max_overlap_ratio", "largest overlap / radius", "1", lambda r: r.max_overlap_ratio),
+    Field("kinetic_to_elastic_energy", "kinetic / elastic energy of the bed", "1",
+          lambda r: r.kinetic_ratio),
+) + tuple(Field(f"reading_{c.replace('-', '_')}_percent", f"reading {c} of the criterion",
+                "%", lambda r, k=k: 100.0 * r.readings[:, k])
+          for k, c in enumerate(CORE_CRITERIA))
+"""The press curve's columns (:class:`~virtualwheel.compression.CompressionRecord`):
+``compression.csv``, a table, not a section."""
+
+READING_FIELDS: tuple[Field, ...] = (
+    Field("criterion", "reading of the stop criterion", "", lambda r: r.criterion),
+    Field("compression_percent", "where it first passed the share", "%",
+          lambda r: r.compression_percent),
+    Field("plate_pressure_psi", "plate pressure there", "PSI", lambda r: r.plate_pressure / PSI),
+    Field("floor_pressure_psi", "floor pressure there", "PSI", lambda r: r.floor_pressure / PSI),
+    Field("mean_pressure_psi", "mean of plate and floor", "PSI", lambda r: r.mean_pressure / PSI),
+)
+"""One reading's stop (:class:`~virtualwheel.compression.ReadingStop`): the entries of
+``press.json``'s ``reading_stops``, a table, not a section."""
 
 DRESSING_FIELDS: tuple[Field, ...] = (
     Field("dressing_depth_mm", "dressing depth", "mm", lambda d: d.depth / MM),
@@ -222,7 +345,7 @@ GRINDING_FIELDS: tuple[Field, ...] = (
 """A ground workpiece (:class:`~virtualwheel.grinding.stage.GrindingResult`)."""
 
 SECTIONS: dict[str, tuple[Field, ...]] = {
-    "compression": COMPRESSION_FIELDS, "firing": FIRING_FIELDS, "dressing": DRESSING_FIELDS,
+    "mix": MIX_FIELDS, "press": PRESS_FIELDS, "compression": COMPRESSION_FIELDS, "firing": FIRING_FIELDS, "dressing": DRESSING_FIELDS,
     "body": BODY_FIELDS, "layer": LAYER_FIELDS, "areal": AREAL_FIELDS,
     "grinding": GRINDING_FIELDS}
 """The schema's sections; ``layer`` is the section of each surface depth."""
@@ -245,6 +368,28 @@ def record(fields: tuple[Field, ...], result) -> dict:
 
 def compression_record(snap: Snapshot) -> dict:
     return record(COMPRESSION_FIELDS, snap)
+
+
+def mix_record(mix) -> dict:
+    return record(MIX_FIELDS, mix)
+
+
+def press_record(outcome) -> dict:
+    """A press's results (:class:`~virtualwheel.pipeline.PressOutcome`): its bed's
+    particle count and mould side, then the press section."""
+    final = outcome.compression.snapshots[-1]
+    bed = {f.key: f.get(final) for f in COMPRESSION_FIELDS if f.key in BED_KEYS}
+    return {**bed, **record(PRESS_FIELDS, outcome)}
+
+
+def curve_columns(rec) -> dict[str, np.ndarray]:
+    """The press curve as columns (compression.csv)."""
+    return record(CURVE_FIELDS, rec)
+
+
+def reading_records(stops) -> list[dict]:
+    """Every reading's stop (press.json's reading_stops)."""
+    return [record(READING_FIELDS, r) for r in stops]
 
 
 def firing_record(fired: FiredBody) -> dict:
@@ -346,7 +491,9 @@ def measured_summary(m: SurfaceMeasures, version: str) -> dict:
 def fields_table() -> str:
     """Every field as a Markdown table (section, key, unit, name): docs/outputs.md."""
     lines = ["| section | key | unit | what |", "|---|---|---|---|"]
-    for section, fields in SECTIONS.items():
+    tables = {**SECTIONS, "press curve (compression.csv)": CURVE_FIELDS,
+              "reading stops (press.json)": READING_FIELDS}
+    for section, fields in tables.items():
         where = "each surface depth" if section == "layer" else section
         lines += [f"| {where} | `{f.key}` | {f.unit or 'text'} | {f.name} |" for f in fields]
     return "\n".join(lines)

@@ -20,7 +20,7 @@ from ..schema import grinding_record
 from ..states.topography import write_x3p
 from ..units import MM, UM
 
-__all__ = ["write_grind_files"]
+__all__ = ["write_grind_files", "grind_text"]
 
 
 def _per_grain(g: GrindingResult) -> dict[str, np.ndarray]:
@@ -69,3 +69,14 @@ def write_grind_files(g: GrindingResult, settings: dict, source: str,
                                   "chip_thickness_um": c.chip_thickness / UM,
                                   "chip_volume_um3": c.chip_volume / UM ** 3})
     return summary
+
+
+def grind_text(g: GrindingResult) -> str:
+    """The line ``virtualwheel grind`` prints."""
+    r = g.roughness
+    return (f"Ra {r.Ra / UM:.3f} µm, Rz {r.Rz / UM:.2f} µm across (cut-off "
+            f"{r.cutoff / MM:g} mm, {r.profiles} profiles); Sa {g.areal.Sa / UM:.3f} "
+            f"µm; {g.surface.active_grains} grains cut in {len(g.surface.chip_thickness)} "
+            f"passes, {g.kinematic_edges_per_area * MM ** 2:.2f} kinematic edges/mm²; chips "
+            f"mean {g.mean_chip_thickness / UM:.3f} µm, max {g.max_chip_thickness / UM:.3f} "
+            f"µm; h_eq {g.equivalent_chip_thickness / UM:.4f} µm")

@@ -18,9 +18,9 @@ from ..io.atomic import write_text
 from ..measured import SurfaceMeasures
 from ..report.grains_found import plot_grains_found
 from ..schema import measured_summary
-from ..units import MM, UM
+from ..units import CM, MM, UM
 
-__all__ = ["write_measured_files"]
+__all__ = ["write_measured_files", "measured_text"]
 
 
 def write_measured_files(m: SurfaceMeasures, out: str | os.PathLike) -> dict:
@@ -59,3 +59,18 @@ def preparation_report(m: SurfaceMeasures) -> str:
              "| step | what it did | nodes |", "|---|---|---|"]
     lines += [f"| {s.name} | {s.detail} | {s.nodes_changed} |" for s in m.steps]
     return "\n".join(lines) + "\n"
+
+
+def measured_text(m: SurfaceMeasures) -> str:
+    """The lines ``virtualwheel measure FILE`` prints: the preparation's steps, each
+    surface depth's measures, the areal parameters."""
+    lines = [f"{st.name}: {st.detail}" for st in m.steps]
+    for name, lay in m.layers.items():
+        lines.append(f"{name:14s} depth {lay.surface_depth / MM:.4f} mm: "
+                     f"{lay.grains_per_area * CM ** 2:.1f} grains/cm², mean protrusion "
+                     f"{lay.mean_protrusion / MM:.4f} mm, mean pore volume "
+                     f"{lay.mean_pore_volume / MM ** 3:.3e} mm³")
+    a = m.areal
+    lines.append(f"Sa / Sq / Sz {a.Sa / UM:.2f} / {a.Sq / UM:.2f} / {a.Sz / UM:.1f} um; "
+                 f"{m.tips.count} grains found")
+    return "\n".join(lines)

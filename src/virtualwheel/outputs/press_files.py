@@ -15,20 +15,18 @@ import os
 import platform
 from pathlib import Path
 
-import numpy as np
-
 from .. import __version__
 from ..dem.engine import Frame
 from ..dem.lammps_engine import world_size
-from ..geometry import sphere_volume
 from ..states.snapshot import save_snapshot
 from ..io.tables import write_csv, write_json
 from ..io.vtk import write_pvd, write_vtp
 from ..pipeline import PressOutcome
 from ..report.figures import plot_compression
+from ..schema import compression_record, mix_record, curve_columns, press_record, reading_records
 from ..units import MM, N_PER_MM2, PSI
 
-__all__ = ["write_press_files", "frame_vtp"]
+__all__ = ["write_press_files", "frame_vtp", "press_text"]
 
 
 def frame_vtp(path: str | os.PathLike, frame: Frame) -> None:
@@ -42,19 +40,15 @@ def _settings_dict(obj) -> dict:
 
 
 def _stop_contacts(comp) -> dict:
-    """press.json's record of which contacts reached grain cores at the stop, and where
-    particle pairs alone would have passed the criterion's share."""
+    """press.json's record of which contacts reached grain cores at the stop, and at
+    the record where particle pairs alone passed the criterion's share."""
     def counts(core):
         return None if core is None else {"particles_in_bed": core.particles,
                                           "particles_over_the_criterion": core.counts()}
     return {
         "criterion": comp.settings.core_criterion,
         "at_stop": counts(comp.stop_contacts),
-        "pairs_alone": None if comp.pairs_alone_percent is None else {
-            "compression_percent": comp.pairs_alone_percent,
-            "pressure_n_mm2": comp.pairs_alone_pressure / N_PER_MM2,
-            "pressure_psi": comp.pairs_alone_pressure / PSI,
-            **counts(comp.pairs_alone_contacts)},
+        "pairs_alone": counts(comp.pairs_alone_contacts),
     }
 
 
@@ -65,39 +59,13 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
     comp = outcome.compression
     rec = comp.record
     pack = outcome.packing
-    write_csv(out / "compression.csv", {
-        "time_s": rec.time,
-        "plate_height_mm": rec.plate_height / MM,
-        "compression_percent": rec.compression_percent,
-        "plate_speed_mm_s": rec.plate_speed / MM,
-        "plate_force_n": rec.plate_force,
-        "floor_force_n": rec.floor_force,
-        "pressure_n_mm2": rec.pressure / N_PER_MM2,
-        "pressure_psi": rec.pressure / PSI,
-        "inertial_number": rec.inertial_number,
-        "core_contact_share_percent": 100.0 * rec.core_share,
-        "pair_core_contact_share_percent": 100.0 * rec.pair_core_share,
-        "max_overlap_ratio": rec.max_overlap_ratio,
-        "kinetic_to_elastic_energy": rec.kinetic_ratio,
-    })
+    write_csv(out / "compression.csv", curve_columns(rec))
     snap_dir = out / "snapshots"
     snaps = []
-    grain_volume = float(np.sum(sphere_volume(comp.snapshots[-1].grain_radii)))
     for s in comp.snapshots:
         f = snap_dir / f"{s.label}.npz"
         save_snapshot(f, s, {"marking": outcome.spec.marking, "seed": outcome.job.seed})
-        snaps.append({
-            "file": str(f.relative_to(out)), "label": s.label,
-            "requested_percent": s.requested_percent,
-            "requested_of_max_percent": s.requested_of_max_percent,
-            "compression_percent": s.compression_percent,
-            "pressure_n_mm2": s.pressure / N_PER_MM2, "pressure_psi": s.pressure / PSI,
-            "grain_fraction_percent": 100.0 * grain_volume / (s.side ** 2 * s.plate_height),
-            "contacts": int(len(s.contacts)),
-            "inertial_number": s.inertial_number,
-            "kinetic_to_elastic_energy": s.kinetic_ratio,
-            "relaxation_steps": s.relaxation_steps,
-        })
+        snaps.append({"file": str(f.relative_to(out)), **compression_record(s)})
     marks = [(f"max {comp.max_feasible_percent:.2f} %", comp.max_feasible_percent,
               comp.max_feasible_pressure)] if comp.max_feasible_percent is not None else []
     plot_compression(out / "compression.png",
@@ -120,7 +88,6 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
         frame_vtp(f, fr)
         entries.append((t_pour_end + fr.time, f.relative_to(out)))
     write_pvd(out / "series.pvd", entries)
-    loaded = rec.pressure > 0.01 * max(float(rec.pressure.max()), 1e-300)
     spec = outcome.spec
     summary = {
         "virtualwheel_version": __version__,
@@ -141,46 +108,27 @@ def write_press_files(outcome: PressOutcome, out: str | os.PathLike) -> dict:
             "compression": _settings_dict(outcome.job.compression),
             "mould": _settings_dict(outcome.job.mould),
         },
-        "mix": {
-            "grain_d_mean_mm": outcome.mix.grains.d_mean / MM,
-            "grain_sigma_mm": outcome.mix.grains.sigma / MM,
-            "grain_d_min_mm": outcome.mix.grains.d_min / MM,
-            "grain_d_max_mm": outcome.mix.grains.d_max / MM,
-            "grain_size_source": outcome.mix.grains.source,
-            "particle_d_mean_mm": outcome.mix.mean_particle_diameter / MM,
-            "particle_density_kg_m3": outcome.mix.particle_density,
-            "bond_youngs_modulus_pa": outcome.mix.bond.youngs_modulus,
-            "wall_youngs_modulus_pa": outcome.mix.wall.youngs_modulus,
-            "wall_poisson_ratio": outcome.mix.wall.poisson_ratio,
-            "particle_share_of_wall_approach": outcome.mix.law.particle_share_against_wall,
-        },
-        "results": {
-            "particle_count": comp.particle_count,
-            "inserted": pack.inserted,
-            "removed_above_fill_height": pack.removed,
-            "mould_side_mm": pack.side / MM,
-            "bed_height_h0_mm": comp.h0 / MM,
-            "poured_packing_fraction": pack.packing_fraction,
-            "pour_time_s": pack.pour_time,
-            "pour_steps": pack.pour_steps,
-            "drain_steps": pack.drain_steps,
-            "stop_reason": comp.stop_reason,
-            "max_feasible_compression_percent": comp.max_feasible_percent,
-            "pressure_at_max_n_mm2": None if comp.max_feasible_pressure is None
-            else comp.max_feasible_pressure / N_PER_MM2,
-            "pressure_at_max_psi": None if comp.max_feasible_pressure is None
-            else comp.max_feasible_pressure / PSI,
-            "final_compression_percent": float(rec.compression_percent[-1]),
-            "final_pressure_n_mm2": float(rec.pressure[-1] / N_PER_MM2),
-            "inertial_number_max_under_load": float(rec.inertial_number[loaded].max())
-            if np.any(loaded) else None,
-            "time_step_s": comp.time_step,
-            "press_steps": comp.steps,
-            "what_stopped_the_press": _stop_contacts(comp),
-        },
+        "mix": mix_record(outcome.mix),
+        "results": {**press_record(outcome),
+                    "what_stopped_the_press": _stop_contacts(comp),
+                    "reading_stops": reading_records(comp.reading_stops)},
         "snapshots": snaps,
         "wall_seconds": {**outcome.wall_seconds, **{f"pack_{k}": v for k, v in
                                                     pack.wall_seconds.items()}},
     }
     write_json(out / "press.json", summary)
     return summary
+
+
+def press_text(outcome: PressOutcome) -> str:
+    """The lines ``virtualwheel press`` prints at its end."""
+    c, pack = outcome.compression, outcome.packing
+    lines = [f"{outcome.spec.marking}: {c.particle_count} particles in a {c.side / MM:.3f} mm "
+             f"mould, poured packing fraction {pack.packing_fraction:.3f}"]
+    if c.max_feasible_percent is not None:
+        p = c.max_feasible_pressure
+        lines.append(f"maximum feasible compression {c.max_feasible_percent:.2f} % at "
+                     f"{p / N_PER_MM2:.2f} N/mm² = {p / PSI:.0f} PSI")
+    else:
+        lines.append(f"stopped at {c.record.compression_percent[-1]:.2f} % ({c.stop_reason})")
+    return "\n".join(lines)

@@ -38,10 +38,10 @@ from ..io.vtk import write_vti, write_vtp
 from ..measures import LayerMeasures
 from ..pipeline import WheelOutcome
 from ..report.contours import plot_surface_map
-from ..schema import wheel_summary
+from ..schema import press_record, wheel_summary
 from ..units import CM, MM
 
-__all__ = ["write_wheel_files", "print_table"]
+__all__ = ["write_wheel_files", "write_run_files", "print_table", "PRESS_FOLDER"]
 
 HEIGHT_MAP_LOW_PERCENTILE = 2.0
 """The height map's colour scale starts at this percentile (deep holes go below it)."""
@@ -51,6 +51,10 @@ def _per_particle_layer(m: WheelMeasures, lay: LayerMeasures, values: np.ndarray
     out = np.full(n, np.nan)
     out[m.tip_particles[lay.in_layer]] = values
     return out
+
+
+PRESS_FOLDER = "press"
+"""The folder of a run's press files inside its output folder."""
 
 
 def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
@@ -129,12 +133,24 @@ def write_wheel_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike,
         "threads": cfg.run.threads,
         "settings": settings_table(cfg),
         **wheel_summary(o.snapshot, o.fired, o.dressed, o.measures),
+        **({} if o.press is None else {"press": {**press_record(o.press),
+                                                 "files": f"{PRESS_FOLDER}/"}}),
         **(extra or {}),
         "wall_seconds": o.wall_seconds,
     }
     save_dressed(out / "dressed.npz", d, {"marking": marking, "seed": cfg.sample.seed})
     write_json(out / "summary.json", summary)
     return summary
+
+
+def write_run_files(o: WheelOutcome, cfg: RunConfig, out: str | os.PathLike) -> dict:
+    """Write every file of ``virtualwheel run``: the press's into ``out/press/`` (when
+    the run made its bed), the sample's into ``out``; returns the summary."""
+    from .press_files import write_press_files
+
+    if o.press is not None:
+        write_press_files(o.press, Path(out) / PRESS_FOLDER)
+    return write_wheel_files(o, cfg, out)
 
 
 def print_table(summary: dict) -> str:

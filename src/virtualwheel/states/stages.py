@@ -30,7 +30,8 @@ from ..dressing import DressedBody, DressingSettings
 from ..firing import FiredBody, FiringSettings
 from .snapshot import SnapshotFormatError, load_snapshot, save_snapshot
 
-__all__ = ["save_fired", "load_fired", "save_dressed", "load_dressed", "load_stage"]
+__all__ = ["save_fired", "load_fired", "save_dressed", "load_dressed", "load_stage",
+           "load_state", "fired_state", "dressed_state"]
 
 _FIRED_SCALARS = ("growth_factor", "clipped_necks", "limited_particles", "limited_necks",
                   "mass_balance_residual", "bridged_necks", "raised_necks")
@@ -124,3 +125,36 @@ def load_stage(path: str | os.PathLike) -> str:
     """The stage a snapshot file holds: "pressed", "fired" or "dressed"."""
     _, meta = load_snapshot(path)
     return meta.get("stage", "pressed")
+
+
+def load_state(path: str | os.PathLike, want: str = "dressed"):
+    """(stage, state) of a state file: a pressed one as its Snapshot, a fired one as its
+    FiredBody, a dressed one as its DressedBody (or, with ``want="fired"``, as the
+    FiredBody it was dressed from)."""
+    stage = load_stage(path)
+    if stage == "pressed":
+        return stage, load_snapshot(path)[0]
+    if stage == "fired" or want == "fired":
+        return "fired", load_fired(path)
+    return "dressed", load_dressed(path)
+
+
+def fired_state(path: str | os.PathLike, firing: FiringSettings) -> FiredBody:
+    """The fired body of any state file: a pressed one fired by ``firing``, a fired or
+    dressed one as it was fired."""
+    from ..firing import fire
+
+    stage, state = load_state(path, "fired")
+    return fire(state, firing) if stage == "pressed" else state
+
+
+def dressed_state(path: str | os.PathLike, firing: FiringSettings,
+                  dressing: DressingSettings) -> DressedBody:
+    """The dressed body of any state file: a pressed one fired and dressed, a fired one
+    dressed (by ``firing`` and ``dressing``), a dressed one as it is."""
+    from ..dressing import dress
+
+    stage, state = load_state(path, "dressed")
+    if stage == "dressed":
+        return state
+    return dress(fired_state(path, firing) if stage == "pressed" else state, dressing)

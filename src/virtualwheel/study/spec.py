@@ -21,7 +21,7 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..config import ConfigError, RunConfig, config_from_dict, dressing_depth
+from ..config import ConfigError, RunConfig, config_from_dict, dressing_depth, with_overrides
 from ..grinding.kinematics import GrindingSettings
 from ..quantities import parse_quantity
 from ..units import MM
@@ -99,6 +99,27 @@ class StudySpec:
         if self.threads is not None and not (isinstance(self.threads, int)
                                              and self.threads >= 1):
             raise ValueError(f"threads {self.threads!r} must be a whole number >= 1")
+
+    def with_options(self, *, grits: tuple[int, ...] | None = None,
+                     seeds: tuple[int, ...] | None = None,
+                     levels_of_max: tuple[float, ...] | None = None,
+                     dressings: tuple[str, ...] | None = None,
+                     work_speeds: tuple[float, ...] | None = None,
+                     depths_of_cut: tuple[float, ...] | None = None,
+                     threads: int | None = None, n_edge: int | None = None,
+                     engine: str | None = None) -> "StudySpec":
+        """The study with a command line's or a Python call's options (None: keep); the
+        run options (n_edge, engine) go through config.with_overrides. Every grit's
+        marking is checked before any work."""
+        changes = {k: v for k, v in (
+            ("grits", grits), ("seeds", seeds), ("levels_of_max", levels_of_max),
+            ("dressings", dressings), ("work_speeds", work_speeds),
+            ("depths_of_cut", depths_of_cut), ("threads", threads)) if v is not None}
+        out = replace(self, base=with_overrides(self.base, n_edge=n_edge, engine=engine,
+                                                where="--"), **changes)
+        for g in out.grits:
+            out.config(g, out.seeds[0]).mix()
+        return out
 
     def grindings(self) -> tuple[GrindingSettings, ...]:
         """The grinding settings of every (v_w, a_e) combination; none without axes."""
