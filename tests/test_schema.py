@@ -1,5 +1,6 @@
 """The results schema: one key per quantity, its unit in its name, values read by hand."""
 
+import ast
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ from virtualwheel import schema
 from virtualwheel.areal import areal_parameters
 from virtualwheel.measures import layer_measures
 
-SUFFIX_UNITS = {"_mm": "mm", "_mm2": "mm²", "_mm3": "mm³", "_mm3_per_mm2": "mm³/mm²",
+SUFFIX_UNITS = {"_s": "s", "_mm_s": "mm/s", "_kg_m3": "kg/m³", "_pa": "Pa", "_mm": "mm", "_mm2": "mm²", "_mm3": "mm³", "_mm3_per_mm2": "mm³/mm²",
                 "_per_cm2": "1/cm²", "_per_mm2": "1/mm²", "_um": "µm", "_n": "N", "_psi": "PSI", "_n_mm2": "N/mm²",
                 "_percent": "%"}
 """A key's suffix and the unit it names (the longest suffix that fits decides)."""
@@ -76,27 +77,62 @@ def test_an_areal_record_in_micrometres():
     assert set(rec) == {f.key for f in schema.AREAL_FIELDS}
 
 
-STUDY_KEYS = {"grit", "seed", "marking", "level_of_max_percent",
-              "max_feasible_compression_percent", "dressing", "maps_file",
-              "surface_depth_definition"}
-"""The study table's keys beside the schema's: which point a row is (study/tasks.py)."""
-DERIVED = {"bonding_of_max_percent", "depth_percent", "nominal_percent"}
-"""Columns the figures compute from the table (report/study_figures.py)."""
+SCHEMA_KEYS = (set(schema.ALL_FIELDS) | {f.key for f in schema.CURVE_FIELDS}
+               | {f.key for f in schema.READING_FIELDS})
+"""Every key of the schema: its sections and its two tables (the press curve, the
+reading stops)."""
+PACKAGE = Path(schema.__file__).parent
+NOT_RESULTS = ("states", "checkpoints.py", "packing.py", "config.py")
+"""Files whose keys name the attributes of typed states and settings in SI (the state
+files' and checkpoints' metadata, the configuration's sections), not results."""
+
+
+def _constants(tree) -> list:
+    """The string constants of a module, less its ``__all__``."""
+    skip = {id(c) for n in ast.walk(tree) if isinstance(n, ast.Assign)
+            and any(getattr(t, "id", None) == "__all__" for t in n.targets)
+            for c in ast.walk(n.value)}
+    return [n for n in ast.walk(tree) if isinstance(n, ast.Constant)
+            and isinstance(n.value, str) and id(n) not in skip]
 
 
 def test_the_findings_and_figures_read_only_keys_of_the_schema():
-    import ast
-    from pathlib import Path
-
-    import virtualwheel.report as report
-
     units = tuple(SUFFIX_UNITS)
-    for name in ("findings.py", "study_figures.py"):
-        tree = ast.parse((Path(report.__file__).parent / name).read_text(encoding="utf-8"))
-        keys = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
-                and isinstance(n.value, str) and n.value.endswith(units) and " " not in n.value}
-        unknown = keys - set(schema.ALL_FIELDS) - STUDY_KEYS - DERIVED
+    for name in ("findings.py", "study_figures.py", "html.py"):
+        tree = ast.parse((PACKAGE / "report" / name).read_text(encoding="utf-8"))
+        keys = {n.value for n in _constants(tree)
+                if n.value.endswith(units) and " " not in n.value}
+        unknown = keys - SCHEMA_KEYS
         assert not unknown, (name, sorted(unknown))
+
+
+def _written_keys(tree) -> list:
+    """The string keys a module writes: of dict displays and of item assignments."""
+    out = []
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Dict):
+            out += [k for k in n.keys if isinstance(k, ast.Constant)]
+        elif isinstance(n, ast.Assign):
+            out += [t.slice for t in n.targets if isinstance(t, ast.Subscript)
+                    and isinstance(t.slice, ast.Constant)]
+    return out
+
+
+def test_no_results_key_is_written_outside_the_schema():
+    """Every result reaches its file or table through the schema's records: no module
+    writes one of its keys itself (but the derived columns, computed by definition
+    from the table where it is read). Keys of one word (grit, seed, label, necks)
+    also name things that are not results, and are not looked for."""
+    derived = {f.key for f in schema.DERIVED_FIELDS}
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE)
+        if path.name == "schema.py" or rel.parts[0] in NOT_RESULTS:
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        found += [f"{rel}:{k.lineno}: {k.value}" for k in _written_keys(tree)
+                  if k.value in SCHEMA_KEYS - derived and "_" in k.value]
+    assert not found, found
 
 
 def test_the_outputs_page_lists_the_schema_as_it_is():

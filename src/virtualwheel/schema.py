@@ -37,7 +37,7 @@ from .measured import SurfaceMeasures
 from .measures import LayerMeasures
 from .units import CM, MM, N_PER_MM2, PSI, UM
 
-__all__ = ["Field", "LayerView", "PRESS_FIELDS", "CURVE_FIELDS", "READING_FIELDS",
+__all__ = ["Field", "LayerView", "StudyPoint", "POINT_FIELDS", "DERIVED_FIELDS", "point_record", "PRESS_FIELDS", "CURVE_FIELDS", "READING_FIELDS",
            "MIX_FIELDS", "mix_record", "press_record", "curve_columns", "reading_records", "COMPRESSION_FIELDS", "FIRING_FIELDS", "DRESSING_FIELDS",
            "BODY_FIELDS", "LAYER_FIELDS", "AREAL_FIELDS", "GRINDING_FIELDS", "SECTIONS",
            "ALL_FIELDS", "grinding_record",
@@ -106,6 +106,8 @@ COMPRESSION_FIELDS: tuple[Field, ...] = (
 """A pressed snapshot (:class:`~virtualwheel.compression.Snapshot`)."""
 
 FIRING_FIELDS: tuple[Field, ...] = (
+    Field("mean_bonding_strength_n", "body bonding strength (mean over the fired body)", "N",
+          lambda f: float(np.mean(f.bonding_force))),
     Field("neck_growth_factor", "neck growth a/a0", "1", lambda f: f.growth_factor),
     Field("necks", "necks", "1", lambda f: int(len(f.necks))),
     Field("mean_necks_per_particle", "necks per particle", "1",
@@ -207,6 +209,12 @@ PRESS_FIELDS: tuple[Field, ...] = (
 """A pour and press (:class:`~virtualwheel.pipeline.PressOutcome`): ``press.json``'s
 results, the study's press columns."""
 
+PRESS_ROW_KEYS = ("max_feasible_compression_percent", "pressure_at_max_psi",
+                  "pairs_alone_compression_percent", "poured_packing_fraction")
+"""The press's fields every row of a study's table carries beside its point's."""
+STUDY_CURVE_KEYS = ("compression_percent", "pressure_psi", "pressure_n_mm2")
+"""The press curve's columns a study keeps (curves.parquet)."""
+
 BED_KEYS = ("particle_count", "mould_side_mm")
 """The press's bed, read off its last snapshot (fields of the compression section)."""
 
@@ -261,8 +269,6 @@ DRESSING_FIELDS: tuple[Field, ...] = (
 """A dressed body (:class:`~virtualwheel.dressing.DressedBody`)."""
 
 BODY_FIELDS: tuple[Field, ...] = (
-    Field("mean_bonding_strength_n", "body bonding strength", "N",
-          lambda m: m.mean_bonding_strength),
     Field("grain_fraction_percent", "grain fraction", "%", lambda m: 100.0 * m.fractions.grain),
     Field("bond_fraction_percent", "bond fraction", "%", lambda m: 100.0 * m.fractions.bond),
     Field("pore_fraction_percent", "pore fraction", "%", lambda m: 100.0 * m.fractions.pore),
@@ -344,7 +350,46 @@ GRINDING_FIELDS: tuple[Field, ...] = (
 )
 """A ground workpiece (:class:`~virtualwheel.grinding.stage.GrindingResult`)."""
 
+@dataclass(frozen=True)
+class StudyPoint:
+    """Which point of a study a table row is."""
+
+    grit: int
+    seed: int
+    marking: str
+    level_of_max: float  # % of the maximum feasible compression
+    dressing: str  # the depth as the study names it ("10 %", "0.1 mm")
+    maps_file: str | None = None  # the point's maps in the study's cache
+
+
+POINT_FIELDS: tuple[Field, ...] = (
+    Field("grit", "grit", "1", lambda p: p.grit),
+    Field("seed", "seed", "1", lambda p: p.seed),
+    Field("marking", "marking", "", lambda p: p.marking),
+    Field("level_of_max_percent", "compression level, of the maximum feasible", "%",
+          lambda p: p.level_of_max),
+    Field("dressing", "dressing depth as asked", "", lambda p: p.dressing),
+    Field("maps_file", "the point's maps in the study's cache", "", lambda p: p.maps_file),
+)
+"""A study's point (:class:`StudyPoint`): the first columns of results.parquet."""
+
+
+def _derived(_) -> None:
+    raise TypeError("a derived column: the study's figures compute it from the table")
+
+
+DERIVED_FIELDS: tuple[Field, ...] = (
+    Field("bonding_of_max_percent", "bonding strength / its value at the maximum", "%",
+          _derived),
+    Field("depth_percent", "dressing depth as a number, % of the mean grain diameter", "%",
+          _derived),
+    Field("surface_depth_definition", "which surface depth a row measures", "", _derived),
+)
+"""Columns computed from other columns: by the study's figures from its table, and
+the surface depth's name, which :func:`wheel_rows` writes beside each layer's fields."""
+
 SECTIONS: dict[str, tuple[Field, ...]] = {
+    "point": POINT_FIELDS, "derived": DERIVED_FIELDS,
     "mix": MIX_FIELDS, "press": PRESS_FIELDS, "compression": COMPRESSION_FIELDS, "firing": FIRING_FIELDS, "dressing": DRESSING_FIELDS,
     "body": BODY_FIELDS, "layer": LAYER_FIELDS, "areal": AREAL_FIELDS,
     "grinding": GRINDING_FIELDS}
@@ -364,6 +409,10 @@ def field(key: str) -> Field:
 def record(fields: tuple[Field, ...], result) -> dict:
     """``{key: value}`` of ``fields`` read off ``result``."""
     return {f.key: f.get(result) for f in fields}
+
+
+def point_record(point: StudyPoint) -> dict:
+    return record(POINT_FIELDS, point)
 
 
 def compression_record(snap: Snapshot) -> dict:
@@ -458,12 +507,16 @@ def wheel_summary(snapshot: Snapshot, fired: FiredBody, dressed: DressedBody,
     }
 
 
+DEPTH_NAME = "surface_depth_definition"
+"""The column of a table row's surface depth (:data:`DERIVED_FIELDS`)."""
+
+
 def wheel_rows(snapshot: Snapshot, fired: FiredBody, dressed: DressedBody,
                m: WheelMeasures) -> list[dict]:
     """The sample as table rows, one per surface depth definition (the study's table)."""
     common = {**compression_record(snapshot), **firing_record(fired),
               **dressing_record(dressed), **body_record(m), **areal_record(m.areal)}
-    return [{**common, "surface_depth_definition": name, **lay}
+    return [{**common, DEPTH_NAME: name, **lay}
             for name, lay in _layers(m, histogram=False).items()]
 
 

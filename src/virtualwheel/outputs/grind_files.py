@@ -34,8 +34,8 @@ def _per_grain(g: GrindingResult) -> dict[str, np.ndarray]:
             "y_mm": w.y[grains] / MM,
             "tip_depth_um": (0.5 * w.diameter - w.tip_radius[grains]) / UM,
             "radius_mm": w.radius[grains] / MM, "flat_radius_mm": w.flat[grains] / MM,
-            "cutting_passes": cuts, "mean_chip_thickness_um": mean / UM,
-            "max_chip_thickness_um": peak[grains] / UM}
+            "grain_passes": cuts, "grain_mean_chip_um": mean / UM,
+            "grain_max_chip_um": peak[grains] / UM}
 
 
 def write_grind_files(g: GrindingResult, settings: dict, source: str,
@@ -65,7 +65,7 @@ def write_grind_files(g: GrindingResult, settings: dict, source: str,
                   f"a_e {s.depth_of_cut / UM:g} µm, {s.mode}-cut")
     write_csv(out / "grains.csv", _per_grain(g))
     c = g.surface
-    write_csv(out / "chips.csv", {"time_s": c.pass_time, "grain": c.pass_grain,
+    write_csv(out / "chips.csv", {"pass_time_s": c.pass_time, "grain": c.pass_grain,
                                   "chip_thickness_um": c.chip_thickness / UM,
                                   "chip_volume_um3": c.chip_volume / UM ** 3})
     return summary

@@ -29,8 +29,7 @@ def write_fired_files(fired: FiredBody, source: str, out: str | os.PathLike) -> 
     snap = fired.snapshot
     write_vtp(out / "necks.vtp", snap.positions, None, fired.necks,
               {"neck_radius": fired.neck_radii, "initial_neck_radius": fired.initial_neck_radii})
-    info = {"source": source, "particles": fired.count, **firing_record(fired),
-            "mean_bonding_strength_n": float(fired.bonding_force.mean())}
+    info = {"source": source, "particles": fired.count, **firing_record(fired)}
     write_json(out / "fire.json", info)
     return info
 

@@ -171,7 +171,8 @@ def print_table(summary: dict) -> str:
                                        for name in SURFACE_DEPTHS)
               for label, key, spec in rows]
     c, dr = summary["compression"], summary["dressing"]
-    lines.append(f"{'body bonding strength (N)':<30} {b['mean_bonding_strength_n']:>12.2f}")
+    lines.append(f"{'body bonding strength (N)':<30} "
+                 f"{summary['firing']['mean_bonding_strength_n']:>12.2f}")
     lines.append(f"{'grain / bond / pore (%)':<30} {b['grain_fraction_percent']:>6.1f} / "
                  f"{b['bond_fraction_percent']:.1f} / {b['pore_fraction_percent']:.1f} "
                  f"(structure {b['structure_number']:.1f})")

@@ -12,6 +12,7 @@ import pandas as pd
 
 from ..io.atomic import atomic_open
 from ..io.tables import write_csv
+from ..schema import field
 from ..study.spec import MAX_LEVEL
 from .findings import (STRONG_RANK_CORRELATION, WEAK_RANK_CORRELATION, check_findings,
                        findings_table)
@@ -19,17 +20,16 @@ from .study_figures import draw_all, primary_dressing
 
 __all__ = ["write_report", "summary_table"]
 
-SUMMARY_COLUMNS = {
-    "grit": "grit",
-    "compression_percent": "compression (%)",
-    "pressure_psi": "pressure (PSI)",
-    "mean_bonding_strength_n": "bonding strength (N)",
-    "static_grain_count_per_cm2": "alt. grain count (1/cm²)",
-    "mean_protrusion_mm": "alt. protrusion (mm)",
-    "mean_pore_volume_mm3": "alt. pore volume (mm³)",
-    "total_pore_volume_mm3_per_mm2": "total alt. pore volume (mm³/mm²)",
-}
-"""The summary table: the alternative measures at the maximum feasible compression."""
+SUMMARY_KEYS = ("grit", "compression_percent", "pressure_psi", "mean_bonding_strength_n",
+                "static_grain_count_per_cm2", "mean_protrusion_mm", "mean_pore_volume_mm3",
+                "total_pore_volume_mm3_per_mm2")
+"""The summary table: the alternative measures at the maximum feasible compression, each
+headed by its field's name and unit."""
+
+
+def _heading(key: str) -> str:
+    f = field(key)
+    return f.name if f.unit in ("1", "") else f"{f.name} ({f.unit})"
 
 
 def summary_table(table: pd.DataFrame) -> pd.DataFrame:
@@ -37,8 +37,9 @@ def summary_table(table: pd.DataFrame) -> pd.DataFrame:
     d = table[(table.level_of_max_percent == MAX_LEVEL)
               & (table.dressing == primary_dressing(table))
               & (table.surface_depth_definition == "alternative")]
-    cols = [c for c in SUMMARY_COLUMNS if c in d]
-    return d[cols].groupby("grit", as_index=False).mean().rename(columns=SUMMARY_COLUMNS)
+    cols = [c for c in SUMMARY_KEYS if c in d]
+    return d[cols].groupby("grit", as_index=False).mean().rename(
+        columns={k: _heading(k) for k in cols})
 
 
 def _img(path: Path) -> str:

@@ -45,8 +45,10 @@ from ..states.snapshot import load_snapshot, save_snapshot
 from ..io.tables import to_jsonable, write_csv, write_json
 from ..checkpoints import Checkpoints
 from ..pipeline import job_digest, press_job, run_press
-from ..schema import ALL_FIELDS, dressing_record, grinding_record, wheel_rows
-from ..units import MINUTE, MM, N_PER_MM2, PSI, UM
+from ..schema import (ALL_FIELDS, PRESS_ROW_KEYS, STUDY_CURVE_KEYS, curve_columns,
+                      StudyPoint, field, grinding_record, point_record, press_record,
+                      record, wheel_rows)
+from ..units import MINUTE, UM
 
 __all__ = ["press_hash", "point_hash", "run_press_task", "run_point_task", "CACHE"]
 
@@ -121,23 +123,13 @@ def run_press_task(cfg: RunConfig, out: str) -> dict:
         for s in comp.snapshots:
             save_snapshot(tmp / "snapshots" / f"{s.label}.npz", s,
                           {"marking": cfg.sample.marking, "seed": cfg.sample.seed})
-        rec = comp.record
-        write_csv(tmp / "curve.csv", {"compression_percent": rec.compression_percent,
-                                      "pressure_psi": rec.pressure / PSI,
-                                      "pressure_n_mm2": rec.pressure / N_PER_MM2})
+        curve = curve_columns(comp.record)
+        write_csv(tmp / "curve.csv", {k: curve[k] for k in STUDY_CURVE_KEYS})
         info = {
             "dir": final.name, "marking": cfg.sample.marking, "seed": cfg.sample.seed,
-            "grit": outcome.spec.grit, "particle_count": comp.particle_count,
-            "mould_side_mm": comp.side / MM, "stop_reason": comp.stop_reason,
-            "max_feasible_compression_percent": comp.max_feasible_percent,
-            "pressure_at_max_psi": None if comp.max_feasible_pressure is None
-            else comp.max_feasible_pressure / PSI,
-            "pairs_alone_compression_percent": comp.pairs_alone_percent,
-            "pairs_alone_pressure_psi": None if comp.pairs_alone_pressure is None
-            else comp.pairs_alone_pressure / PSI,
+            "grit": outcome.spec.grit, **press_record(outcome),
             "stop_contacts": None if comp.stop_contacts is None
             else comp.stop_contacts.counts(),
-            "poured_packing_fraction": outcome.packing.packing_fraction,
             "labels": [s.label for s in comp.snapshots],
             "wall_seconds": time.perf_counter() - t0, "cached": False,
         }
@@ -178,20 +170,18 @@ def run_point_task(press: dict, cfg: RunConfig, level: float, dressings: tuple[s
         if maps:
             maps_file = f"maps-{key}-{dcfg.describe().replace(' ', '')}.npz"
             _save_maps(cache / maps_file, m, dressed)
-        point = {"grit": grit, "seed": cfg.sample.seed, "marking": cfg.sample.marking,
-                 "level_of_max_percent": level,
-                 "max_feasible_compression_percent": press["max_feasible_compression_percent"],
-                 "dressing": dcfg.describe()}
-        rows += [{**point, **row, "maps_file": maps_file}
-                 for row in wheel_rows(snap, fired, dressed, m)]
+        point = {**point_record(StudyPoint(grit, cfg.sample.seed, cfg.sample.marking, level,
+                                           dcfg.describe(), maps_file)),
+                 **{k: press.get(k) for k in PRESS_ROW_KEYS}}
+        rows += [{**point, **row} for row in wheel_rows(snap, fired, dressed, m)]
         if grindings:
             patch = patch_of_dressed(dressed)
-            thread = dressing_record(dressed)["thread_height_um"]
+            thread = record((field("thread_height_um"),), dressed)
         for g in grindings:
             res = grind_patches([patch], g, np.random.default_rng(cfg.sample.seed))
             ground.append({**point, "work_speed_m_min": g.work_speed * MINUTE,
                            "depth_of_cut_um": g.depth_of_cut / UM,
-                           "thread_height_um": thread, **grinding_record(res)})
+                           **thread, **grinding_record(res)})
     # the rows as the cache gives them back (non-finite as None), so that a study run
     # from the cache and one computed now give the same table
     result = to_jsonable({"rows": rows, "grinding_rows": ground,
