@@ -18,7 +18,7 @@ TEST_WORKERS ?= 2
 OTHER_CPU := NPY_DISABLE_CPU_FEATURES="X86_V3 AVX2 FMA3 F16C AVX BMI BMI2 LZCNT MOVBE" \
 	NUMBA_CPU_NAME=generic
 
-.PHONY: install install-lammps run test test-other-cpu validate bench bench-study bench-engines \
+.PHONY: install install-lammps run test test-fast test-other-cpu validate bench bench-study bench-engines \
 	bench-scaling bench-measure clean
 
 $(VENV)/.installed: pyproject.toml $(CONSTRAINTS)
@@ -41,6 +41,10 @@ run: install
 
 test: install-lammps
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
+
+# the analytic and unit tests alone (no engine, no command): the edit-test loop
+test-fast: install
+	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow"
 
 test-other-cpu: install-lammps
 	$(OTHER_CPU) $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder

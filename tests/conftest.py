@@ -42,8 +42,8 @@ def make_sim(law=None, box_side=40 * R, dt_fraction=0.2, gravity=9.81, threads=1
 def sphere_lattice(n: int, radius: float, grid: float):
     """n x n touching spheres of ``radius`` with centres at height 0, spacing 2 radius,
     from x, y = radius: their height map on a grid of ``grid`` and their grain tips."""
-    from virtualwheel.measures import GrainTips
-    from virtualwheel.surface import height_map
+    from virtualwheel.measuring.layers import GrainTips
+    from virtualwheel.measuring.height_map import height_map
 
     c = radius + 2 * radius * np.arange(n)
     X, Y = np.meshgrid(c, c)
@@ -122,7 +122,7 @@ others 6 or less; the workers ended 11 s apart). Order only: no test depends on 
 
 With two workers on two cores, an engine run on two threads shares its cores with the
 other worker, and each parallel loop's end waits for a thread that is not running:
-the suite took over 19 min that way (2026-12-14, benchmarks/RESULTS.md). So the tests
+the suite took over 19 min that way (2026-12-14, benchmarks/HISTORY.md). So the tests
 run one engine thread wherever the thread count is not what they test; those that
 test it (tests/test_engine.py) run tiny piles for a few hundred steps."""
 
@@ -136,16 +136,28 @@ def pytest_configure(config):
     """With pytest workers (``-n``), compile the kernels once before they start. Else
     each test process, and each process those start (the convergence study's, Dask's
     workers), compiles the same kernels side by side at the start of a fresh clone's
-    run; a failure here shows up again in the tests, so it is not checked."""
-    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+    run; a failure here shows up again in the tests, so it is not checked. The fast
+    subset (``-m "not slow"``) runs no engine and skips it."""
+    fast = "not slow" in (getattr(config.option, "markexpr", "") or "")
+    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput") \
+            and not fast:
         with tempfile.TemporaryDirectory() as out:
             subprocess.run([sys.executable, "-m", "virtualwheel.cli", *WARM_UP, "--out", out],
                            capture_output=True, check=False)
 
 
+SLOW = frozenset(LONGEST_FIRST) | {"test_core_readings.py", "test_api.py", "test_engine.py",
+                                   "test_lammps_files.py", "test_kernel_cache.py"}
+"""Modules marked ``slow``: those that pour, press, run the engine or a command, or
+compile. ``make test-fast`` runs the others (analytic and unit tests, no engine)."""
+
+
 def pytest_collection_modifyitems(items):
     rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+    for item in items:
+        if item.path.name in SLOW:
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture

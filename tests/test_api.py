@@ -134,3 +134,25 @@ def test_the_readme_errors_are_what_the_commands_print(tmp_path, monkeypatch):
         res = CliRunner().invoke(main, shlex.split(command))
         assert res.exit_code == EXIT_USAGE, (command, res.output)
         assert res.output.strip() == error, (command, res.output)
+
+
+def test_the_type_stub_names_every_export_from_its_module():
+    """__init__.pyi, what editors and type checkers read, imports exactly the lazily
+    loaded names of _EXPORTS, each from the module that defines it."""
+    import ast
+
+    stub = Path(vw.__file__).with_suffix(".pyi")
+    tree = ast.parse(stub.read_text(encoding="utf-8"))
+    stubbed = {a.asname or a.name: n.module for n in tree.body
+               if isinstance(n, ast.ImportFrom) and n.module != "__future__" for a in n.names}
+    assert stubbed == vw._EXPORTS
+    assert (Path(vw.__file__).parent / "py.typed").exists()
+
+
+def test_the_errors_a_caller_catches_are_exported():
+    assert issubclass(vw.MarkingError, ValueError) and issubclass(vw.ConfigError, ValueError)
+    with pytest.raises(vw.MarkingError):
+        vw.parse_marking("not a marking")
+    for name in ("PackingError", "CompressionError", "DemError", "SnapshotFormatError",
+                 "GrainSizeError", "UnmodelledBondError", "LammpsUnavailableError"):
+        assert issubclass(getattr(vw, name), Exception), name

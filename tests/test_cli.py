@@ -224,7 +224,7 @@ def test_compare_a_simulated_run_with_a_measured_like_file(run_out, tmp_path):
 def test_the_grain_finder_on_the_simulated_map_finds_the_particle_layers(run_out, tmp_path):
     """The run's own height map (surface-whole.x3p) measured as if it came from a
     microscope (no levelling: a simulated map is level) gives the run's layer grain
-    counts and protrusions. On A80K5V (n_edge 12 and 25, benchmarks/RESULTS.md) the
+    counts and protrusions. On A80K5V (n_edge 12 and 25, benchmarks/HISTORY.md) the
     layers matched to 0-2 grains of 48-220: so here, on a small sample (23-32 grains
     in the layer), counts within 2 grains. The mean protrusion agrees within 2 % (the
     sphere fit and the raster) plus what the grains counted on one side only can move
@@ -303,7 +303,7 @@ def test_an_independent_reader_of_the_runs_surface_gets_the_summarys_parameters(
     surfalize = pytest.importorskip("surfalize")
     from scipy import ndimage
 
-    from virtualwheel.areal import forward_slopes
+    from virtualwheel.measuring.areal import forward_slopes
     from virtualwheel.states.topography import read_surface
 
     out, _ = run_out

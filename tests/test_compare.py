@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from virtualwheel.compare import (COMPARED_MEASURES, ComparisonRow, compare_surfaces,
+from virtualwheel.measuring.compare import (COMPARED_MEASURES, ComparisonRow, compare_surfaces,
                                   surface_from_file, surface_from_output)
 from virtualwheel.mix import mix_of
 from virtualwheel.spec import parse_marking

@@ -8,7 +8,7 @@ flattens the loose top of the poured bed, whose roughness is a property of each
 random sample, not of the numerics: on this small bed (n_edge 8, ~500 particles)
 c(0.5 N/mm²) itself spreads by ±13 % between seeds, the increments by ±5 %, the
 pressure at the maximum by ±11 % (it is set by the 0.5 % of particles, about 3
-here, that first reach their grain core). benchmarks/RESULTS.md has the tables.
+here, that first reach their grain core). benchmarks/HISTORY.md has the tables.
 
 Each variant is compared with the baseline on the means over four seeds. Single
 runs are chaotic: even on the same bed a halved plate speed moves one run's
@@ -23,7 +23,7 @@ no more than the press's, on the same bed). An earlier estimate of the scatter
 from four seeds (6-7 %) was too small: after a change that only reorders sums
 (the particles sorted at every list rebuild), the halved press time step came out
 13.7 % off at the maximum on seeds 0-3 and 2.1 % on seeds 4-7
-(benchmarks/RESULTS.md has the table). At full size (`make validate`) every
+(benchmarks/HISTORY.md has the table). At full size (`make validate`) every
 variant is within 2.5 %: this small test guards against a gross loss of
 convergence, the full-size run measures it. A failure after a change that does
 not touch the numerics should be judged against the full-size run.

@@ -94,7 +94,7 @@ def test_a_lead_wider_than_the_tip_is_refused():
 
 def test_the_height_map_caps_a_cut_particle_by_the_thread():
     # one particle cut by the thread: every node is the lower of its sphere and the thread
-    from virtualwheel.surface import height_map
+    from virtualwheel.measuring.height_map import height_map
 
     side, r, zc = 1.0e-3, 0.3e-3, -0.28e-3
     pos = np.array([[0.5e-3, 0.5e-3, zc]])

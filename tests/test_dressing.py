@@ -7,7 +7,7 @@ from virtualwheel.compression import make_snapshot
 from virtualwheel.dressing import (DressingError, DressingSettings, ParticleState, dress,
                                    dresser_force)
 from virtualwheel.diamond import DresserThread
-from virtualwheel.evaluation import grain_tips
+from virtualwheel.measuring.wheel import grain_tips
 from virtualwheel.firing import FiringSettings, fire
 from virtualwheel.units import MM, MINUTE
 

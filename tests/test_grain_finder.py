@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from virtualwheel.grain_finder import FinderSettings, find_grains
+from virtualwheel.measuring.grain_finder import FinderSettings, find_grains
 from virtualwheel.states.topography import MeasuredSurface, read_surface
-from virtualwheel.measures import GrainTips, layer_measures
+from virtualwheel.measuring.layers import GrainTips, layer_measures
 from virtualwheel.mix import mix_of
-from virtualwheel.preprocess import preprocess
+from virtualwheel.measuring.preparation import preprocess
 from virtualwheel.spec import parse_marking
-from virtualwheel.surface import HeightMap
+from virtualwheel.measuring.height_map import HeightMap
 
 DATA = Path(__file__).parent / "validation"
 D = mix_of(parse_marking("C80K5V")).grains.d_mean
@@ -65,7 +65,7 @@ def test_the_layer_measures_match_the_truths(found):
 def test_a_grain_cut_flat_is_one_grain_with_its_cut_height_as_tip():
     """A dressed grain's flat top is a plateau of equal maxima: one grain, its tip the
     cut face (as a simulated cut grain's), its sphere the grain's. Before the plateau
-    rule one cut grain of a simulated surface gave 17 peaks (benchmarks/RESULTS.md)."""
+    rule one cut grain of a simulated surface gave 17 peaks (benchmarks/HISTORY.md)."""
     h, r, cut = 2e-6, 80e-6, 60e-6  # spacing, radius, cut height above the centre
     n = 200
     x = (np.arange(n) + 0.5) * h
@@ -132,7 +132,7 @@ def test_prominence_by_hand():
     """A row 0 5 1 3 0: the peak 5 stands 5 above the lowest node, the peak 3 stands
     2 above the saddle 1 that leads to the 5; every other node is no peak. Steepest
     ascent: the 1 and the left 0 rise to the 5, the right 0 to the 3."""
-    from virtualwheel.grain_finder import topographic_prominence
+    from virtualwheel.measuring.grain_finder import topographic_prominence
 
     prom, peak = topographic_prominence(np.array([[0.0, 5.0, 1.0, 3.0, 0.0]]))
     assert prom.tolist() == [[0.0, 5.0, 0.0, 2.0, 0.0]]
@@ -155,7 +155,7 @@ def test_prominence_is_a_property_of_the_peaks(rng):
     node's is the map's range."""
     from scipy import ndimage
 
-    from virtualwheel.grain_finder import topographic_prominence
+    from virtualwheel.measuring.grain_finder import topographic_prominence
 
     for _ in range(20):
         z = rng.random((rng.integers(2, 30), rng.integers(2, 30)))

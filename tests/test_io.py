@@ -147,7 +147,7 @@ def test_stage_files_refuse_the_wrong_stage_and_damage(tmp_path, rng):
 def test_x3p_reads_back_in_x3pio(tmp_path, rng):
     import x3pio
 
-    from virtualwheel.evaluation import measure
+    from virtualwheel.measuring.wheel import measure
     from virtualwheel.states.topography import write_x3p
 
     m = measure(_wheel(rng))

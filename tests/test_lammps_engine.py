@@ -39,7 +39,7 @@ the plate speed and 5.81 % on LAMMPS: +56 % in one seed, which a three-seed mean
 cannot absorb). At this size (n_edge 7, ~320 particles) a paired run is
 chaotic: the same bed pressed by the embedded engine on 1 and on 2 threads differs
 by 3.0 % (SD over six seeds), LAMMPS from it by -3.0 % +- 1.5 % (mean +- SE, SD
-3.6 %, six seeds, single seeds -7.8 ... +0.5 %; benchmarks/RESULTS.md); halving the
+3.6 %, six seeds, single seeds -7.8 ... +0.5 %; benchmarks/HISTORY.md); halving the
 time step or the plate speed moves the embedded curve by up to 9 % at this size.
 10 % is the measured offset (-3.0 %) plus about three standard errors of a
 three-seed median (1.16 x the mean's: 2.4 %). What it catches is a wrong stiffness,

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from virtualwheel.states.topography import read_surface
-from virtualwheel.preprocess import PreprocessSettings, preprocess
-from virtualwheel.surface import MeasuredSurface
+from virtualwheel.measuring.preparation import PreprocessSettings, preprocess
+from virtualwheel.measuring.height_map import MeasuredSurface
 
 DATA = Path(__file__).parent / "validation"
 TILT = (0.006, -0.003)  # tests/validation/make_surfaces.py: TILT_X, TILT_Y

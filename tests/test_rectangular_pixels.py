@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from virtualwheel.grain_finder import MIN_GRAIN_NODES, check_footprint
-from virtualwheel.measured import measure_surface
+from virtualwheel.measuring.grain_finder import MIN_GRAIN_NODES, check_footprint
+from virtualwheel.measuring.measured_surface import measure_surface
 from virtualwheel.mix import mix_of
 from virtualwheel.spec import parse_marking
-from virtualwheel.surface import MeasuredSurface
+from virtualwheel.measuring.height_map import MeasuredSurface
 
 sys.path.insert(0, str(Path(__file__).parent / "validation"))
 import make_surfaces as ms  # noqa: E402

@@ -8,8 +8,8 @@ import pytest
 from conftest import sphere_lattice
 
 from virtualwheel import schema
-from virtualwheel.areal import areal_parameters
-from virtualwheel.measures import layer_measures
+from virtualwheel.measuring.areal import areal_parameters
+from virtualwheel.measuring.layers import layer_measures
 
 SUFFIX_UNITS = {"_s": "s", "_mm_s": "mm/s", "_kg_m3": "kg/m³", "_pa": "Pa", "_mm": "mm", "_mm2": "mm²", "_mm3": "mm³", "_mm3_per_mm2": "mm³/mm²",
                 "_per_cm2": "1/cm²", "_per_mm2": "1/mm²", "_um": "µm", "_n": "N", "_psi": "PSI", "_n_mm2": "N/mm²",

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from conftest import sphere_lattice
 
-from virtualwheel.areal import areal_parameters, material_ratio_curve
-from virtualwheel.measures import GrainTips, grain_count_against_depth, layer_measures
-from virtualwheel.surface import height_map
+from virtualwheel.measuring.areal import areal_parameters, material_ratio_curve
+from virtualwheel.measuring.layers import GrainTips, grain_count_against_depth, layer_measures
+from virtualwheel.measuring.height_map import height_map
 
 R = 1.0e-4
 
@@ -140,7 +140,7 @@ def test_uniform_heights_have_no_reduced_peaks_or_valleys():
 def test_body_fractions_and_structure_number_by_hand():
     from virtualwheel.compression import make_snapshot
     from virtualwheel.dressing import dress
-    from virtualwheel.evaluation import measure
+    from virtualwheel.measuring.wheel import measure
     from virtualwheel.firing import FiringSettings, fire
 
     n, side = 5, 10 * R

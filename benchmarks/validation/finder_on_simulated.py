@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from virtualwheel.config import RunConfig
-from virtualwheel.evaluation import MeasureSettings
+from virtualwheel.measuring.wheel import MeasureSettings
 from virtualwheel.states.topography import MeasuredSurface
-from virtualwheel.measured import measure_surface
+from virtualwheel.measuring.measured_surface import measure_surface
 from virtualwheel.pipeline import run_wheel
-from virtualwheel.preprocess import PreprocessSettings
+from virtualwheel.measuring.preparation import PreprocessSettings
 
 MATCH_PLAN = 0.5
 """A grain found matches a particle if its tip lies within this many radii of the

@@ -35,7 +35,7 @@ import numpy as np
 
 import virtualwheel.dressing as dressing
 from virtualwheel.config import RunConfig, dressing_depth
-from virtualwheel.evaluation import count_states, measure
+from virtualwheel.measuring.wheel import count_states, measure
 from virtualwheel.firing import fire
 from virtualwheel.states.snapshot import load_snapshot
 from virtualwheel.units import CM

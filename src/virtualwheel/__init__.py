@@ -19,7 +19,11 @@ depth). A measured surface: ``vw.measure_surface(vw.read_surface(path), d)``.
 Grinding with the wheel: ``vw.grind_patches([vw.patch_of_dressed(dressed)],
 vw.GrindingSettings(), np.random.default_rng(0))`` -> GrindingResult.
 
-Names are loaded on first use, so ``import virtualwheel`` itself does no work.
+Saved states load with ``vw.load_snapshot``, ``vw.load_fired``, ``vw.load_dressed``
+(or ``vw.load_state`` for any of them); the errors a caller may catch are exported
+(``MarkingError``, ``ConfigError``, ``PackingError``, ``CompressionError``, ...).
+Names are loaded on first use, so ``import virtualwheel`` itself does no work; the
+stub ``__init__.pyi`` gives editors and type checkers their real signatures.
 """
 
 from __future__ import annotations
@@ -29,21 +33,32 @@ import importlib
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "parse_marking": "spec", "WheelSpec": "spec",
-    "mix_of": "mix", "Mix": "mix", "MouldSettings": "mix",
-    "Recipe": "grains", "GrainSizeDistribution": "grains",
+    "parse_marking": "spec", "WheelSpec": "spec", "MarkingError": "spec",
+    "mix_of": "mix", "Mix": "mix", "MouldSettings": "mix", "UnmodelledBondError": "mix",
+    "Recipe": "grains", "GrainSizeDistribution": "grains", "GrainSizeError": "grains",
     "pour": "packing", "PackingSettings": "packing", "PackingResult": "packing",
+    "PackingError": "packing",
     "press": "compression", "CompressionSettings": "compression",
-    "CompressionResult": "compression", "Snapshot": "compression",
+    "CompressionResult": "compression", "CompressionError": "compression",
+    "ReadingStop": "compression", "CORE_CRITERIA": "core_readings",
+    "Snapshot": "states.snapshot", "load_snapshot": "states.snapshot",
+    "save_snapshot": "states.snapshot", "SnapshotFormatError": "states.snapshot",
     "fire": "firing", "FiringSettings": "firing", "FiredBody": "firing",
     "dress": "dressing", "DressingSettings": "dressing", "DressedBody": "dressing",
-    "measure": "evaluation", "MeasureSettings": "evaluation", "WheelMeasures": "evaluation",
-    "read_surface": "states.topography", "MeasuredSurface": "surface",
-    "measure_surface": "measured", "SurfaceMeasures": "measured",
+    "load_fired": "states.stages", "load_dressed": "states.stages",
+    "load_state": "states.stages", "fired_state": "states.stages",
+    "dressed_state": "states.stages",
+    "measure": "measuring.wheel", "MeasureSettings": "measuring.wheel",
+    "WheelMeasures": "measuring.wheel",
+    "read_surface": "states.topography", "MeasuredSurface": "measuring.height_map",
+    "measure_surface": "measuring.measured_surface",
+    "SurfaceMeasures": "measuring.measured_surface",
     "run": "pipeline", "run_press": "pipeline", "PressJob": "pipeline",
-    "PressOutcome": "pipeline", "WheelOutcome": "pipeline",
+    "PressOutcome": "pipeline", "WheelOutcome": "pipeline", "measure_state": "pipeline",
     "RunConfig": "config", "load_config": "config", "with_overrides": "config",
+    "ConfigError": "config",
     "measured_summary": "schema",
+    "DemError": "dem.errors", "LammpsUnavailableError": "dem.lammps_engine",
     "GrindingSettings": "grinding.kinematics", "grind_patches": "grinding.stage",
     "GrindingResult": "grinding.stage", "patch_of_dressed": "grinding.wheel",
     "patch_of_measured": "grinding.wheel",

@@ -4,8 +4,8 @@ numba (``cache=True``) checks a cached kernel only against the source file that
 defines it. A kernel that calls a compiled function of another module (the force
 loop of ``dem/kernels.py`` inlines the contact law of ``dem/contact.py``) keeps the
 callee's old code after the callee's file alone has changed: a silently stale
-kernel, found on 2026-12-14 when an edited and then restored contact law went on
-running in the force loop. So before the engine's first simulation in a process
+kernel (an edited and then restored contact law goes on running in the force loop).
+So before the engine's first simulation in a process
 (:func:`ensure_current_kernel_caches`, called by ``dem.engine.Simulation``; nothing is
 done at import) the package hashes all of its Python sources and, where the hash
 differs from the one its caches were built with, removes the caches (numba

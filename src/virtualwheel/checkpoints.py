@@ -13,8 +13,8 @@ temporary name, renamed into place): one JSON string ``meta`` with the format
 version, the digest of the job's inputs, the stage, its scalars and where each array
 lies, and one byte array ``blob`` holding the arrays one after another. One member
 for ~100 arrays: a ~150-particle bed's checkpoint (~94 arrays) took 5.3 ms to save
-as one .npz member per array and takes 2.4 ms as one blob, most of it now the fsync
-(2026-12-15). Strings and floats go through JSON exactly (Python writes the shortest
+as one .npz member per array and takes 2.4 ms as one blob, most of it the fsync.
+Strings and floats go through JSON exactly (Python writes the shortest
 repr that reads back to the same float). Nothing is pickled.
 """
 

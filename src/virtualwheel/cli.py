@@ -199,6 +199,32 @@ def _surface_file_options(f):
     return f
 
 
+GRINDING_OPTIONS = (
+    ("--wheel-diameter", "wheel_diameter", "length", "d_s, e.g. 400mm [default: 400 mm]."),
+    ("--vs", "wheel_speed", "speed", "Wheel speed v_s, e.g. 30m/s [default: 30 m/s]."),
+    ("--vw", "work_speed", "speed", "Work speed v_w, e.g. 10m/min [default: 10 m/min]."),
+    ("--ae", "depth_of_cut", "length", "Depth of cut a_e, e.g. 10um [default: 10 µm]."),
+    ("--length", "length", "length",
+     "Workpiece length along the grinding direction [default: 10 mm]."),
+    ("--width", "width", "length", "Workpiece width [default: 5 mm]."),
+    ("--grid", "grid_spacing", "length", "Workpiece grid spacing [default: 2 µm]."),
+    ("--workpiece-diameter", "workpiece_diameter", "length",
+     "External cylindrical plunge grinding of a workpiece this thick (--ae its infeed per "
+     "turn) [default: surface grinding]."),
+    ("--min-chip", "min_chip_thickness", "length", "Minimum chip thickness: thinner chips "
+     "are ploughed, not cut [default: 0, off]."),
+)
+"""grind's quantities: (option, GrindingSettings field, kind of quantity, help)."""
+GRINDING_KEYS = {name for _, name, _, _ in GRINDING_OPTIONS}
+
+
+def _grinding_options(f):
+    for flag, name, kind, text in reversed(GRINDING_OPTIONS):
+        f = click.option(flag, name, default=None, help=text,
+                         metavar="SPEED" if kind == "speed" else "LENGTH")(f)
+    return f
+
+
 def _config(config_file: str | None, **options) -> RunConfig:
     """The configuration file's settings (or the defaults) with the options laid over."""
     cfg = load_config(config_file) if config_file else RunConfig()
@@ -208,7 +234,7 @@ def _config(config_file: str | None, **options) -> RunConfig:
 def _file_settings(cfg: RunConfig, o: dict):
     """(expected grain diameter m, preparation, CSV spacing m) of a measured surface
     file, from the options of :func:`_surface_file_options`."""
-    from .preprocess import PreprocessSettings
+    from .measuring.preparation import PreprocessSettings
 
     if o["grain_diameter"] is not None and not o["grain_diameter"] > 0:
         raise ValueError(f"--grain-diameter {o['grain_diameter']:g} mm: must be positive")
@@ -428,7 +454,7 @@ def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
     t0 = time.perf_counter()
     cfg = _config(config_file, marking=file_options["marking"])
     if Path(snapshot).suffix.lower() in FORMATS:
-        from .measured import measure_surface
+        from .measuring.measured_surface import measure_surface
         from .outputs.measured_files import measured_text, write_measured_files
         from .states.topography import read_surface
 
@@ -448,28 +474,9 @@ def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
 
 @main.command("grind", short_help="Grind a workpiece with the wheel of a sample or a surface.")
 @click.argument("source", type=click.Path())
-@click.option("--wheel-diameter", default=None, metavar="LENGTH",
-              help="d_s, e.g. 400mm [default: the config's, 400 mm].")
-@click.option("--vs", "wheel_speed", default=None, metavar="SPEED",
-              help="Wheel speed v_s, e.g. 30m/s [default: 30 m/s].")
-@click.option("--vw", "work_speed", default=None, metavar="SPEED",
-              help="Work speed v_w, e.g. 10m/min [default: 10 m/min].")
-@click.option("--ae", "depth_of_cut", default=None, metavar="LENGTH",
-              help="Depth of cut a_e, e.g. 10um [default: 10 µm].")
+@_grinding_options
 @click.option("--mode", default=None, type=click.Choice(["up", "down"]),
               help="Up-cut (conventional) or down-cut grinding [default: up].")
-@click.option("--length", "work_length", default=None, metavar="LENGTH",
-              help="Workpiece length along the grinding direction [default: 10 mm].")
-@click.option("--width", "work_width", default=None, metavar="LENGTH",
-              help="Workpiece width [default: 5 mm].")
-@click.option("--grid", "grid_spacing", default=None, metavar="LENGTH",
-              help="Workpiece grid spacing [default: 2 µm].")
-@click.option("--workpiece-diameter", "workpiece_diameter", default=None, metavar="LENGTH",
-              help="External cylindrical plunge grinding of a workpiece this thick (--ae "
-                   "its infeed per turn) [default: surface grinding].")
-@click.option("--min-chip", "min_chip", default=None, metavar="LENGTH",
-              help="Minimum chip thickness: thinner chips are ploughed, not cut "
-                   "[default: 0, off].")
 @click.option("--pile-up", "pile_up", default=None, type=click.FloatRange(0.0, 1.0),
               help="Pile-up ratio: the share of each groove that flows into ridges beside "
                    "it (side flow; one thread) [default: 0, off].")
@@ -479,9 +486,7 @@ def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
 @_common(out=None, out_help="Output folder [default: SOURCE/grinding for a run's folder, "
                             "else grinding].")
 @_command
-def grind_cmd(source, wheel_diameter, wheel_speed, work_speed, depth_of_cut, mode, work_length,
-              work_width, grid_spacing, workpiece_diameter, min_chip, pile_up, seed,
-              config_file, out, quiet, debug, **file_options):
+def grind_cmd(source, mode, pile_up, seed, config_file, out, quiet, debug, **options):
     """Grind a workpiece with the wheel whose surface SOURCE is: the output folder of
     `virtualwheel run` (its dressed.npz), a state file (.npz; pressed or fired ones are
     fired and dressed by the configuration first) or a measured surface file (its
@@ -492,22 +497,18 @@ def grind_cmd(source, wheel_diameter, wheel_speed, work_speed, depth_of_cut, mod
 
     from .config import settings_table
     from .grinding.stage import grind_patches
-    from .grinding.wheel import patch_of_source
+    from .pipeline import wheel_patch_of
     from .outputs.grind_files import grind_text, write_grind_files
 
     t0 = time.perf_counter()
-    lengths = dict(wheel_diameter=(wheel_diameter, "--wheel-diameter"),
-                   depth_of_cut=(depth_of_cut, "--ae"), length=(work_length, "--length"),
-                   width=(work_width, "--width"), grid_spacing=(grid_spacing, "--grid"),
-                   min_chip_thickness=(min_chip, "--min-chip"),
-                   workpiece_diameter=(workpiece_diameter, "--workpiece-diameter"))
-    changes = {k: _quantity(v, "length", name) for k, (v, name) in lengths.items()}
-    changes.update(wheel_speed=_quantity(wheel_speed, "speed", "--vs"), mode=mode,
-                   work_speed=_quantity(work_speed, "speed", "--vw"), pile_up_ratio=pile_up)
-    cfg = _config(config_file, marking=file_options["marking"],
-                  grinding={k: v for k, v in changes.items() if v is not None})
+    changes = {name: _quantity(options[name], kind, flag)
+               for flag, name, kind, _ in GRINDING_OPTIONS if options[name] is not None}
+    changes.update({k: v for k, v in (("mode", mode), ("pile_up_ratio", pile_up))
+                    if v is not None})
+    file_options = {k: options[k] for k in options if k not in GRINDING_KEYS}
+    cfg = _config(config_file, marking=file_options["marking"], grinding=changes)
     out = out or (str(Path(source) / "grinding") if Path(source).is_dir() else "grinding")
-    patch = patch_of_source(source, cfg, *_file_settings(cfg, file_options))
+    patch = wheel_patch_of(source, cfg, *_file_settings(cfg, file_options))
     result = grind_patches([patch], cfg.grinding, np.random.default_rng(seed))
     write_grind_files(result, settings_table(cfg)["grinding"], str(source), out)
     click.echo(grind_text(result))
@@ -530,7 +531,7 @@ def compare_cmd(first, second, config_file, out, quiet, debug, **file_options):
 
     A surface file's expected grain size: --grain-diameter, else --marking, else the
     grain diameter of the other surface if that is a folder, else the config's marking."""
-    from .compare import compare_surfaces, surfaces_of
+    from .measuring.compare import compare_surfaces, surfaces_of
     from .outputs.compare_files import comparison_text, write_comparison
 
     cfg = _config(config_file, marking=file_options["marking"])
@@ -605,8 +606,8 @@ def convert_cmd(source, target, marking, config_file, frame, length_unit, debug)
 def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, work_speeds,
               depths_of_cut, n_edge, scheduler, threads, workers, engine, out, quiet, debug):
     """Run a study on Dask; writes results.parquet, figures and report.html into --out."""
-    from .report.html import write_report
-    from .study.runner import run_study, study_text
+    from .report.html import study_text, write_report
+    from .study.runner import run_study
     from .study.spec import StudySpec, load_study
     from .study.spec import preset as make_preset
 

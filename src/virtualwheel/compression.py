@@ -41,6 +41,7 @@ import numpy as np
 
 from .checkpoints import Checkpoints, Saved, pack, pack_list, unpack, unpack_list
 from .core_readings import CORE_CRITERIA, CoreContacts, contact_plane_distances, core_contacts
+from .states.snapshot import Snapshot, make_snapshot
 from .dem.engine import (DEFAULT_TIME_STEP_FRACTION, Box,
                          EngineCheckpoint, EngineFactory, EngineSettings, Frame, Simulation,
                          stable_time_step)
@@ -95,7 +96,7 @@ class CompressionSettings:
     inertial_number: float = 5e-4
     """Target inertial number I = (v/h) d sqrt(rho/p) of the plate: the plate speed
     follows the pressure, v = I h sqrt(p/rho) / d, within the bounds below. Half
-    the quasi-static limit 1e-3. Measured (benchmarks/RESULTS.md,
+    the quasi-static limit 1e-3. Measured (benchmarks/HISTORY.md,
     "How fast may the plate go"): one A46K5V bed pressed at I = 1e-4 ... 8e-4 gives
     curves within 0.7 % at fixed pressures and a maximum feasible compression within
     1.2 %; 5e-4 takes ~30 % fewer steps than the earlier 2e-4."""
@@ -241,36 +242,6 @@ class CompressionRecord:
 
 
 @dataclass(frozen=True)
-class Snapshot:
-    """The bed at one compression level, SI units. Contacts are pairs of particle
-    indices into the arrays here (i < j), with the two contact-plane distances."""
-
-    label: str
-    requested_percent: float | None
-    requested_of_max_percent: float | None
-    compression_percent: float
-    pressure: float  # Pa
-    plate_height: float  # m
-    side: float  # mould side L (m)
-    ids: np.ndarray  # (N,)
-    positions: np.ndarray  # (N, 3) m
-    radii: np.ndarray  # (N,) m
-    grain_radii: np.ndarray  # (N,) m
-    contacts: np.ndarray  # (M, 2) int
-    plane_distances: np.ndarray  # (M, 2) m: centre of i / of j to the contact plane
-    inertial_number: float = math.nan  # of the press when the state was taken
-    kinetic_ratio: float = math.nan  # non-affine kinetic / elastic energy, taken then
-    relaxation_steps: int = 0  # steps of relaxation at the held plate (0: none)
-
-    @property
-    def count(self) -> int:
-        return len(self.ids)
-
-    def contact_counts(self) -> np.ndarray:
-        return np.bincount(self.contacts.ravel(), minlength=self.count)
-
-
-@dataclass(frozen=True)
 class ReadingStop:
     """Where one reading of the stop criterion first passed the share."""
 
@@ -334,21 +305,6 @@ class _Kept:
 def level_of_max_label(level: float) -> str:
     """The snapshot label of a level in % of the maximum feasible compression."""
     return f"m{level:g}"
-
-
-def make_snapshot(label: str, req: float | None, req_max: float | None, c: float, p: float,
-                  plate_height: float, side: float, ids: np.ndarray, positions: np.ndarray,
-                  radii: np.ndarray, grain_radii: np.ndarray, inertial_number: float = math.nan,
-                  relaxation_steps: int = 0, kinetic_ratio: float = math.nan) -> Snapshot:
-    """A :class:`Snapshot`, its contacts found from the geometry."""
-    pairs, r = touching_pairs(positions, radii)
-    d = contact_plane_distances(r, radii[pairs[:, 0]], radii[pairs[:, 1]])
-    return Snapshot(
-        label=label, requested_percent=req, requested_of_max_percent=req_max,
-        compression_percent=c, pressure=p, plate_height=plate_height, side=side,
-        ids=ids, positions=positions, radii=radii, grain_radii=grain_radii,
-        contacts=pairs, plane_distances=d, inertial_number=inertial_number,
-        kinetic_ratio=kinetic_ratio, relaxation_steps=relaxation_steps)
 
 
 def kinetic_ratio(sim: Simulation) -> float:

@@ -30,7 +30,7 @@ from .compression import CompressionSettings
 from .dem.backends import ENGINES
 from .dem.engine import check_thread_count
 from .dressing import DressingSettings
-from .evaluation import MeasureSettings
+from .measuring.wheel import MeasureSettings
 from .firing import FiringSettings
 from .grains import GrainSizeDistribution, Recipe
 from .grinding.kinematics import GrindingSettings

@@ -39,7 +39,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .diamond import DresserThread, entirely_above, touches
 from .firing import FiredBody, bonding_forces
-from .surface import height_map
+from .measuring.height_map import height_map
 from .units import MM, MINUTE
 
 __all__ = [

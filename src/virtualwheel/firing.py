@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compression import Snapshot, contact_plane_distances
+from .core_readings import contact_plane_distances
+from .states.snapshot import Snapshot
 from .geometry import sphere_volume, touching_pairs
 from .units import HOUR, N_PER_MM2
 

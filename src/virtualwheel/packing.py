@@ -11,7 +11,7 @@ restored in stages and the stored energy drained by FIRE velocity quenching, so
 that what follows starts from rest at the real stiffness. The drain's FIRE keeps
 the drain's own time step: beds drained with FIRE's lengthened step
 (dem/engine.py) drained in 2.3x fewer steps but pressed more chaotically
-(measured: benchmarks/RESULTS.md, "FIRE's time step").
+(measured: benchmarks/HISTORY.md, "FIRE's time step").
 """
 
 from __future__ import annotations
@@ -314,11 +314,7 @@ class _Pour:
     def insert_next(self) -> None:
         """Insert the next batch at random, non-overlapping places above the highest
         particle. The batches are stacked one per check, without waiting for the last
-        one to fall: waiting would add a fall time per batch. (Until 2026-12-14 a
-        batch waited for the last one to come within half a batch height of the
-        settled bed; the newest batch, inserted at rest, still counted as settled one
-        check later, so for grits 20-80 the batches went in one per check as now, with
-        bitwise the same beds; a finer grit would have waited.)"""
+        one to fall: waiting would add a fall time per batch."""
         q, count = self.queue, min(self.per_batch, len(self.radii) - self.queue)
         z0 = self.bed_top() + 0.5 * self.d_p
         lo = np.array([0.0, 0.0, z0])

@@ -20,7 +20,7 @@ from .checkpoints import Checkpoints
 from .compression import (CompressionError, CompressionResult, CompressionSettings, Snapshot,
                           press)
 from .dressing import DressedBody, dress
-from .evaluation import WheelMeasures, measure
+from .measuring.wheel import WheelMeasures, measure
 from .firing import FiredBody, fire
 from .grains import GrainSizeDistribution, Recipe
 from .mix import Mix, MouldSettings, mix_of
@@ -37,7 +37,8 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job",
-           "press_job_of", "finish_wheel", "measure_state", "run_wheel", "run"]
+           "press_job_of", "finish_wheel", "measure_state", "wheel_patch_of", "run_wheel",
+           "run"]
 
 
 @dataclass(frozen=True)
@@ -228,3 +229,27 @@ def run(marking: str | None = None, *, config: RunConfig | str | Path | None = N
                          compression_of_max_percent=compression_of_max_percent,
                          dressing=dressing, engine=engine)
     return run_wheel(cfg, progress)
+
+
+def wheel_patch_of(source: str | Path, cfg: RunConfig, grain_diameter: float, prep,
+                   spacing: float | None = None):
+    """The wheel patch of what ``virtualwheel grind`` takes: an output folder of
+    ``run`` (its dressed.npz), a state file (pressed or fired ones fired and dressed by
+    the configuration ``cfg`` first) or a measured surface file (its grains found with
+    the expected ``grain_diameter`` in m and the preparation ``prep``; ``spacing``: a
+    CSV grid's spacing, m)."""
+    from .grinding.wheel import patch_of_dressed, patch_of_measured
+    from .measuring.measured_surface import measure_surface
+    from .states.stages import dressed_state
+    from .states.topography import FORMATS, read_surface
+
+    path = Path(source)
+    if path.is_dir():
+        path = path / "dressed.npz"
+        if not path.is_file():
+            raise ValueError(f"{source}: no dressed.npz (not an output folder of "
+                             "virtualwheel run, or one written before it kept the state)")
+    if path.suffix.lower() in FORMATS:
+        return patch_of_measured(measure_surface(read_surface(path, spacing), grain_diameter,
+                                                 cfg.measures, prep))
+    return patch_of_dressed(dressed_state(path, cfg.firing, cfg.dressing))

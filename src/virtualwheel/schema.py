@@ -25,16 +25,16 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .areal import ArealParameters
-from .compression import Snapshot
+from .measuring.areal import ArealParameters
+from .states.snapshot import Snapshot
 from .core_readings import CORE_CRITERIA
 from .dressing import DressedBody, ParticleState
-from .evaluation import WheelMeasures
+from .measuring.wheel import WheelMeasures
 from .firing import FiredBody
 from .geometry import sphere_volume
 from .grinding.stage import GrindingResult
-from .measured import SurfaceMeasures
-from .measures import LayerMeasures
+from .measuring.measured_surface import SurfaceMeasures
+from .measuring.layers import LayerMeasures
 from .units import CM, MM, N_PER_MM2, PSI, UM
 
 __all__ = ["Field", "LayerView", "StudyPoint", "POINT_FIELDS", "DERIVED_FIELDS", "point_record", "PRESS_FIELDS", "CURVE_FIELDS", "READING_FIELDS",
@@ -276,7 +276,7 @@ BODY_FIELDS: tuple[Field, ...] = (
     Field("mean_grain_diameter_mm", "mean grain diameter", "mm",
           lambda m: m.mean_grain_diameter / MM),
 )
-"""The whole measured body (:class:`~virtualwheel.evaluation.WheelMeasures`)."""
+"""The whole measured body (:class:`~virtualwheel.measuring.wheel.WheelMeasures`)."""
 
 LAYER_FIELDS: tuple[Field, ...] = (
     Field("surface_depth_mm", "surface depth", "mm", lambda v: v.layer.surface_depth / MM),
@@ -321,7 +321,7 @@ AREAL_FIELDS: tuple[Field, ...] = (
     Field("Smr1_percent", "Smr1", "%", lambda a: a.Smr1),
     Field("Smr2_percent", "Smr2", "%", lambda a: a.Smr2),
 )
-"""ISO 25178-2 parameters (:class:`~virtualwheel.areal.ArealParameters`)."""
+"""ISO 25178-2 parameters (:class:`~virtualwheel.measuring.areal.ArealParameters`)."""
 
 GRINDING_FIELDS: tuple[Field, ...] = (
     Field("equivalent_chip_thickness_um", "equivalent chip thickness h_eq", "µm",

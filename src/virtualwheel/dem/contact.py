@@ -140,9 +140,9 @@ def _rebound(alpha: float) -> tuple[float, float]:
     """Dimensionless head-on collision x'' = -x^1.5 - alpha x^0.25 x' (force >= 0).
 
     Starts at x = 0 with x' = 1; returns (restitution, contact time). The solver
-    (RK45) chooses its own steps: capped at 0.01, as it was until 2026-12-14, it
-    took 40-94 ms a collision instead of 16-26, and every process that sets up a
-    contact law spent ~2 s in tsuji_alpha's 13 collisions. The two agree to 2e-9
+    (RK45) chooses its own steps: capped at 0.01 it takes 40-94 ms a collision
+    instead of 16-26, and every process that sets up a contact law would spend ~2 s
+    in tsuji_alpha's 13 collisions. The two agree to 2e-9
     in the restitution and 2e-8 in the contact time (alpha 0-4); DOP853, or
     tolerances 100x tighter, differ from either by no more than 6e-9 and 2e-8 (the
     x^0.25 at the contact's ends limits every solver alike).

@@ -9,8 +9,8 @@ benchmark bed lies on one or two. numpy asks the kernel for transparent huge pag
 ``madvise`` (this machine's, and Debian's and Ubuntu's default) needs to give them
 (``always`` gives them to any big enough region, ``never`` to none). The engine's
 arrays are smaller, so :func:`pooled` allocates several at once in such a block,
-aligned to 2 MiB. Measured side by side on the 16 793-particle benchmark bed (benchmarks/
-RESULTS.md, 2026-12-14 evening), results bitwise the same: the force computation
+aligned to 2 MiB. Measured side by side on the 16 793-particle benchmark bed
+(benchmarks/HISTORY.md, "Engine throughput"), results bitwise the same: the force computation
 alone x1.03-1.05, the whole engine x1.03-1.04 on 1 thread and x0.98-1.04 on 2.
 
 Each array keeps its block alive (numpy's ``base``): nothing is freed or reused

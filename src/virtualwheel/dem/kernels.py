@@ -29,7 +29,7 @@ later chunks are deferred and added afterwards in chunk order. The result is the
 same from run to run for a given chunk count (= thread count). One kernel serves
 serial (one chunk) and parallel runs; with one chunk the per-step kernels call the
 chunk's work directly instead of through a parallel loop, whose launch costs
-~1.4 us even on one thread (2.7 us on two; measured 2026-12-14): two or more a
+~1.4 us even on one thread (2.7 us on two; benchmarks/HISTORY.md): two or more a
 step, which is ~0.2 % of a step of the benchmark bed but ~5-10 % of one of a
 bed of a few hundred particles (the tests', a small study's). Measured side by
 side (bitwise the same): a 488-particle bed x1.03 on 1 thread (medians of 20 and
@@ -66,7 +66,8 @@ P_PLATE_V = 12
 P_PLATE_ON = 13
 P_SIDES_ON = 14
 P_HALF_SKIN = 15
-P_ZMAX = 16  # the box's ceiling; read by no kernel now, kept for the checkpoints' layout
+# slot 16 is free: no parameter there (it keeps the later slots, and so saved
+# checkpoints' parameter arrays, where they are)
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
@@ -88,10 +89,10 @@ N_WALLS = 6
 BLOCK = 64
 """Touching pairs per block of the force loop: the block (25 fields, 14 kB) leaves
 most of the first-level cache (48 kB here) to the particles' values. Measured side
-by side on 2026-12-14 evening, with the arrays on huge pages: 64 against 256 x1.13,
-1.05, 1.10 on 1 thread and x1.02, 0.95, 1.06 on 2 (results bitwise the same); 32
-like 64 (x1.02 / x0.99), 128 against 64 x1.00 / x0.89. Before the huge pages, 128
-and 256 had measured alike (128 x0.98), and 512 1.8x slower."""
+by side, with the arrays on huge pages: 64 against 256 x1.13, 1.05, 1.10 on 1
+thread and x1.02, 0.95, 1.06 on 2 (results bitwise the same); 32 like 64 (x1.02 /
+x0.99), 128 against 64 x1.00 / x0.89; 512 1.8x slower (benchmarks/HISTORY.md,
+"Engine throughput")."""
 # fields of a block: the law's inputs, then its results; beside it (``blk_k``) each
 # pair's list index k (written by the touch test), its i and its j (by the gather,
 # so that the sums read neither the list nor the radii again)
@@ -397,8 +398,9 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, 
     unless its contact has just ended) and its record is written but not counted;
     the law runs on the block (``b``, particles in ``bk``) vectorised. Particle by
     particle, with a branch per wall and the law on scalars, the benchmark bed's
-    2 500 candidates took 0.14 ms a step; this way 0.05-0.08 ms (measured in turns,
-    2026-12-14, with blocks of 256). ``x, v, w, force, torque`` are flat views."""
+    2 500 candidates take 0.14 ms a step; this way 0.05-0.08 ms (measured in turns,
+    with blocks of 256; benchmarks/HISTORY.md). ``x, v, w, force, torque`` are flat
+    views."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     e_star_w = prm[P_ESTAR_W]

@@ -21,7 +21,7 @@ FIRE relaxation (quench)  quick-min: motion stopped where F.v + T.w < 0,
                           checked every QUENCH_CHECK_STEPS steps
 ========================  =================================================
 
-Known differences, all within the cross-check's tolerance (RESULTS.md): the
+Known differences, all within the cross-check's tolerance (benchmarks/HISTORY.md): the
 history is rotated into the tangent plane and rescaled (LAMMPS) rather than
 projected (ours); the relaxation is quick-min, not FIRE; a bed handed from one
 stage to the next starts without tangential histories (a resumed run has them: its
@@ -35,7 +35,7 @@ step). The wall-force record is kept across such runs, each run's mean the
 difference of its running means; it holds the floor's and the plate's summed forces,
 the side walls' only where asked (``side_wall_forces``). On the standard bed this
 brought the backend from 1.29x / 1.34x to 1.08x / 1.15x of a plain LAMMPS deck on 1 / 2
-ranks (20 000 steps; RESULTS.md, "Where the LAMMPS backend's time goes").
+ranks (20 000 steps; benchmarks/HISTORY.md, "Where the LAMMPS backend's time goes").
 
 Under MPI (``mpirun -np N``) every rank runs the same Python and holds the same
 gathered arrays (LAMMPS' gathers are collective), so every rank takes the same
@@ -58,8 +58,8 @@ from scipy.optimize import brentq
 from ..geometry import touching_pairs
 from ..io.lammps_files import ParticleFrame, write_data
 from .contact import ContactLaw, ContactMaterial, effective_moduli, tsuji_alpha
-from .engine import (Box, EngineCheckpoint, EngineSettings, ParticleState, RunStats,
-                     SimulationMeasures)
+from .types import (Box, EngineCheckpoint, EngineSettings, ParticleState, RunStats,
+                    SimulationMeasures)
 from .errors import NonFiniteStateError, ParticleEscapedError
 
 __all__ = ["LammpsSimulation", "LammpsUnavailableError", "lammps_available", "is_root",

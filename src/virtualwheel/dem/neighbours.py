@@ -104,8 +104,9 @@ def _scan_cell_sorted(c, x, radius, skin, dims, cstart, rows, slots, counts):
     as the full scan gives them (the same pairs in the same order). Each candidate is
     written without a branch, as in _scan_row, and the cell's coordinates (three
     integer divisions) are found once per cell, not per particle. The list build of
-    the benchmark bed, against the build of one branching scan per particle, in turns
-    (2026-12-14 evening): x1.38 on 1 thread, x1.32 on 2, the same list."""
+    the benchmark bed, against the build of one branching scan per particle, in turns:
+    x1.38 on 1 thread, x1.32 on 2, the same list (benchmarks/HISTORY.md, "Engine
+    throughput")."""
     ix, iy, iz = _cell_of(c, dims)
     jx0 = max(ix - 1, 0)
     jx1 = min(ix + 1, dims[0] - 1)

@@ -5,7 +5,7 @@ The ground surface is evaluated where the wheel's whole contact arc has passed:
 the workpiece less one contact length at each end. Across the grinding direction
 its profiles (one every ``PROFILE_STEP``, 0.1 mm, along it) give Ra, Rq, Rz and
 Rt with the Gaussian filter and the ISO 4288 cut-off (:mod:`.roughness`); the
-whole evaluated area gives the areal parameters (ISO 25178-2, :mod:`virtualwheel.areal`).
+whole evaluated area gives the areal parameters (ISO 25178-2, :mod:`virtualwheel.measuring.areal`).
 The kinematic cutting-edge count is the number of grains that cut, per area of
 the wheel's surface over the workpiece's width; the chips are those of every
 cutting pass (:mod:`.kinematics`).
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..areal import ArealParameters, areal_parameters
+from ..measuring.areal import ArealParameters, areal_parameters
 from .kinematics import GrindingError, GrindingSettings, GroundSurface, grind
 from .roughness import ProfileRoughness, iso_cutoff, profile_roughness
 from .wheel import PatchGrains, WheelGrains, wrap

@@ -26,19 +26,16 @@ the workpiece.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ..diamond import cut_tips
 from ..dressing import DressedBody, ParticleState
-from ..evaluation import AREAL_WALL_MARGIN
-from ..measured import SurfaceMeasures
+from ..measuring.wheel import AREAL_WALL_MARGIN
+from ..measuring.measured_surface import SurfaceMeasures
 
-__all__ = ["PatchGrains", "WheelGrains", "patch_of_dressed", "patch_of_measured",
-           "patch_of_source", "wrap"]
+__all__ = ["PatchGrains", "WheelGrains", "patch_of_dressed", "patch_of_measured", "wrap"]
 
 
 @dataclass(frozen=True)
@@ -210,25 +207,3 @@ def wrap(patches: list[PatchGrains], diameter: float, width: float, depth: float
                        lead=cat["lead"], copy=cat["copy"].astype(np.int64), diameter=diameter,
                        copies=copy, distinct=min(distinct, copy), stretch=stretch)
 
-
-def patch_of_source(source: str | os.PathLike, cfg, grain_diameter: float, prep,
-                    spacing: float | None = None) -> PatchGrains:
-    """The wheel patch of what ``virtualwheel grind`` takes: an output folder of
-    ``run`` (its dressed.npz), a state file (pressed or fired ones fired and dressed by
-    the configuration ``cfg`` first) or a measured surface file (its grains found with
-    the expected ``grain_diameter`` in m and the preparation ``prep``; ``spacing``: a
-    CSV grid's spacing, m)."""
-    from ..measured import measure_surface
-    from ..states.stages import dressed_state
-    from ..states.topography import FORMATS, read_surface
-
-    path = Path(source)
-    if path.is_dir():
-        path = path / "dressed.npz"
-        if not path.is_file():
-            raise ValueError(f"{source}: no dressed.npz (not an output folder of "
-                             "virtualwheel run, or one written before it kept the state)")
-    if path.suffix.lower() in FORMATS:
-        return patch_of_measured(measure_surface(read_surface(path, spacing), grain_diameter,
-                                                 cfg.measures, prep))
-    return patch_of_dressed(dressed_state(path, cfg.firing, cfg.dressing))

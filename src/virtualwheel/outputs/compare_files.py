@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 
 from .. import __version__
-from ..compare import ComparedSurface, ComparisonRow
+from ..measuring.compare import ComparedSurface, ComparisonRow
 from ..io.tables import write_csv, write_json
 from ..report.compare_figure import plot_comparison
 

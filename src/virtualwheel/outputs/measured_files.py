@@ -15,7 +15,7 @@ from .. import __version__
 from ..io.tables import write_csv, write_json
 from ..states.topography import write_x3p
 from ..io.atomic import write_text
-from ..measured import SurfaceMeasures
+from ..measuring.measured_surface import SurfaceMeasures
 from ..report.grains_found import plot_grains_found
 from ..schema import measured_summary
 from ..units import CM, MM, UM

@@ -30,12 +30,12 @@ import numpy as np
 from .. import __version__
 from ..config import RunConfig, settings_table
 from ..dressing import ParticleState
-from ..evaluation import SURFACE_DEPTHS, WheelMeasures
+from ..measuring.wheel import SURFACE_DEPTHS, WheelMeasures
 from ..io.tables import write_csv, write_json
 from ..states.stages import save_dressed
 from ..states.topography import write_x3p
 from ..io.vtk import write_vti, write_vtp
-from ..measures import LayerMeasures
+from ..measuring.layers import LayerMeasures
 from ..pipeline import WheelOutcome
 from ..report.contours import plot_surface_map
 from ..schema import press_record, wheel_summary

@@ -8,8 +8,8 @@ import os
 
 import numpy as np
 
-from ..areal import material_ratio_curve
-from ..compare import ComparedSurface
+from ..measuring.areal import material_ratio_curve
+from ..measuring.compare import ComparedSurface
 from ..io.atomic import atomic_path
 from ..units import CM, UM
 from .figures import subplots

@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from ..io.atomic import atomic_path
-from ..surface import HeightMap
+from ..measuring.height_map import HeightMap
 from ..units import MM
 from .figures import subplots
 

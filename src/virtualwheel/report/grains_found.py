@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.patches import Circle
 
 from ..io.atomic import atomic_path
-from ..measured import SurfaceMeasures
+from ..measuring.measured_surface import SurfaceMeasures
 from ..units import MM, UM
 from .figures import subplots
 

@@ -6,6 +6,7 @@ import base64
 import html
 import json
 import os
+from collections import Counter
 from pathlib import Path
 
 import pandas as pd
@@ -14,11 +15,11 @@ from ..io.atomic import atomic_open
 from ..io.tables import write_csv
 from ..schema import field
 from ..study.spec import MAX_LEVEL
-from .findings import (STRONG_RANK_CORRELATION, WEAK_RANK_CORRELATION, check_findings,
-                       findings_table)
+from .findings import (STRONG_RANK_CORRELATION, VERDICTS, WEAK_RANK_CORRELATION,
+                       check_findings, findings_table)
 from .study_figures import draw_all, primary_dressing
 
-__all__ = ["write_report", "summary_table"]
+__all__ = ["write_report", "summary_table", "study_text"]
 
 SUMMARY_KEYS = ("grit", "compression_percent", "pressure_psi", "mean_bonding_strength_n",
                 "static_grain_count_per_cm2", "mean_protrusion_mm", "mean_pore_volume_mm3",
@@ -103,3 +104,21 @@ def write_report(study_dir: str | os.PathLike) -> tuple[Path, list[str], list[st
     with atomic_open(target, "w", encoding="utf-8") as fh:
         fh.write("\n".join(parts))
     return target, [s.number for s, _ in drawn], [s.number for s in skipped]
+
+
+def study_text(result, out: str | os.PathLike, report, drawn, seconds: float) -> str:
+    """What ``virtualwheel study`` prints at its end: the tables, the figures and the
+    paper's findings judged on the table."""
+    lines = [f"{len(result.table)} rows in {out}/results.parquet ({result.computed} points "
+             f"computed, {result.cached} from the cache); {len(drawn)} figures and "
+             f"{report} ({seconds:.0f} s)"]
+    if len(result.grinding):
+        lines.append(f"{len(result.grinding)} ground workpieces in {out}/grinding.parquet")
+    found = check_findings(result.table)
+    lines += [f"  {f.verdict:<11} {f.statement}" for f in found]
+    counts = Counter(f.verdict for f in found)
+    lines.append("the paper's findings: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS
+                                                      if counts[v])
+                 + f" (evidence in {out}/findings.csv)")
+    return "\n".join(lines)
+

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..evaluation import SURFACE_DEPTHS
+from ..measuring.wheel import SURFACE_DEPTHS
 from ..io.atomic import atomic_path
 from ..io.npz import NPZ_READ_ERRORS, read_npz
 from ..study.spec import FIXED_DRESSING, MAX_LEVEL

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..compression import Snapshot, make_snapshot
+from .snapshot import Snapshot, make_snapshot
 from ..io.lammps_files import LENGTH_UNITS, SQUARE_TOLERANCE, LammpsFileError, ParticleFrame
 
 __all__ = ["frame_to_snapshot", "snapshot_to_frame"]

@@ -1,4 +1,6 @@
-"""Snapshot files: one compressed bed, for firing, dressing and measuring later.
+"""The pressed bed's state (:class:`Snapshot`) and its files: one compressed bed, for
+firing, dressing and measuring later. The state sits below the stages (the press
+makes it, firing reads it); the other state files above them.
 
 Format (``.npz``, numpy's zip of arrays; version 1). SI units:
 
@@ -26,17 +28,66 @@ positions and radii; they are stored so that other tools need not.
 from __future__ import annotations
 
 import json
+import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..compression import Snapshot
+from ..core_readings import contact_plane_distances
+from ..geometry import touching_pairs
 from ..io.atomic import atomic_path
 from ..io.npz import NPZ_READ_ERRORS, read_npz
 from ..io.tables import to_jsonable
 
-__all__ = ["save_snapshot", "load_snapshot", "SnapshotFormatError"]
+__all__ = ["Snapshot", "make_snapshot", "save_snapshot", "load_snapshot",
+           "SnapshotFormatError"]
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The bed at one compression level, SI units. Contacts are pairs of particle
+    indices into the arrays here (i < j), with the two contact-plane distances."""
+
+    label: str
+    requested_percent: float | None
+    requested_of_max_percent: float | None
+    compression_percent: float
+    pressure: float  # Pa
+    plate_height: float  # m
+    side: float  # mould side L (m)
+    ids: np.ndarray  # (N,)
+    positions: np.ndarray  # (N, 3) m
+    radii: np.ndarray  # (N,) m
+    grain_radii: np.ndarray  # (N,) m
+    contacts: np.ndarray  # (M, 2) int
+    plane_distances: np.ndarray  # (M, 2) m: centre of i / of j to the contact plane
+    inertial_number: float = math.nan  # of the press when the state was taken
+    kinetic_ratio: float = math.nan  # non-affine kinetic / elastic energy, taken then
+    relaxation_steps: int = 0  # steps of relaxation at the held plate (0: none)
+
+    @property
+    def count(self) -> int:
+        return len(self.ids)
+
+    def contact_counts(self) -> np.ndarray:
+        return np.bincount(self.contacts.ravel(), minlength=self.count)
+
+
+def make_snapshot(label: str, req: float | None, req_max: float | None, c: float, p: float,
+                  plate_height: float, side: float, ids: np.ndarray, positions: np.ndarray,
+                  radii: np.ndarray, grain_radii: np.ndarray, inertial_number: float = math.nan,
+                  relaxation_steps: int = 0, kinetic_ratio: float = math.nan) -> Snapshot:
+    """A :class:`Snapshot`, its contacts found from the geometry."""
+    pairs, r = touching_pairs(positions, radii)
+    d = contact_plane_distances(r, radii[pairs[:, 0]], radii[pairs[:, 1]])
+    return Snapshot(
+        label=label, requested_percent=req, requested_of_max_percent=req_max,
+        compression_percent=c, pressure=p, plate_height=plate_height, side=side,
+        ids=ids, positions=positions, radii=radii, grain_radii=grain_radii,
+        contacts=pairs, plane_distances=d, inertial_number=inertial_number,
+        kinetic_ratio=kinetic_ratio, relaxation_steps=relaxation_steps)
+
 
 FORMAT = "virtualwheel-snapshot"
 VERSION = 1

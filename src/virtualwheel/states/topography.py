@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import atomic_path
-from ..surface import MeasuredSurface
+from ..measuring.height_map import MeasuredSurface
 from ..units import MM, UM
 
 __all__ = ["MeasuredSurface", "TopographyError", "read_surface", "write_x3p", "FORMATS"]

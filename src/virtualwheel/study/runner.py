@@ -31,7 +31,7 @@ from ..io.tables import write_json
 from .spec import PressKey, StudySpec
 from .tasks import CACHE, point_hash, press_hash, run_point_task, run_press_task
 
-__all__ = ["StudyResult", "run_study", "study_text", "ROW_ORDER", "default_workers",
+__all__ = ["StudyResult", "run_study", "ROW_ORDER", "default_workers",
            "oversubscription_warning"]
 
 ROW_ORDER = ["grit", "seed", "level_of_max_percent", "dressing_depth_mm",
@@ -171,25 +171,4 @@ def run_study(spec: StudySpec, out: str | os.PathLike, scheduler: str | None = N
     write_json(out / "presses.json", presses)
     return StudyResult(table=table, curves=curves_df, presses=presses, computed=computed,
                        cached=cached, wall_seconds=time.perf_counter() - t0, grinding=grinding)
-
-
-def study_text(result: StudyResult, out: str | os.PathLike, report, drawn, seconds: float) -> str:
-    """What ``virtualwheel study`` prints at its end: the tables, the figures and the
-    paper's findings judged on the table."""
-    from collections import Counter
-
-    from ..report.findings import VERDICTS, check_findings
-
-    lines = [f"{len(result.table)} rows in {out}/results.parquet ({result.computed} points "
-             f"computed, {result.cached} from the cache); {len(drawn)} figures and "
-             f"{report} ({seconds:.0f} s)"]
-    if len(result.grinding):
-        lines.append(f"{len(result.grinding)} ground workpieces in {out}/grinding.parquet")
-    found = check_findings(result.table)
-    lines += [f"  {f.verdict:<11} {f.statement}" for f in found]
-    counts = Counter(f.verdict for f in found)
-    lines.append("the paper's findings: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS
-                                                      if counts[v])
-                 + f" (evidence in {out}/findings.csv)")
-    return "\n".join(lines)
 

@@ -41,7 +41,7 @@ PRESS_THREADS = 2
 """Engine threads per press by default. On the project's 2-core machine the paper
 study took as long this way as with two one-thread presses side by side (39 min
 39 s against 40 min 1 s), with no idle core in a last round of one press and half
-the memory (benchmarks/RESULTS.md, "The paper's whole study")."""
+the memory (benchmarks/HISTORY.md, "The paper's whole study")."""
 MAX_LEVEL = 100.0
 """The level of the potential maximum, % of the maximum feasible compression."""
 

@@ -35,7 +35,7 @@ from .. import __version__
 from ..compression import level_of_max_label
 from ..config import RunConfig, dressing_depth, settings_table
 from ..dressing import dress
-from ..evaluation import measure
+from ..measuring.wheel import measure
 from ..firing import fire
 from ..grinding.kinematics import GrindingSettings
 from ..grinding.stage import grind_patches

@@ -19,7 +19,7 @@ central differences (one-sided at the borders), as ``numpy.gradient``.
   On a surface of steps (a dressed wheel's grains standing out of the bond) the two
   estimators differ by a factor near sqrt 2: central differences spread a step over
   two spacings, forward ones take it whole (the README's A46K5V sample: Sdq 5.80 by
-  central, 8.10 by forward differences, Sdr 224 % and 262 %, 2026-12-22);
+  central, 8.10 by forward differences, Sdr 224 % and 262 %: docs/outputs.md);
 - the Sk family (ISO 25178-2 §4.4 after ISO 13565-2): the equivalent straight line is
   the secant of the material ratio curve with the least slope over a window of 40 %
   material ratio; Sk is its height between material ratios 0 and 100 %; Smr1 and

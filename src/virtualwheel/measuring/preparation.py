@@ -26,7 +26,7 @@ In order, each step optional and reported:
    regression): the dresser's cut faces, not the bond. On a field only some ten
    grains wide the bond is no plane: fitted on simulated surfaces, which are level
    by construction, it tilts by 0.01-0.015 (40-60 µm over 4 mm,
-   benchmarks/RESULTS.md); the envelope does not;
+   benchmarks/HISTORY.md); the envelope does not;
 4. filling: nodes not measured get the mean of their measured neighbours, ring by
    ring inwards (a harmonic-like fill that never creates new extremes).
 
@@ -44,8 +44,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import ndimage
 
-from .surface import MeasuredSurface
-from .units import MM
+from .height_map import MeasuredSurface
+from ..units import MM
 
 __all__ = ["PreprocessSettings", "PreprocessStep", "preprocess"]
 

@@ -24,13 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .areal import ArealParameters, areal_parameters
-from .diamond import cut_tips
-from .dressing import DressedBody, ParticleState
-from .geometry import sphere_volume
-from .measures import GrainTips, LayerMeasures, grain_count_against_depth, layer_measures
-from .spec import structure_for_grain_fraction
-from .surface import DEFAULT_SPACING_FRACTION, HeightMap, height_map
-from .units import MM
+from ..diamond import cut_tips
+from ..dressing import DressedBody, ParticleState
+from ..geometry import sphere_volume
+from .layers import GrainTips, LayerMeasures, grain_count_against_depth, layer_measures
+from ..spec import structure_for_grain_fraction
+from .height_map import DEFAULT_SPACING_FRACTION, HeightMap, height_map
+from ..units import MM
 
 __all__ = ["MeasureSettings", "BodyFractions", "WheelMeasures", "measure", "grain_tips",
            "SURFACE_DEPTHS", "SurfaceLayers"]

@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .areal import ArealParameters, areal_parameters, material_ratio_curve
-from .evaluation import DEPTH_CURVE_POINTS, MeasureSettings, SurfaceLayers
+from .wheel import DEPTH_CURVE_POINTS, MeasureSettings, SurfaceLayers
 from .grain_finder import FinderSettings, find_grains
-from .measures import GrainTips, LayerMeasures, grain_count_against_depth, layer_measures
-from .preprocess import PreprocessSettings, PreprocessStep, preprocess
-from .surface import HeightMap, MeasuredSurface
+from .layers import GrainTips, LayerMeasures, grain_count_against_depth, layer_measures
+from .preparation import PreprocessSettings, PreprocessStep, preprocess
+from .height_map import HeightMap, MeasuredSurface
 
 __all__ = ["SurfaceMeasures", "measure_surface"]
 

@@ -8,7 +8,7 @@ least ``min_prominence`` x d, and that has no higher such peak within
 ``separation`` x d (a grain's own bumps). Its height is not asked: a grain deep
 in a pore, below the bond level, is a grain (the alternative layer of a coarse
 simulated wheel reaches below the map's median, where a height rule lost 9 % of
-its grains, benchmarks/RESULTS.md). Prominence, not "the highest point of a
+its grains, benchmarks/HISTORY.md). Prominence, not "the highest point of a
 disc", lets a low grain beside a tall one count: its tip is a peak though the tall
 grain's flank rises higher within a disc around it. A flat top (a grain cut by the
 dresser) is a plateau of equal maxima: it is one grain, at the plateau's node
@@ -23,7 +23,7 @@ small spikes lift the highest raw node). A fit that fails or gives a radius
 outside ``radius_range`` x d/2 falls back to the expected radius d/2 with the
 centre below the smoothed tip. d is the expected grain diameter (from the grit).
 
-The result is a :class:`~virtualwheel.measures.GrainTips`, the same type the
+The result is a :class:`~virtualwheel.measuring.layers.GrainTips`, the same type the
 simulated surface gives, so the same measure code runs on both.
 """
 
@@ -36,8 +36,8 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from .surface import MeasuredSurface
-from .measures import GrainTips
+from .height_map import MeasuredSurface
+from .layers import GrainTips
 
 __all__ = ["FinderSettings", "find_grains", "check_footprint", "MIN_GRAIN_NODES"]
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .surface import HeightMap
+from .height_map import HeightMap
 
 __all__ = ["GrainTips", "LayerMeasures", "layer_measures", "grain_count_against_depth",
            "pore_volumes"]

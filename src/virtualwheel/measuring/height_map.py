@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .diamond import DresserThread, thread_rise
+from ..diamond import DresserThread, thread_rise
 
 __all__ = ["HeightMap", "MeasuredSurface", "height_map", "DEFAULT_SPACING_FRACTION"]
 

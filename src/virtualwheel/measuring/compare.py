@@ -29,14 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .evaluation import SURFACE_DEPTHS, MeasureSettings
-from .io.tables import to_jsonable
-from .states.topography import FORMATS, read_surface
-from .measured import measure_surface
-from .preprocess import PreprocessSettings
-from .schema import AREAL_FIELDS, LAYER_FIELDS, measured_summary
-from .units import CM, MM
+from .. import __version__
+from .wheel import SURFACE_DEPTHS, MeasureSettings
+from ..io.tables import to_jsonable
+from ..states.topography import FORMATS, read_surface
+from .measured_surface import measure_surface
+from .preparation import PreprocessSettings
+from ..schema import AREAL_FIELDS, LAYER_FIELDS, measured_summary
+from ..units import CM, MM
 
 __all__ = ["COMPARED_MEASURES", "ComparedSurface", "ComparisonRow", "is_surface_file",
            "surfaces_of",
