@@ -7,7 +7,7 @@ import pytest
 
 from virtualwheel.report.findings import check_findings
 
-GRITS = (20, 46, 80)
+GRITS = (20, 46, 60, 80)
 LEVELS = tuple(float(x) for x in range(0, 101, 10))
 SWEEP = (5.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
 def max_compression(grit):
@@ -53,7 +53,50 @@ def verdicts(table):
 def test_a_paper_like_study_reproduces_every_finding():
     v = verdicts(paper_like())
     assert set(v.values()) == {"reproduced"}, v
-    assert len(v) == 15
+    assert len(v) == 17
+
+
+def test_the_findings_that_hold_by_construction_are_marked():
+    """Bonding ~ R², protrusion and pores ~ d, grains per area ~ 1/d²: marked, and the
+    informative ones counted apart."""
+    from virtualwheel.report.findings import informative
+
+    found = check_findings(paper_like())
+    marked = {f.statement for f in found if f.by_construction}
+    assert marked == {"bonding strength grows with particle size",
+                      "protrusion falls with finer grit", "pore volume falls with finer grit",
+                      "grain count is highest for the finest grit",
+                      "measured wheels: more grains in the surface for grit 80 than 60 "
+                      "(Figure 29)",
+                      "measured wheels: lower protrusion for grit 80 than 60 (Figure 30)"}
+    assert len(informative(found)) == len(found) - len(marked) == 11
+
+
+def test_a_count_that_falls_over_the_first_third_is_no_s():
+    """Halving from 0 to 20 % of the maximum and then rising steeply in the middle is
+    not the paper's S, which is steady at the beginning; it still grows: partly."""
+    t = paper_like()
+    lv = t.level_of_max_percent
+    s = 1.0 / (1.0 + np.exp(-(lv - 50.0) / 10.0))
+    dip = np.where(lv == 20.0, -0.5, 0.0)
+    t["static_grain_count_per_cm2"] = 400.0 * (1.0 + dip) + 600.0 * s
+    assert verdicts(t)["grain count grows with compression in an S-shaped curve"] == "partly"
+
+
+def test_pore_volume_that_keeps_falling_does_not_stay():
+    t = paper_like()
+    t["mean_pore_volume_mm3"] = 0.01 / (1.0 + t.compression_percent)
+    assert verdicts(t)["pore volume falls until about 3 % compression, then stays"] == "not"
+
+
+def test_a_fall_beyond_30_percent_that_turns_is_partly():
+    """Protrusion falling from 30 to 50 % of dressing and recovering at 60 %: partly."""
+    t = paper_like()
+    depth = t.dressing.str.rstrip(" %").astype(float)
+    bump = np.select([depth == 40.0, depth == 50.0, depth == 60.0], [-0.02, -0.04, 0.05], 0.0)
+    t["mean_protrusion_mm"] = 0.1 * (1.0 + bump)
+    v = verdicts(t)
+    assert v["deeper dressing lowers protrusion beyond about 30 %"] == "partly"
 
 
 def test_the_maximum_feasible_compression_by_grit():

@@ -24,6 +24,8 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
   I=<x>        the plate at inertial number x (the plate's speed bound lifted)
   v=<x>        the plate at a fixed speed of x m/s, as a LIGGGHTS deck would move it
   dt=<x>       the press's time step fixed at x seconds, as a LIGGGHTS input gives it
+  maxpour=<x>  a pour that has not settled after x simulated seconds is an error
+               (default 2; a row whose pour or press fails records the error)
 
 Every row is kept in ROWS (default benchmarks/validation/readings-n<N_EDGE>/, kept in the
 repository) as it is done, with the processor that made it; the beds in OUT. A killed
@@ -49,14 +51,15 @@ from pathlib import Path
 
 import numpy as np
 
-from virtualwheel.compression import CompressionSettings, press
+from virtualwheel.compression import CompressionError, CompressionSettings, press
 from virtualwheel.core_readings import CORE_CRITERIA
 from virtualwheel.firing import fire
 from virtualwheel.grains import GrainSizeDistribution
 from virtualwheel.io.atomic import atomic_path
 from virtualwheel.states.snapshot import load_snapshot
 from virtualwheel.mix import Mix, MouldSettings, mix_of
-from virtualwheel.packing import PackingSettings, packing_arrays, packing_from_arrays, pour
+from virtualwheel.packing import (PackingError, PackingSettings, packing_arrays,
+                                  packing_from_arrays, pour)
 from virtualwheel.spec import parse_marking
 from virtualwheel.units import PSI
 
@@ -82,7 +85,7 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop")
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop", "maxpour")
 """Variant parts that change the poured bed (each pours its own)."""
 
 
@@ -113,6 +116,8 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
                           bond_density=mix.bond_density * float(value))
         elif key == "drop":
             pour_settings["batch_height_factor"] = float(value)
+        elif key == "maxpour":
+            pour_settings["max_pour_time"] = float(value)
         elif key not in ("steel", "I", "v", "dt"):
             raise SystemExit(f"unknown variant {key!r} in {variant!r}")
         if key in POUR_KEYS:
@@ -236,6 +241,10 @@ def readings_table(rows: dict, variants, grits, seeds) -> None:
     for variant in variants:
         got = {(g, s): rows[variant, g, s] for g in grits for s in seeds
                if (variant, g, s) in rows and "readings" in rows[variant, g, s]}
+        failed = [rows[variant, g, s]["error"] for g in grits for s in seeds
+                  if "error" in rows.get((variant, g, s), {})]
+        if failed:
+            print(f"| {variant} | - | {len(failed)} failed | {failed[0]} |")
         if not got:
             continue
         for criterion in CORE_CRITERIA:
@@ -284,8 +293,16 @@ def main() -> None:
                     continue
                 if variant == "before" and a.before_src is None:
                     raise SystemExit("the variant 'before' needs --before-src")
-                row = (_row_before(grit, seed, a) if variant == "before"
-                       else _row_ours(grit, seed, variant, a))
+                try:
+                    row = (_row_before(grit, seed, a) if variant == "before"
+                           else _row_ours(grit, seed, variant, a))
+                except (PackingError, CompressionError) as exc:
+                    row = {"error": f"{type(exc).__name__}: {exc}"}
+                    print(f"{variant} grit {grit} seed {seed}: {row['error']}", flush=True)
+                    with atomic_path(f) as tmp:
+                        Path(tmp).write_text(json.dumps(row, indent=1))
+                    rows[variant, grit, seed] = row
+                    continue
                 row["processor"] = processor()
                 with atomic_path(f) as tmp:
                     Path(tmp).write_text(json.dumps(row, indent=1))
@@ -305,7 +322,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for variant in a.variants:
         for grit in a.grits:
-            got = [rows[variant, grit, s] for s in a.seeds if (variant, grit, s) in rows]
+            got = [rows[variant, grit, s] for s in a.seeds
+                   if (variant, grit, s) in rows and "error" not in rows[variant, grit, s]]
             if got:
                 cells = " | ".join(_mean_sd([g[k] for g in got]) for k in KEYS)
                 print(f"| {variant} | {grit} | {len(got)} | {cells} |")

@@ -13,7 +13,19 @@ rule stated here, so that the verdict cannot be chosen to please:
   holds and the value lies in the range, partly when only the trend holds;
 - "highest for the finest grit" is partly reproduced when the finest grit comes
   within :data:`NEAR_MAXIMUM` of the highest; "grows in an S-shaped curve" when
-  it grows for every grit but not as an S.
+  it grows for every grit but not as an S (an S is steady over the first third of
+  the levels, within :data:`FLAT_TOLERANCE` of its start, and steepest in the
+  middle third);
+- a curve that falls "until about 3 %" and "then stays" (protrusion rising, pore
+  volume falling) must do both, each judged the same way;
+- a trend "beyond about 30 %" of dressing depth is reproduced when it holds over
+  every depth from 30 % on (|ρ| ≥ :data:`STRONG_RANK_CORRELATION`), partly when it
+  holds at first (the next depth beyond 30 % is lower) and turns later.
+
+Some findings hold by construction in a model that scales with the grain (the
+paper's too): bonding strength grows as R² (the necks scale with R), protrusion and
+pore volume as d and d³, grains per area as 1/d². They are marked so
+(:attr:`Finding.by_construction`), and the informative findings are counted apart.
 
 Where the study lacks the data (no dressing sweep, one level) the finding is
 "not tested". The verdict says *whether*, the text beside it *how much*; why a
@@ -22,7 +34,7 @@ trend is not reproduced is for the reader of the numbers (the README discusses i
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -31,7 +43,7 @@ from ..study.spec import MAX_LEVEL
 from .figures import PAPER_MAX_PRESSURE_PSI
 from .study_figures import nominal_percent, primary_dressing
 
-__all__ = ["Finding", "check_findings", "VERDICTS", "findings_table", "STRONG_RANK_CORRELATION",
+__all__ = ["Finding", "check_findings", "informative", "VERDICTS", "findings_table", "STRONG_RANK_CORRELATION",
            "WEAK_RANK_CORRELATION", "NEAR_MAXIMUM", "KNEE_COMPRESSION_PERCENT",
            "LINEAR_R2", "FLAT_TOLERANCE", "DEEP_DRESSING_PERCENT",
            "PAPER_FINE_GRIT_MIN_COMPRESSION"]
@@ -63,6 +75,14 @@ class Finding:
     statement: str  # the paper's finding
     verdict: str  # reproduced, partly, not, not tested
     evidence: str  # the numbers behind the verdict
+    by_construction: str = ""
+    """Why the finding holds in any model that scales with the grain ("": it is
+    informative: the model could have failed it)."""
+
+
+SCALE_R2 = "the necks scale with the grain, so bonding grows as R²"
+SCALE_D = "surface depth, protrusion and pores scale with the grain size d"
+SCALE_AREA = "grains per area scale as 1/d²"
 
 
 def _share_verdict(holds: list[bool]) -> str:
@@ -203,14 +223,16 @@ def _s_shaped(t: pd.DataFrame) -> Finding:
         rises.append(y[-1] > y[0])
         thirds = [np.interp(f, lv, y) for f in (0.0, 100 / 3, 200 / 3, 100.0)]
         steps = np.diff(thirds)
-        s_shapes.append(bool(steps[1] > max(steps[0], steps[2])))
+        steady = bool(np.all(y[lv <= 100 / 3] >= (1.0 - FLAT_TOLERANCE) * y[0]))
+        s_shapes.append(steady and bool(steps[1] > max(steps[0], steps[2])))
     holds = [r and s for r, s in zip(rises, s_shapes)]
     verdict = _share_verdict(holds)
     if verdict == NOT and rises and all(rises):
         verdict = PARTLY  # it grows, but not as an S
     return Finding("grain count grows with compression in an S-shaped curve", verdict,
-                   f"grows for {sum(rises)} of {len(rises)} grits; steepest in the middle "
-                   f"third for {sum(s_shapes)}" if rises else "fewer than 4 levels")
+                   f"grows for {sum(rises)} of {len(rises)} grits; steady over the first "
+                   f"third and steepest in the middle for {sum(s_shapes)}" if rises
+                   else "fewer than 4 levels")
 
 
 def _knee(t: pd.DataFrame, column: str, statement: str, falls: bool, then_stays: bool
@@ -250,9 +272,37 @@ def _dressing_trend(t: pd.DataFrame, column: str, statement: str, sign: int,
     if not rhos:
         return Finding(statement, UNTESTED, "no sweep of percentual dressing depths")
     holds = [sign * r >= STRONG_RANK_CORRELATION for r in rhos.values()]
-    return Finding(statement, _share_verdict(holds),
+    verdict = _share_verdict(holds)
+    at_first = []
+    if beyond > 0:  # holds at first: the next depth beyond the start goes the paper's way
+        for _, x in d.groupby("grit"):
+            y = x.sort_values("depth_percent")[column].to_numpy()
+            at_first.append(len(y) > 1 and sign * (y[1] - y[0]) > 0)
+        if verdict == NOT and at_first and all(at_first):
+            verdict = PARTLY
+    return Finding(statement, verdict,
                    "ρ(depth, measure) " + ", ".join(f"grit {g}: {r:+.2f}"
-                                                   for g, r in rhos.items()))
+                                                   for g, r in rhos.items())
+                   + (f"; the next depth goes the paper's way for {sum(at_first)} of "
+                      f"{len(at_first)}" if beyond > 0 else ""))
+
+
+FIGURE_29_30_GRITS = (60, 80)
+"""The grits of the paper's validation against measured wheels (Figures 29-30: static
+grain count and protrusion "within 5 %"; the measured values are not in its text)."""
+
+
+def _measured_wheels(t: pd.DataFrame, column: str, statement: str, sign: int,
+                     reason: str) -> Finding:
+    """The trend between grits 60 and 80 that the paper's measured wheels show."""
+    top = _at_max_by_grit(t, column)
+    if not all(g in top.index for g in FIGURE_29_30_GRITS):
+        return Finding(statement, UNTESTED, "grits 60 and 80 not both in the study",
+                       reason)
+    a, b = (top.loc[g, "mean"] for g in FIGURE_29_30_GRITS)
+    return Finding(statement, REPRODUCED if sign * (b - a) > 0 else NOT,
+                   f"grit 60: {a:.4g}, grit 80: {b:.4g}; the trend only: the paper's measured "
+                   "values (within 5 % of its simulation) are not in its text", reason)
 
 
 def check_findings(table: pd.DataFrame) -> list[Finding]:
@@ -264,18 +314,19 @@ def check_findings(table: pd.DataFrame) -> list[Finding]:
         _across_grits(t, "max_feasible_compression_percent",
                       "maximum feasible compression grows for finer grits", +1, "%", ".2f"),
         _fine_grits_compress_further(t),
-        _across_grits(t, "mean_bonding_strength_n", "bonding strength grows with particle size",
-                      -1, "N"),
+        replace(_across_grits(t, "mean_bonding_strength_n",
+                              "bonding strength grows with particle size", -1, "N"),
+                by_construction=SCALE_R2),
         _s_shaped(t),
-        _finest_highest(t),
+        replace(_finest_highest(t), by_construction=SCALE_AREA),
         _knee(t, "mean_protrusion_mm", "protrusion rises until about 3 % compression, then "
               "stays", falls=False, then_stays=True),
-        _across_grits(t, "mean_protrusion_mm", "protrusion falls with finer grit", -1, "mm",
-                      ".4f"),
-        _knee(t, "mean_pore_volume_mm3", "pore volume falls until about 3 % compression",
-              falls=True, then_stays=False),
-        _across_grits(t, "mean_pore_volume_mm3", "pore volume falls with finer grit", -1,
-                      "mm³", ".2e"),
+        replace(_across_grits(t, "mean_protrusion_mm", "protrusion falls with finer grit", -1,
+                              "mm", ".4f"), by_construction=SCALE_D),
+        _knee(t, "mean_pore_volume_mm3", "pore volume falls until about 3 % compression, "
+              "then stays", falls=True, then_stays=True),
+        replace(_across_grits(t, "mean_pore_volume_mm3", "pore volume falls with finer grit",
+                              -1, "mm³", ".2e"), by_construction=SCALE_D),
         _dressing_trend(t, "surface_bonding_strength_n",
                         "deeper dressing raises surface bonding strength", +1),
         _dressing_trend(t, "static_grain_count_per_cm2", "deeper dressing raises grain count",
@@ -286,9 +337,19 @@ def check_findings(table: pd.DataFrame) -> list[Finding]:
         _dressing_trend(t, "mean_pore_volume_mm3",
                         "deeper dressing lowers pore volume beyond about 30 %", -1,
                         DEEP_DRESSING_PERCENT),
+        _measured_wheels(t, "static_grain_count_per_cm2", "measured wheels: more grains "
+                         "in the surface for grit 80 than 60 (Figure 29)", +1, SCALE_AREA),
+        _measured_wheels(t, "mean_protrusion_mm", "measured wheels: lower protrusion for "
+                         "grit 80 than 60 (Figure 30)", -1, SCALE_D),
     ]
+
+
+def informative(findings: list[Finding]) -> list[Finding]:
+    """The findings the model could have failed (not by construction)."""
+    return [f for f in findings if not f.by_construction]
 
 
 def findings_table(findings: list[Finding]) -> pd.DataFrame:
     return pd.DataFrame([{"finding of the paper": f.statement, "here": f.verdict,
-                          "evidence": f.evidence} for f in findings])
+                          "evidence": f.evidence, "by construction": f.by_construction}
+                         for f in findings])

@@ -16,7 +16,7 @@ from ..io.tables import write_csv
 from ..schema import field
 from ..study.spec import MAX_LEVEL
 from .findings import (STRONG_RANK_CORRELATION, VERDICTS, WEAK_RANK_CORRELATION,
-                       check_findings, findings_table)
+                       check_findings, findings_table, informative)
 from .study_figures import draw_all, primary_dressing
 
 __all__ = ["write_report", "summary_table", "study_text"]
@@ -115,10 +115,14 @@ def study_text(result, out: str | os.PathLike, report, drawn, seconds: float) ->
     if len(result.grinding):
         lines.append(f"{len(result.grinding)} ground workpieces in {out}/grinding.parquet")
     found = check_findings(result.table)
-    lines += [f"  {f.verdict:<11} {f.statement}" for f in found]
-    counts = Counter(f.verdict for f in found)
-    lines.append("the paper's findings: " + ", ".join(f"{counts[v]} {v}" for v in VERDICTS
-                                                      if counts[v])
-                 + f" (evidence in {out}/findings.csv)")
+    lines += [f"  {f.verdict:<11} {f.statement}"
+              + (" (by construction)" if f.by_construction else "") for f in found]
+
+    def tally(fs) -> str:
+        counts = Counter(f.verdict for f in fs)
+        return ", ".join(f"{counts[v]} {v}" for v in VERDICTS if counts[v])
+    lines.append(f"the paper's findings: {tally(found)}; of the {len(informative(found))} "
+                 f"that do not hold by construction: {tally(informative(found))} "
+                 f"(evidence in {out}/findings.csv)")
     return "\n".join(lines)
 
