@@ -113,6 +113,12 @@ def test_grinding_a_patch_measures_the_surface_and_the_chips():
                          grid_spacing=H)
     patch = _patch(np.random.default_rng(9), n=120)
     res = grind_patches([patch], s, np.random.default_rng(10))
+    from virtualwheel import schema
+    from virtualwheel.pipeline import GroundOutcome
+
+    ground = GroundOutcome(res)  # the schema's views, as the command writes them
+    assert ground.to_dict() == schema.grinding_record(res)
+    assert list(ground.to_frame().columns) == [f.key for f in schema.GRINDING_FIELDS]
     i0, i1 = res.evaluated
     assert i0 == math.ceil(s.contact_length / H) and i1 == s.shape[1] - i0
     assert 0 < res.roughness.Ra < res.roughness.Rz <= res.roughness.Rt

@@ -109,3 +109,17 @@ def test_grains_smaller_than_a_few_pixels_are_a_clear_error():
     check_footprint(D, H, D / MIN_GRAIN_NODES)  # just enough
     with pytest.raises(ValueError, match=r"span 2\.5 nodes .* at least 5"):
         check_footprint(D, H, D / 2.5, "scan.x3p")
+
+
+def test_a_measured_surface_has_the_schemas_views(tmp_path):
+    """SurfaceOutcome: the summary measure FILE writes, and one row per surface depth."""
+    from virtualwheel import schema
+    from virtualwheel.pipeline import SurfaceOutcome
+
+    m = _scanned(tmp_path, 3e-6, 3e-6)
+    o = SurfaceOutcome(m)
+    assert o.to_dict()["grains_found"] == m.tips.count
+    frame = o.to_frame()
+    assert list(frame[schema.DEPTH_NAME]) == list(m.layers)
+    assert {f.key for f in schema.LAYER_FIELDS} <= set(frame.columns)
+    assert frame["Sa_um"].iloc[0] == pytest.approx(m.areal.Sa * 1e6, rel=1e-12)

@@ -24,6 +24,11 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
   I=<x>        the plate at inertial number x (the plate's speed bound lifted)
   v=<x>        the plate at a fixed speed of x m/s, as a LIGGGHTS deck would move it
   dt=<x>       the press's time step fixed at x seconds, as a LIGGGHTS input gives it
+  shell=<x>    a bond shell at least x µm thick: the grit's bond fraction raised so that
+               its mean grain has that shell (a length scale: thicker, relatively, on
+               finer grains; own pour)
+  mould=<x>    the mould's side (and fill) fixed at x mm, whatever the grit: n_edge
+               = x / d_p,mean rounded (a length scale; own pour)
   maxpour=<x>  a pour that has not settled after x simulated seconds is an error
                (default 2; a row whose pour or press fails records the error)
 
@@ -61,7 +66,8 @@ from virtualwheel.mix import Mix, MouldSettings, mix_of
 from virtualwheel.packing import (PackingError, PackingSettings, packing_arrays,
                                   packing_from_arrays, pour)
 from virtualwheel.spec import parse_marking
-from virtualwheel.units import PSI
+from virtualwheel.grains import Recipe
+from virtualwheel.units import MM, PSI, UM
 
 BOND_WALLS = MouldSettings(youngs_modulus=6.2e9, poisson_ratio=0.3)
 """Walls of the paper's vitrified bond (Table 1): the model before steel walls."""
@@ -85,13 +91,22 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop", "maxpour")
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop", "maxpour", "shell", "mould")
 """Variant parts that change the poured bed (each pours its own)."""
 
 
 def _parts(variant: str) -> list[tuple[str, str]]:
     """"mu=0.1+dt=2e-8" -> [("mu", "0.1"), ("dt", "2e-8")]."""
     return [tuple(p.split("=", 1)) if "=" in p else (p, "") for p in variant.split("+")]
+
+
+def _shell_at_least(mix: Mix, thickness: float) -> Recipe:
+    """The recipe whose bond fraction gives the grit's mean grain a shell at least
+    ``thickness`` (m) thick: f_b = f_g ((1 + t / R_g)^3 - 1) where that exceeds the
+    recipe's own (a grit's sizes lie within a few per cent of its mean)."""
+    r = mix.recipe
+    factor = max(r.shell_factor, 1.0 + thickness / (0.5 * mix.grains.d_mean))
+    return replace(r, bond_fraction=r.grain_fraction * (factor ** 3 - 1.0))
 
 
 def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
@@ -118,6 +133,11 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
             pour_settings["batch_height_factor"] = float(value)
         elif key == "maxpour":
             pour_settings["max_pour_time"] = float(value)
+        elif key == "shell":
+            mix = replace(mix, recipe=_shell_at_least(mix, float(value) * UM))
+        elif key == "mould":
+            pour_settings["n_edge"] = max(3, round(float(value) * MM
+                                                   / mix.mean_particle_diameter))
         elif key not in ("steel", "I", "v", "dt"):
             raise SystemExit(f"unknown variant {key!r} in {variant!r}")
         if key in POUR_KEYS:
@@ -128,6 +148,7 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
 def _bed(variant: str, grit: int, seed: int, n_edge: int, threads: int, out: Path):
     """The poured bed of (variant's pour, grit, seed), poured once and kept in OUT/beds/."""
     mix, extra, poured = _mix_and_pour(variant, grit)
+    n_edge = extra.pop("n_edge", n_edge)  # a mould fixed in mm sets its own
     f = out / "beds" / f"{grit}-{seed}-{poured}-n{n_edge}.npz"
     settings = PackingSettings(n_edge=n_edge, frames=0, **extra)
     if f.exists():
@@ -188,7 +209,7 @@ def _row_ours(grit, seed, variant, a) -> dict:
         "packing_fraction": bed.packing_fraction, "time_step": r.time_step,
         "stop_contacts": r.stop_contacts.counts(), "particles": r.particle_count,
         "stop_reason": r.stop_reason, "press_steps": r.steps, "press_seconds": press_seconds,
-        "n_edge": a.n_edge, "threads": a.threads,
+        "n_edge": bed.settings.n_edge, "threads": a.threads,
     }
 
 

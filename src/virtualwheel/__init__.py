@@ -55,6 +55,7 @@ _EXPORTS = {
     "SurfaceMeasures": "measuring.measured_surface",
     "run": "pipeline", "run_press": "pipeline", "PressJob": "pipeline",
     "PressOutcome": "pipeline", "WheelOutcome": "pipeline", "measure_state": "pipeline",
+    "SurfaceOutcome": "pipeline", "GroundOutcome": "pipeline",
     "RunConfig": "config", "load_config": "config", "with_overrides": "config",
     "ConfigError": "config",
     "measured_summary": "schema",

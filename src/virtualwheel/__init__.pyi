@@ -59,8 +59,10 @@ from .packing import (
     pour as pour,
 )
 from .pipeline import (
+    GroundOutcome as GroundOutcome,
     PressJob as PressJob,
     PressOutcome as PressOutcome,
+    SurfaceOutcome as SurfaceOutcome,
     WheelOutcome as WheelOutcome,
     measure_state as measure_state,
     run as run,

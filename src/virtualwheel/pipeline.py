@@ -27,7 +27,10 @@ from .mix import Mix, MouldSettings, mix_of
 from .io.tables import to_jsonable
 from .packing import PackingResult, PackingSettings, packing_from_arrays, pour
 from .progress import Progress, silent
-from .schema import curve_columns, press_record, wheel_rows, wheel_summary
+from .grinding.stage import GrindingResult
+from .measuring.measured_surface import SurfaceMeasures
+from .schema import (DEPTH_NAME, areal_record, curve_columns, grinding_record, layer_record,
+                     measured_summary, press_record, wheel_rows, wheel_summary)
 from .config import RunConfig, load_config, with_overrides
 from .dem.backends import engine_factory
 from .spec import WheelSpec, parse_marking
@@ -37,8 +40,8 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["PressJob", "PressOutcome", "run_press", "job_digest", "WheelOutcome", "press_job",
-           "press_job_of", "finish_wheel", "measure_state", "wheel_patch_of", "run_wheel",
-           "run"]
+           "press_job_of", "finish_wheel", "measure_state", "SurfaceOutcome", "GroundOutcome",
+           "wheel_patch_of", "run_wheel", "run"]
 
 
 @dataclass(frozen=True)
@@ -139,6 +142,42 @@ class WheelOutcome:
         import pandas as pd
 
         return pd.DataFrame(wheel_rows(self.snapshot, self.fired, self.dressed, self.measures))
+
+
+@dataclass(frozen=True)
+class SurfaceOutcome:
+    """A measured surface's measures, with the results schema's views of them."""
+
+    measures: SurfaceMeasures
+
+    def to_dict(self) -> dict:
+        """Every measure by section, as ``measure FILE``'s ``summary.json`` holds them."""
+        return measured_summary(self.measures, __version__)
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per surface depth definition: its layer's fields and the areal ones."""
+        import pandas as pd
+
+        m = self.measures
+        return pd.DataFrame([{DEPTH_NAME: name, **layer_record(lay, m.grain_diameter),
+                              **areal_record(m.areal)} for name, lay in m.layers.items()])
+
+
+@dataclass(frozen=True)
+class GroundOutcome:
+    """A ground workpiece, with the results schema's views of it."""
+
+    result: GrindingResult
+
+    def to_dict(self) -> dict:
+        """The schema's grinding section, as ``grind``'s ``summary.json`` holds it."""
+        return grinding_record(self.result)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The grinding section as one table row (the columns of a study's grinding.parquet)."""
+        import pandas as pd
+
+        return pd.DataFrame([self.to_dict()])
 
 
 def press_job(cfg: RunConfig, compression: CompressionSettings | None = None) -> PressJob:
