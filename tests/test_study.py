@@ -120,8 +120,9 @@ def test_figures_and_report_from_the_table(tiny):
         assert number in drawn and (out / "figures" / f"figure{number}.png").stat().st_size > 0
     assert "38" in skipped  # no grit 20 in this study
     findings = pd.read_csv(out / "findings.csv")
-    assert len(findings) == 15 and set(findings.here) <= {"reproduced", "partly", "not",
+    assert len(findings) == 17 and set(findings.here) <= {"reproduced", "partly", "not",
                                                           "not tested"}
+    assert findings["by construction"].notna().sum() == 6  # marked, with the reason
     text = report.read_text()
     assert "The paper's findings" in text
     assert text.count("data:image/png;base64,") == len(drawn)
