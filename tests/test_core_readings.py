@@ -94,7 +94,13 @@ def bed():
 def survey(bed):
     return press(bed, CompressionSettings(press_on_to_every_reading=True,
                                           keep_reading_states=True,
-                                          pressure_limit=60e6), threads=THREADS)
+                                          pressure_limit=SURVEY_LIMIT), threads=THREADS)
+
+
+SURVEY_LIMIT = 20e6
+"""Pa: where the survey ends. The readings of shares and of one particle pass below it
+on this bed (7-15 N/mm²); the mean particle's does not before ~35 N/mm², and a press to
+there would double the test's time, so it is tested to be absent."""
 
 
 def test_one_press_gives_every_readings_stop(survey):
@@ -102,7 +108,8 @@ def test_one_press_gives_every_readings_stop(survey):
     the criterion's own reading stops where the press did, each stop carries its bed,
     and the readings' values grow from the first record to the last."""
     stops = {s.criterion: s for s in survey.reading_stops}
-    assert set(stops) == set(CORE_CRITERIA)
+    assert set(stops) == set(CORE_CRITERIA) - {"mean-overlap", "mean-overlap-pairs"}
+    assert survey.beyond.pressure[-1] >= SURVEY_LIMIT  # pressed on to the limit, no further
     assert stops["all"].compression_percent == survey.max_feasible_percent
     assert stops["all"].plate_pressure == survey.max_feasible_pressure
     assert stops["pairs"].compression_percent >= stops["all"].compression_percent
@@ -113,8 +120,7 @@ def test_one_press_gives_every_readings_stop(survey):
             (s.plate_pressure + s.floor_pressure) / 2)
     # a reading over pairs alone never passes before its whole (its particles' compressed
     # radii are no smaller); the share of contacts is a ratio of other counts, not bound so
-    for whole, alone in (("all", "pairs"), ("radius", "radius-pairs"),
-                         ("mean-overlap", "mean-overlap-pairs")):
+    for whole, alone in (("all", "pairs"), ("radius", "radius-pairs")):
         assert stops[alone].compression_percent >= stops[whole].compression_percent
     assert survey.beyond is not None
     assert survey.beyond.compression_percent[0] > survey.record.compression_percent[-1]
