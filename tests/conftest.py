@@ -111,14 +111,16 @@ def assert_same_press_files(a: dict, b: dict) -> None:
             assert a[k] == b[k], k
 
 
-LONGEST_FIRST = ("test_convergence.py", "test_study.py", "test_lammps_engine.py",
-                 "test_lammps_resume.py", "test_resume.py", "test_cli.py", "test_compression.py",
+LONGEST_FIRST = ("test_lammps_engine.py", "test_convergence.py", "test_lammps_resume.py",
+                 "test_study.py", "test_resume.py", "test_cli.py", "test_compression.py",
                  "test_faults.py",
                  "test_packing.py")
 """Modules run first, longest first, so that the two workers of ``make test``
-(``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time
-(seconds on a worker, 2026-12-15 00:28: 100, 101, 82, 31, 16, 14, 14, 10; the
-others 6 or less; the workers ended 11 s apart). Order only: no test depends on it.
+(``-n 2 --dist loadfile --no-loadscope-reorder``) end at about the same time. The two
+files that start two-rank MPI presses come first and third, so that one worker takes
+both, one after the other (each worker is sent two files at the start): run side by
+side, four MPI ranks waiting busily on two cores slowed the whole suite to 12 min.
+Order only: no test depends on it.
 
 With two workers on two cores, an engine run on two threads shares its cores with the
 other worker, and each parallel loop's end waits for a thread that is not running:
