@@ -22,7 +22,19 @@ needs_lammps = pytest.mark.skipif(not lammps_available(),
 
 PRESS_ARGS = ["A60K5V", "--n-edge", "5", "--engine", "lammps", "--quiet",
               "--checkpoint-every", "0"]
-"""~105 particles: 11 s on one rank saving at every check, 16 s on two (2026-12-22)."""
+"""~105 particles, saving at every check."""
+
+FEWER_CHECKS = """\
+[packing]
+check_interval_time = "0.001 s"
+[compression]
+record_every = "0.2 %"
+keep_every = "0.2 %"
+press_on_to_pairs_alone = false
+"""
+"""Checks (and so saves, each of which sets the LAMMPS run up anew) 5-10 times apart
+than the defaults', and no press past the stop: what is tested is where the saves
+fall, not how many there are. A two-rank run takes ~45 s with these, ~85 s without."""
 
 
 def _press(args: list[str]) -> None:
@@ -36,12 +48,15 @@ def _press(args: list[str]) -> None:
 @needs_lammps
 @pytest.mark.parametrize("ranks, stage", [(1, "press"), (2, "pour")])
 def test_a_killed_lammps_press_resumes_and_ends_as_the_run_not_killed(tmp_path, ranks, stage):
-    np_args = ["--np", str(ranks)] if ranks > 1 else []
+    config = tmp_path / "fewer-checks.toml"
+    config.write_text(FEWER_CHECKS)
+    args = [*PRESS_ARGS, "--config", str(config), *(["--np", str(ranks)] if ranks > 1 else [])]
     ref = tmp_path / "uninterrupted"
-    _press([*PRESS_ARGS, *np_args, "--out", str(ref)])
+    _press([*args, "--out", str(ref)])
     out = tmp_path / "killed"
-    kill_once_checkpointed(["press", *PRESS_ARGS, *np_args, "--out", str(out)], out, stage)
-    _press(["--resume", str(out), "--quiet", "--checkpoint-every", "0", *np_args])
+    kill_once_checkpointed(["press", *args, "--out", str(out)], out, stage)
+    _press(["--resume", str(out), "--quiet", "--checkpoint-every", "0",
+            *(["--np", str(ranks)] if ranks > 1 else [])])
     assert not (out / "checkpoint").exists()
     got = press_files_of(out)
     assert got["results"]["max_feasible_compression_percent"] > 0
