@@ -2,7 +2,7 @@
 
 numba (``cache=True``) checks a cached kernel only against the source file that
 defines it. A kernel that calls a compiled function of another module (the force
-loop of ``dem/kernels.py`` inlines the contact law of ``dem/contact.py``) keeps the
+loop of ``dem/kernels.py`` inlines the contact law of ``dem/contact_force.py``) keeps the
 callee's old code after the callee's file alone has changed: a silently stale
 kernel (an edited and then restored contact law goes on running in the force loop).
 So before the engine's first simulation in a process

@@ -19,8 +19,9 @@ writes the same form as eta_n = -2 sqrt(5/6) beta sqrt(S_n m*), with beta from
 the linear spring; that gives a restitution a few per cent off e for Hertz, which
 the exact calibration here avoids.
 
-Units: SI throughout. Vectors are passed as components so the law inlines into
-the compiled force loop.
+Units: SI throughout. The law compiled for the force loop is in
+``dem/contact_force.py``; this module holds its parameters and calibration, and
+imports no compiler (the LAMMPS backend uses it too).
 """
 
 from __future__ import annotations
@@ -29,7 +30,6 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import numba
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -39,7 +39,6 @@ __all__ = [
     "tsuji_alpha",
     "restitution_of_alpha",
     "rayleigh_time",
-    "hertz_mindlin",
     "effective_moduli",
 ]
 
@@ -47,12 +46,6 @@ DEFAULT_FRICTION = 0.5
 """Coulomb friction coefficient, docs/model.md §4 (LIGGGHTS' usual default)."""
 DEFAULT_RESTITUTION = 0.5
 """Coefficient of restitution, docs/model.md §4."""
-
-FASTMATH = {"contract", "arcp", "nsz", "afn", "reassoc"}
-"""LLVM fast-math flags of the force loop: fused multiply-add, reciprocals,
-re-association. NaN and infinity semantics are kept ("nnan", "ninf" are not
-set), so the engine's non-finite checks stay valid."""
-
 
 @dataclass(frozen=True)
 class ContactMaterial:
@@ -179,57 +172,3 @@ def tsuji_alpha(restitution: float) -> float:
     if restitution <= 0.0:
         raise ValueError("restitution must be positive")
     return float(brentq(lambda a: restitution_of_alpha(a) - restitution, 0.0, 20.0, xtol=1e-10))
-
-
-@numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
-                  r_eff, m_eff, e_star, g_star, alpha, mu, dt):
-    """Force of the law on body i for one contact (see module docstring).
-
-    ``n`` points from j to i, ``vr`` is the velocity of i's contact point relative
-    to j's, ``s`` the tangential displacement history. Returns the force on i
-    (fx, fy, fz), the normal force magnitude, and the updated history.
-    """
-    sqrt_rd = math.sqrt(r_eff * delta)
-    kn = (4.0 / 3.0) * e_star * sqrt_rd
-    kt = 8.0 * g_star * sqrt_rd
-    eta_n = alpha * math.sqrt(m_eff * kn)
-    # eta_t = alpha sqrt(2/3 m* k_t) = eta_n sqrt(2/3 k_t/k_n), k_t/k_n = 6 G*/E*: one
-    # square root less per contact (the constant one is hoisted out of the loop)
-    eta_t = eta_n * math.sqrt(4.0 * g_star / e_star)
-    vn = vrx * nx + vry * ny + vrz * nz
-    fn = max(kn * delta - eta_n * vn, 0.0)
-    # tangential relative velocity
-    vtx = vrx - vn * nx
-    vty = vry - vn * ny
-    vtz = vrz - vn * nz
-    # keep the history in the tangent plane (projection, as LAMMPS' gran/*/history)
-    sn = sx * nx + sy * ny + sz * nz
-    sx -= sn * nx
-    sy -= sn * ny
-    sz -= sn * nz
-    sx += vtx * dt
-    sy += vty * dt
-    sz += vtz * dt
-    ftx = -kt * sx - eta_t * vtx
-    fty = -kt * sy - eta_t * vty
-    ftz = -kt * sz - eta_t * vtz
-    ft2 = ftx * ftx + fty * fty + ftz * ftz
-    fmax = mu * fn
-    # sliding: the force at the Coulomb limit, the history consistent with it
-    # (LAMMPS/LIGGGHTS convention). Written as selects, not a branch, so that the
-    # compiler can vectorise a loop over contacts; where it slides, ft2 > 0 and
-    # kt > 0 since delta > 0 (the values where it does not slide are discarded)
-    slide = ft2 > fmax * fmax
-    scale = fmax / math.sqrt(ft2) if slide else 1.0
-    ftx *= scale
-    fty *= scale
-    ftz *= scale
-    inv_kt = 1.0 / kt
-    sx = -(ftx + eta_t * vtx) * inv_kt if slide else sx
-    sy = -(fty + eta_t * vty) * inv_kt if slide else sy
-    sz = -(ftz + eta_t * vtz) * inv_kt if slide else sz
-    fx = fn * nx + ftx
-    fy = fn * ny + fty
-    fz = fn * nz + ftz
-    return fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz

@@ -27,7 +27,8 @@ from .types import (DEFAULT_FIRE_TIME_STEP_FRACTION, DEFAULT_TIME_STEP_FRACTION,
                     MAX_NEIGHBOURS_LIMIT, MAX_TIME_STEP_FRACTION, N_WALLS, SIDE_WALLS,
                     WALL_FLOOR, WALL_PLATE, Box, EngineCheckpoint, EngineFactory,
                     EngineSettings, Frame, ParticleState, RunStats, SimulationMeasures,
-                    check_thread_count, stable_time_step)
+                    stable_time_step)
+from .types import check_thread_count as check_thread_range
 from .neighbours import (build_half_list, cell_order, pair_rows, take_rows, touching_pairs,
                          transfer_history)
 
@@ -71,6 +72,15 @@ def wall_candidates(near: list[np.ndarray], chunks: np.ndarray) -> tuple[np.ndar
     return np.concatenate(parts).astype(np.uint64), starts.astype(np.uint64)
 
 
+def check_thread_count(threads: int) -> None:
+    """A ValueError unless ``threads`` is a thread count the embedded engine can run
+    here: 1-256, and no more than numba's thread pool on this machine."""
+    check_thread_range(threads)
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"threads {threads}: this machine allows at most "
+                         f"{numba.config.NUMBA_NUM_THREADS}")
+
+
 class Simulation(SimulationMeasures):
     """One DEM run: particles of one density in a box mould."""
 
@@ -78,6 +88,7 @@ class Simulation(SimulationMeasures):
                  settings: EngineSettings):
         if not (math.isfinite(density) and density > 0):
             raise ValueError(f"density {density!r} kg/m³ must be positive")
+        check_thread_count(settings.threads)
         ensure_current_kernel_caches()  # before a kernel of this process loads its cache
         self.box = box
         self.settings = settings

@@ -47,7 +47,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from .contact import FASTMATH, hertz_mindlin
+from .contact_force import FASTMATH, hertz_mindlin
 
 # indices into the parameter vector ``prm``
 P_DT = 0

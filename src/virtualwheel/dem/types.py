@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-import numba
 import numpy as np
 
 from ..units import STANDARD_GRAVITY
@@ -94,12 +93,11 @@ class EngineSettings:
 
 
 def check_thread_count(threads: int) -> None:
-    """A ValueError unless ``threads`` is a thread count the engine can run here."""
+    """A ValueError unless ``threads`` is a thread count an engine can take (1-256).
+    The embedded engine checks this machine's limit besides
+    (:func:`virtualwheel.dem.engine.check_thread_count`)."""
     if not (isinstance(threads, int) and 1 <= threads <= 256):
         raise ValueError(f"threads {threads!r}: expected an integer 1-256")
-    if threads > numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads {threads}: this machine allows at most "
-                         f"{numba.config.NUMBA_NUM_THREADS}")
 
 
 @dataclass(frozen=True)
