@@ -37,3 +37,24 @@ def test_every_module_stands_in_a_contract():
     outside = [m for m in modules
                if not any(m == n or m.startswith(n + ".") for n in named)]
     assert not outside, outside
+
+
+COMMAND_BODY_LINES = 25
+"""The most lines a command body may have (docstring and imports left out): the
+command line stays options and short bodies, the work below it in the library."""
+
+
+def test_every_command_body_is_short():
+    import ast
+    import importlib.util
+
+    path = Path(importlib.util.find_spec("virtualwheel.cli").origin)
+    long = {}
+    for f in ast.parse(path.read_text()).body:
+        if isinstance(f, ast.FunctionDef) and f.name.endswith("_cmd"):
+            body = [s for s in f.body if not isinstance(s, (ast.Import, ast.ImportFrom))
+                    and not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant))]
+            lines = f.end_lineno - body[0].lineno + 1
+            if lines > COMMAND_BODY_LINES:
+                long[f.name] = lines
+    assert not long, long

@@ -1,261 +1,45 @@
 """The command line: ``virtualwheel press | run | fire | dress | measure | grind |
 compare | convert | study | report | config``.
 
-Options and short command bodies over the library: the run folders' checkpoints
-(:mod:`.runs`), the states (:mod:`.states.stages`), the pipeline and the writers of
-:mod:`.outputs`. A user's mistake (a bad marking, a bad option) ends with one line on
-stderr and exit code 2; a simulation that cannot go on ends with one line and exit
-code 3 (:data:`EXIT_CODES`). ``--debug`` shows the traceback instead.
+Short command bodies over the library: the run folders' checkpoints (:mod:`..runs`),
+the states (:mod:`..states.stages`), the pipeline and the writers of :mod:`..outputs`;
+the options they share, and how a command ends on an error, in :mod:`.options`. A
+user's mistake (a bad marking, a bad option) ends with one line on stderr and exit
+code 2; a simulation that cannot go on ends with one line and exit code 3
+(:data:`EXIT_CODES`). ``--debug`` shows the traceback instead.
 """
 
 from __future__ import annotations
 
-import functools
-import sys
 import time
 from pathlib import Path
 
 import click
 
-from . import __version__
-from .checkpoints import DEFAULT_INTERVAL_S
-from .compression import CompressionError
-from .config import ConfigError, RunConfig, load_config, show_config, with_overrides
-from .dem.backends import ENGINES, engine_factory
-from .dem.errors import DemError
-from .dem.lammps_engine import LammpsUnavailableError, finish_ranks, is_root
-from .grains import GrainSizeError
-from .mix import UnmodelledBondError
-from .packing import PackingError, PackingSettings
-from .progress import PrintProgress, silent
-from .spec import MarkingError
-from .units import MM
+from .. import __version__
+from ..config import RunConfig, load_config, show_config, with_overrides
+from ..dem.backends import ENGINES, engine_factory
+from ..dem.lammps_engine import finish_ranks, is_root
+from ..units import MM
+from .options import (EXIT_CODES, EXIT_SIMULATION, EXIT_USAGE, GRINDING_KEYS, GRINDING_OPTIONS,
+                      checkpoint_options, cli_command, common_options, config_of, dump_options,
+                      engine_options, file_settings, frame_options, grinding_options, numbers,
+                      progress_of, quantities, quantity, sample_options, sized,
+                      surface_file_options, whole)
 
-EXIT_USAGE = 2
-EXIT_SIMULATION = 3
-EXIT_CODES: tuple[tuple[tuple[type[BaseException], ...], int], ...] = (
-    ((DemError, PackingError, CompressionError), EXIT_SIMULATION),
-    ((MarkingError, UnmodelledBondError, GrainSizeError, ConfigError, ValueError,
-      LammpsUnavailableError, click.UsageError, OSError, KeyError), EXIT_USAGE),
-)
-"""Which errors end a command with which exit code, the first match deciding: a
-simulation that cannot go on (3), a user's mistake or an unreadable file (2)."""
+__all__ = ["main", "EXIT_CODES", "EXIT_SIMULATION", "EXIT_USAGE"]
+
 DEFAULT_PRESS_LEVELS_OF_MAX = (0.0, 25.0, 50.0, 75.0, 100.0)
 """The snapshots of ``press`` where neither the options nor the config name levels."""
 CONVERT_TARGETS = (".npz", ".dump", ".data")
-
-
-def _numbers(text: str | None, name: str) -> tuple[float, ...] | None:
-    """"0,25,50" -> (0.0, 25.0, 50.0); None stays None."""
-    if text is None:
-        return None
-    out = []
-    for part in filter(None, (p.strip().rstrip("%") for p in text.split(","))):
-        try:
-            out.append(float(part))
-        except ValueError:
-            raise click.BadParameter(f"{part!r} is not a number: expected e.g. 0,25,50",
-                                     param_hint=name) from None
-    return tuple(out)
-
-
-def _sized(text: str | None, name: str, n: int, what: str, unit: float = 1.0):
-    """``n`` numbers of ``text`` times ``unit``; None stays None."""
-    vals = _numbers(text, name)
-    if vals is not None and len(vals) != n:
-        raise click.BadParameter(f"expected {what}", param_hint=name)
-    return None if vals is None else tuple(v * unit for v in vals)
-
-
-def _whole(text: str | None, name: str) -> tuple[int, ...] | None:
-    vals = _numbers(text, name)
-    if vals is not None and any(v != int(v) for v in vals):
-        raise click.BadParameter("expected whole numbers, e.g. 20,46,80", param_hint=name)
-    return None if vals is None else tuple(int(v) for v in vals)
-
-
-def _quantity(value: str | None, kind: str, name: str) -> float | None:
-    """A command-line quantity ("400mm", "10 m/min") in SI, or None."""
-    from .quantities import parse_quantity
-
-    return None if value is None else parse_quantity(value, kind, name)
-
-
-def _quantities(text: str | None, kind: str, name: str) -> tuple[float, ...] | None:
-    """Comma-separated quantities ("3m/min,10m/min") in SI, or None."""
-    if text is None:
-        return None
-    return tuple(_quantity(p.strip(), kind, name) for p in text.split(",") if p.strip())
-
-
-def _command(body):
-    """A command body whose errors end in one line and their exit code (EXIT_CODES);
-    with ``--debug`` the traceback instead."""
-    @functools.wraps(body)
-    def run(*args, **kwargs):
-        try:
-            return body(*args, **kwargs)
-        except BaseException as exc:
-            code = next((c for types, c in EXIT_CODES if isinstance(exc, types)), None)
-            if code is None or kwargs.get("debug"):
-                raise
-            text = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
-            click.echo(f"virtualwheel: error: {text}", err=True)
-            sys.exit(code)
-    return run
-
-
-def _common(out: str | None = "out", out_help: str = "Output folder.", config: bool = True,
-            quiet: bool = True):
-    """--config, --out, --quiet and --debug, declared once for every command."""
-    def options(f):
-        if config:
-            f = click.option("--config", "config_file", default=None,
-                             type=click.Path(dir_okay=False),
-                             help="TOML file of settings (see virtualwheel config --show).")(f)
-        if out is not False:
-            f = click.option("--out", default=out, show_default=out is not None,
-                             type=click.Path(file_okay=False), help=out_help)(f)
-        if quiet:
-            f = click.option("--quiet", is_flag=True, help="No progress lines.")(f)
-        return click.option("--debug", is_flag=True, help="Show tracebacks.")(f)
-    return options
-
-
-def _sample_options(f):
-    f = click.option("--seed", default=None, type=int,
-                     help="Random seed of the sample (default 0).")(f)
-    f = click.option("--threads", default=None, type=click.IntRange(1, 256),
-                     help="Engine threads (results depend on the thread count; default 1).")(f)
-    return click.option("--n-edge", default=None, type=click.IntRange(3, 400),
-                        help=f"Particles along a mould edge (default "
-                             f"{PackingSettings.n_edge}).")(f)
-
-
-def _engine_options(f):
-    f = click.option("--np", "ranks", default=1, show_default=True,
-                     type=click.IntRange(1, 4096),
-                     help="MPI ranks of the lammps engine (the command reruns under mpirun).")(f)
-    return click.option("--engine", default=None, type=click.Choice(ENGINES),
-                        help="Particle engine of the pour and press [default: embedded]; "
-                             "lammps needs pip install 'virtualwheel[lammps]'.")(f)
-
-
-def _checkpoint_options(f):
-    f = click.option("--checkpoint-every", "checkpoint_every", default=None,
-                     type=click.FloatRange(min=0.0), metavar="SECONDS",
-                     help="Wall seconds between checkpoints of the pour and press "
-                          f"(0: at every check) [default: {DEFAULT_INTERVAL_S:g}, or the "
-                          "config's run.checkpoint_every].")(f)
-    return click.option("--resume", "resume_dir", default=None, metavar="DIR",
-                        type=click.Path(file_okay=False),
-                        help="Continue the killed run whose output folder is DIR, with the "
-                             "settings it was started with.")(f)
-
-
-def _frame_options(f):
-    f = click.option("--length-unit", default="m", show_default=True,
-                     type=click.Choice(["m", "mm", "um"]),
-                     help="Length unit of the dump or data file (LIGGGHTS' units si: m).")(f)
-    return click.option("--frame", default=-1, show_default=True, type=int,
-                        help="Which frame of a dump (0 the first, -1 the last).")(f)
-
-
-def _dump_options(f):
-    return click.option("--from-dump", default=None, type=click.Path(dir_okay=False),
-                        metavar="FILE", help="A LAMMPS/LIGGGHTS text dump or data file "
-                        "(atom_style sphere) of a pressed bed; its box is the mould.")(
-        _frame_options(f))
-
-
-def _surface_file_options(f):
-    """How a measured surface file is read, prepared and sized (measure, grind, compare)."""
-    for option in (
-            click.option("--spacing", default=None, type=float, metavar="MM",
-                         help="Grid spacing of a CSV grid that does not say it."),
-            click.option("--downsample", default=1, show_default=True,
-                         type=click.IntRange(1), metavar="K", help="For a large measured "
-                         "map: measure a copy averaged over K x K nodes."),
-            click.option("--region", default=None, metavar="X0,Y0,X1,Y1",
-                         help="For a large measured map: measure only this rectangle (mm "
-                         "from its lower-left corner)."),
-            click.option("--no-spike-filter", is_flag=True,
-                         help="For a measured surface: keep spikes."),
-            click.option("--crop", default=0.0, show_default=True,
-                         type=click.FloatRange(min=0.0), metavar="MM",
-                         help="For a measured surface: margin dropped on each side."),
-            click.option("--level", default="plane", show_default=True,
-                         type=click.Choice(["none", "plane", "poly2", "envelope"]),
-                         help="For a measured surface: the form removed: a plane or "
-                         "polynomial fitted to the bond, or the plane of the grains' tops "
-                         "(envelope: for a dressed wheel)."),
-            click.option("--grain-diameter", default=None, type=float, metavar="MM",
-                         help="For a measured surface: the expected grain diameter in mm "
-                         "instead."),
-            click.option("--marking", default=None, help="For a measured surface: the "
-                         "wheel's marking, whose grit gives the expected grain size "
-                         "(default: the config's).")):
-        f = option(f)
-    return f
-
-
-GRINDING_OPTIONS = (
-    ("--wheel-diameter", "wheel_diameter", "length", "d_s, e.g. 400mm [default: 400 mm]."),
-    ("--vs", "wheel_speed", "speed", "Wheel speed v_s, e.g. 30m/s [default: 30 m/s]."),
-    ("--vw", "work_speed", "speed", "Work speed v_w, e.g. 10m/min [default: 10 m/min]."),
-    ("--ae", "depth_of_cut", "length", "Depth of cut a_e, e.g. 10um [default: 10 µm]."),
-    ("--length", "length", "length",
-     "Workpiece length along the grinding direction [default: 10 mm]."),
-    ("--width", "width", "length", "Workpiece width [default: 5 mm]."),
-    ("--grid", "grid_spacing", "length", "Workpiece grid spacing [default: 2 µm]."),
-    ("--workpiece-diameter", "workpiece_diameter", "length",
-     "External cylindrical plunge grinding of a workpiece this thick (--ae its infeed per "
-     "turn) [default: surface grinding]."),
-    ("--min-chip", "min_chip_thickness", "length", "Minimum chip thickness: thinner chips "
-     "are ploughed, not cut [default: 0, off]."),
-)
-"""grind's quantities: (option, GrindingSettings field, kind of quantity, help)."""
-GRINDING_KEYS = {name for _, name, _, _ in GRINDING_OPTIONS}
-
-
-def _grinding_options(f):
-    for flag, name, kind, text in reversed(GRINDING_OPTIONS):
-        f = click.option(flag, name, default=None, help=text,
-                         metavar="SPEED" if kind == "speed" else "LENGTH")(f)
-    return f
-
-
-def _config(config_file: str | None, **options) -> RunConfig:
-    """The configuration file's settings (or the defaults) with the options laid over."""
-    cfg = load_config(config_file) if config_file else RunConfig()
-    return with_overrides(cfg, where="--", **options)
-
-
-def _file_settings(cfg: RunConfig, o: dict):
-    """(expected grain diameter m, preparation, CSV spacing m) of a measured surface
-    file, from the options of :func:`_surface_file_options`."""
-    from .measuring.preparation import PreprocessSettings
-
-    if o["grain_diameter"] is not None and not o["grain_diameter"] > 0:
-        raise ValueError(f"--grain-diameter {o['grain_diameter']:g} mm: must be positive")
-    d = cfg.mix().grains.d_mean if o["grain_diameter"] is None else o["grain_diameter"] * MM
-    prep = PreprocessSettings(
-        crop=o["crop"] * MM, level=o["level"], downsample=o["downsample"],
-        spike_mads=None if o["no_spike_filter"] else PreprocessSettings().spike_mads,
-        region=_sized(o["region"], "--region", 4, "four lengths in mm: X0,Y0,X1,Y1", MM))
-    return d, prep, None if o["spacing"] is None else o["spacing"] * MM
-
-
-def _progress(quiet: bool):
-    return silent if quiet or not is_root() else PrintProgress()
 
 
 def _start_run(command: str, cfg_of, resume_dir, out, ranks, every, given: dict):
     """(config, press job, out, checkpoints) of a run that checkpoints: a new one from its
     options (``cfg_of()``), or the killed one in ``resume_dir``; relaunched under MPI
     when asked. ``press`` presses to its snapshot levels, ``run`` to its one level."""
-    from .pipeline import job_digest, press_job, press_job_of
-    from .runs import open_checkpoints, relaunch_under_mpi, resumed_config
+    from ..pipeline import job_digest, press_job, press_job_of
+    from ..runs import open_checkpoints, relaunch_under_mpi, resumed_config
 
     if resume_dir is not None:
         named = [("MARKING" if k == "marking" else f"--{k.replace('_', '-')}")
@@ -289,28 +73,28 @@ def main() -> None:
 @click.option("--levels-of-max", default=None, metavar="P1,P2,...",
               help="Snapshot levels in % of the maximum feasible compression "
                    "(default 0,25,50,75,100 when neither these nor the config's are given).")
-@_sample_options
+@sample_options
 @click.option("--grains", default=None, metavar="MEAN,SIGMA,MIN,MAX",
               help="Grain diameters in mm (truncated normal) instead of the grit's Table 2 row.")
-@_engine_options
-@_checkpoint_options
-@_common()
-@_command
+@engine_options
+@checkpoint_options
+@common_options()
+@cli_command
 def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, config_file, out,
               engine, ranks, resume_dir, checkpoint_every, quiet, debug):
     """Pour and press a sample of MARKING (e.g. A46K5V; default: the config's) to its maximum
     feasible compression. The run saves checkpoints; a killed one continues with
     --resume DIR."""
-    from .outputs.press_files import press_text, write_press_files
-    from .pipeline import run_press
-    from .runs import finish_checkpoints
+    from ..outputs.press_files import press_text, write_press_files
+    from ..pipeline import run_press
+    from ..runs import finish_checkpoints
 
     def new() -> RunConfig:
-        cfg = _config(config_file, marking=marking, seed=seed, threads=threads, n_edge=n_edge,
-                      engine=engine, levels_percent=_numbers(levels, "--levels"),
-                      levels_of_max_percent=_numbers(levels_of_max, "--levels-of-max"),
-                      grains=_sized(grains, "--grains", 4, "four sizes in mm: "
-                                    "MEAN,SIGMA,MIN,MAX", MM))
+        cfg = config_of(config_file, marking=marking, seed=seed, threads=threads, n_edge=n_edge,
+                        engine=engine, levels_percent=numbers(levels, "--levels"),
+                        levels_of_max_percent=numbers(levels_of_max, "--levels-of-max"),
+                        grains=sized(grains, "--grains", 4, "four sizes in mm: "
+                                     "MEAN,SIGMA,MIN,MAX", MM))
         c = cfg.compression
         return cfg if c.levels_percent or c.levels_of_max_percent else with_overrides(
             cfg, levels_of_max_percent=DEFAULT_PRESS_LEVELS_OF_MAX)
@@ -318,7 +102,7 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, con
     cfg, job, out, ckpt = _start_run("press", new, resume_dir, out, ranks, checkpoint_every, dict(
         marking=marking, levels=levels, levels_of_max=levels_of_max, seed=seed, threads=threads,
         n_edge=n_edge, grains=grains, config=config_file, engine=engine))
-    outcome = run_press(job, _progress(quiet), ckpt)
+    outcome = run_press(job, progress_of(quiet), ckpt)
     if is_root():
         summary = write_press_files(outcome, out)
         finish_checkpoints(ckpt)
@@ -329,15 +113,15 @@ def press_cmd(marking, levels, levels_of_max, seed, threads, n_edge, grains, con
 
 def _imported(path: str, frame: int, length_unit: str, cfg: RunConfig):
     """The snapshot of a dumped or saved bed; grain radii by the recipe's shell factor."""
-    from .io.lammps_files import read_particles
-    from .states.frames import frame_to_snapshot
+    from ..io.lammps_files import read_particles
+    from ..states.frames import frame_to_snapshot
 
     return frame_to_snapshot(read_particles(path, frame), cfg.mix().recipe.shell_factor,
                              length_unit, label=Path(path).stem)
 
 
 def _echo_summary(summary: dict, out: str, seconds: float) -> None:
-    from .outputs.wheel_files import print_table
+    from ..outputs.wheel_files import print_table
 
     click.echo(print_table(summary))
     click.echo(f"results in {out}/ ({seconds:.0f} s)")
@@ -351,12 +135,12 @@ def _echo_summary(summary: dict, out: str, seconds: float) -> None:
               help="Fire the bed at P % of the maximum feasible compression (default 100).")
 @click.option("--dressing", default=None, metavar="10%|0.1mm",
               help="Dressing depth, in % of the mean grain diameter or absolute.")
-@_sample_options
-@_engine_options
-@_dump_options
-@_checkpoint_options
-@_common()
-@_command
+@sample_options
+@engine_options
+@dump_options
+@checkpoint_options
+@common_options()
+@cli_command
 def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n_edge,
             engine, ranks, from_dump, frame, length_unit, resume_dir, checkpoint_every,
             config_file, out, quiet, debug):
@@ -364,24 +148,24 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
     With --from-dump, fire, dress and measure a bed pressed elsewhere (LAMMPS,
     LIGGGHTS) instead; MARKING then gives the grit, bond and recipe. The pour and
     press save checkpoints; a killed run continues with --resume DIR."""
-    from .outputs.wheel_files import write_run_files, write_wheel_files
-    from .pipeline import finish_wheel, run_wheel
-    from .runs import finish_checkpoints
+    from ..outputs.wheel_files import write_run_files, write_wheel_files
+    from ..pipeline import finish_wheel, run_wheel
+    from ..runs import finish_checkpoints
 
     t0 = time.perf_counter()
     options = dict(marking=marking, seed=seed, threads=threads, n_edge=n_edge, engine=engine,
                    compression_percent=compression, dressing=dressing,
                    compression_of_max_percent=compression_of_max)
     if from_dump:
-        cfg = _config(config_file, **options)
+        cfg = config_of(config_file, **options)
         outcome = finish_wheel(_imported(from_dump, frame, length_unit, cfg), cfg,
-                               _progress(quiet))
+                               progress_of(quiet))
         summary = write_wheel_files(outcome, cfg, out, extra={"source": str(from_dump)})
         return _echo_summary(summary, out, time.perf_counter() - t0)
-    cfg, _, out, ckpt = _start_run("run", lambda: _config(config_file, **options), resume_dir,
-                                out, ranks, checkpoint_every,
-                                {**options, "config": config_file})
-    outcome = run_wheel(cfg, _progress(quiet), ckpt)
+    cfg, _, out, ckpt = _start_run("run", lambda: config_of(config_file, **options), resume_dir,
+                                   out, ranks, checkpoint_every,
+                                   {**options, "config": config_file})
+    outcome = run_wheel(cfg, progress_of(quiet), ckpt)
     if is_root():
         summary = write_run_files(outcome, cfg, out)
         finish_checkpoints(ckpt)
@@ -393,20 +177,20 @@ def run_cmd(marking, compression, compression_of_max, dressing, seed, threads, n
 @click.argument("snapshot", type=click.Path(dir_okay=False), required=False)
 @click.option("--marking", default=None, help="The wheel's marking, for a bed from a dump "
               "(its recipe gives the grain radii; default: the config's).")
-@_dump_options
-@_common()
-@_command
+@dump_options
+@common_options()
+@cli_command
 def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out, quiet, debug):
     """Fire SNAPSHOT (a .npz of virtualwheel press), or with --from-dump a bed pressed by
     LAMMPS or LIGGGHTS, and write DIR/fired.npz, necks.vtp and fire.json."""
-    from .firing import fire
-    from .outputs.stage_files import fired_text, write_fired_files
-    from .states.stages import load_stage
-    from .states.snapshot import load_snapshot
+    from ..firing import fire
+    from ..outputs.stage_files import fired_text, write_fired_files
+    from ..states.stages import load_stage
+    from ..states.snapshot import load_snapshot
 
     if (snapshot is None) == (from_dump is None):
         raise click.UsageError("give a SNAPSHOT or --from-dump FILE (one of them)")
-    cfg = _config(config_file, marking=marking)
+    cfg = config_of(config_file, marking=marking)
     if from_dump:
         snap = _imported(from_dump, frame, length_unit, cfg)
     elif (stage := load_stage(snapshot)) != "pressed":
@@ -421,25 +205,25 @@ def fire_cmd(snapshot, marking, from_dump, frame, length_unit, config_file, out,
 @click.argument("snapshot", type=click.Path(dir_okay=False))
 @click.option("--dressing", default=None, metavar="10%|0.1mm",
               help="Dressing depth, in % of the mean grain diameter or absolute.")
-@_common()
-@_command
+@common_options()
+@cli_command
 def dress_cmd(snapshot, dressing, config_file, out, quiet, debug):
     """Dress SNAPSHOT (fired, or pressed: then fired first) and write DIR/dressed.npz and
     dress.json."""
-    from .dressing import dress
-    from .outputs.stage_files import dressed_text, write_dressed_files
-    from .states.stages import fired_state
+    from ..dressing import dress
+    from ..outputs.stage_files import dressed_text, write_dressed_files
+    from ..states.stages import fired_state
 
-    cfg = _config(config_file, dressing=dressing)
+    cfg = config_of(config_file, dressing=dressing)
     dressed = dress(fired_state(snapshot, cfg.firing), cfg.dressing)
     click.echo(dressed_text(write_dressed_files(dressed, str(snapshot), out), out))
 
 
 @main.command("measure", short_help="Measure a simulated snapshot or a measured surface.")
 @click.argument("snapshot", type=click.Path(dir_okay=False))
-@_surface_file_options
-@_common()
-@_command
+@surface_file_options
+@common_options()
+@cli_command
 def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
     """Measure SNAPSHOT and write the summary, tables, surfaces and maps into DIR.
 
@@ -449,22 +233,22 @@ def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
     removed, holes filled), its grains found, and the same measures computed."""
     from dataclasses import replace
 
-    from .states.topography import FORMATS
+    from ..states.topography import FORMATS
 
     t0 = time.perf_counter()
-    cfg = _config(config_file, marking=file_options["marking"])
+    cfg = config_of(config_file, marking=file_options["marking"])
     if Path(snapshot).suffix.lower() in FORMATS:
-        from .measuring.measured_surface import measure_surface
-        from .outputs.measured_files import measured_text, write_measured_files
-        from .states.topography import read_surface
+        from ..measuring.measured_surface import measure_surface
+        from ..outputs.measured_files import measured_text, write_measured_files
+        from ..states.topography import read_surface
 
-        d, prep, spacing = _file_settings(cfg, file_options)
+        d, prep, spacing = file_settings(cfg, file_options)
         m = measure_surface(read_surface(snapshot, spacing), d, cfg.measures, prep)
         write_measured_files(m, out)
         return click.echo(f"{measured_text(m)}; results in {out}/ "
                           f"({time.perf_counter() - t0:.1f} s)")
-    from .outputs.wheel_files import write_wheel_files
-    from .pipeline import measure_state
+    from ..outputs.wheel_files import write_wheel_files
+    from ..pipeline import measure_state
 
     outcome = measure_state(snapshot, cfg)
     cfg = replace(cfg, firing=outcome.fired.settings, dressing=outcome.dressed.settings)
@@ -474,7 +258,7 @@ def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
 
 @main.command("grind", short_help="Grind a workpiece with the wheel of a sample or a surface.")
 @click.argument("source", type=click.Path())
-@_grinding_options
+@grinding_options
 @click.option("--mode", default=None, type=click.Choice(["up", "down"]),
               help="Up-cut (conventional) or down-cut grinding [default: up].")
 @click.option("--pile-up", "pile_up", default=None, type=click.FloatRange(0.0, 1.0),
@@ -482,10 +266,10 @@ def measure_cmd(snapshot, config_file, out, quiet, debug, **file_options):
                    "it (side flow; one thread) [default: 0, off].")
 @click.option("--seed", default=0, show_default=True, type=int,
               help="Seed of the copies' shifts and turns round the wheel.")
-@_surface_file_options
-@_common(out=None, out_help="Output folder [default: SOURCE/grinding for a run's folder, "
-                            "else grinding].")
-@_command
+@surface_file_options
+@common_options(out=None, out_help="Output folder [default: SOURCE/grinding for a run's "
+                                  "folder, else grinding].")
+@cli_command
 def grind_cmd(source, mode, pile_up, seed, config_file, out, quiet, debug, **options):
     """Grind a workpiece with the wheel whose surface SOURCE is: the output folder of
     `virtualwheel run` (its dressed.npz), a state file (.npz; pressed or fired ones are
@@ -495,20 +279,20 @@ def grind_cmd(source, mode, pile_up, seed, config_file, out, quiet, debug, **opt
     grinding/, so that the run's own files stay)."""
     import numpy as np
 
-    from .config import settings_table
-    from .grinding.stage import grind_patches
-    from .pipeline import wheel_patch_of
-    from .outputs.grind_files import grind_text, write_grind_files
+    from ..config import settings_table
+    from ..grinding.stage import grind_patches
+    from ..pipeline import wheel_patch_of
+    from ..outputs.grind_files import grind_text, write_grind_files
 
     t0 = time.perf_counter()
-    changes = {name: _quantity(options[name], kind, flag)
+    changes = {name: quantity(options[name], kind, flag)
                for flag, name, kind, _ in GRINDING_OPTIONS if options[name] is not None}
     changes.update({k: v for k, v in (("mode", mode), ("pile_up_ratio", pile_up))
                     if v is not None})
     file_options = {k: options[k] for k in options if k not in GRINDING_KEYS}
-    cfg = _config(config_file, marking=file_options["marking"], grinding=changes)
+    cfg = config_of(config_file, marking=file_options["marking"], grinding=changes)
     out = out or (str(Path(source) / "grinding") if Path(source).is_dir() else "grinding")
-    patch = wheel_patch_of(source, cfg, *_file_settings(cfg, file_options))
+    patch = wheel_patch_of(source, cfg, *file_settings(cfg, file_options))
     result = grind_patches([patch], cfg.grinding, np.random.default_rng(seed))
     write_grind_files(result, settings_table(cfg)["grinding"], str(source), out)
     click.echo(grind_text(result))
@@ -519,9 +303,9 @@ def grind_cmd(source, mode, pile_up, seed, config_file, out, quiet, debug, **opt
 @main.command("compare", short_help="Two surfaces side by side: every measure, and the curves.")
 @click.argument("first", metavar="A", type=click.Path())
 @click.argument("second", metavar="B", type=click.Path())
-@_surface_file_options
-@_common()
-@_command
+@surface_file_options
+@common_options()
+@cli_command
 def compare_cmd(first, second, config_file, out, quiet, debug, **file_options):
     """Compare surfaces A and B, simulated or measured: each an output folder of `run`
     or `measure`, or a surface file (.x3p, .csv, .xyz, ...; measured as `measure FILE`
@@ -531,11 +315,11 @@ def compare_cmd(first, second, config_file, out, quiet, debug, **file_options):
 
     A surface file's expected grain size: --grain-diameter, else --marking, else the
     grain diameter of the other surface if that is a folder, else the config's marking."""
-    from .measuring.compare import compare_surfaces, surfaces_of
-    from .outputs.compare_files import comparison_text, write_comparison
+    from ..measuring.compare import compare_surfaces, surfaces_of
+    from ..outputs.compare_files import comparison_text, write_comparison
 
-    cfg = _config(config_file, marking=file_options["marking"])
-    d, prep, spacing = _file_settings(cfg, file_options)
+    cfg = config_of(config_file, marking=file_options["marking"])
+    d, prep, spacing = file_settings(cfg, file_options)
     guess = file_options["grain_diameter"] is None and file_options["marking"] is None
     a, b = surfaces_of((first, second), d, cfg.measures, prep, spacing, diameter_of_folder=guess)
     rows = compare_surfaces(a, b)
@@ -550,22 +334,22 @@ def compare_cmd(first, second, config_file, out, quiet, debug, **file_options):
 @click.argument("target", type=click.Path(dir_okay=False))
 @click.option("--marking", default=None, help="The wheel's marking: its recipe gives the grain "
               "radii of a dumped bed, its density the data file's (default: the config's).")
-@_frame_options
-@_common(out=False, quiet=False)
-@_command
+@frame_options
+@common_options(out=False, quiet=False)
+@cli_command
 def convert_cmd(source, target, marking, config_file, frame, length_unit, debug):
     """Convert SOURCE (a snapshot .npz, a text dump or a data file) into TARGET, by its
     suffix: .npz (snapshot), .dump (text dump: id type x y z radius grain_radius
     contacts, SI) or .data (data file, atom_style sphere, SI)."""
-    from .io.lammps_files import write_data, write_dump
-    from .states.frames import snapshot_to_frame
-    from .states.snapshot import load_snapshot, save_snapshot
+    from ..io.lammps_files import write_data, write_dump
+    from ..states.frames import snapshot_to_frame
+    from ..states.snapshot import load_snapshot, save_snapshot
 
     suffix = Path(target).suffix.lower()
     if suffix not in CONVERT_TARGETS:
         raise click.UsageError(f"target {target!r}: expected a name ending in "
                                f"{', '.join(CONVERT_TARGETS)}")
-    cfg = _config(config_file, marking=marking)
+    cfg = config_of(config_file, marking=marking)
     snap = load_snapshot(source)[0] if Path(source).suffix.lower() == ".npz" else \
         _imported(source, frame, length_unit, cfg)
     if suffix == ".npz":
@@ -601,24 +385,25 @@ def convert_cmd(source, target, marking, config_file, frame, length_unit, debug)
 @click.option("--engine", default=None, type=click.Choice(ENGINES),
               help="Particle engine of the presses [default: embedded]; lammps runs each "
                    "press on one MPI rank in its worker.")
-@_common(out="study", out_help="Output folder (also the cache: a rerun skips what is done).")
-@_command
+@common_options(out="study",
+                out_help="Output folder (also the cache: a rerun skips what is done).")
+@cli_command
 def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, work_speeds,
               depths_of_cut, n_edge, scheduler, threads, workers, engine, out, quiet, debug):
     """Run a study on Dask; writes results.parquet, figures and report.html into --out."""
-    from .report.html import study_text, write_report
-    from .study.runner import run_study
-    from .study.spec import StudySpec, load_study
-    from .study.spec import preset as make_preset
+    from ..report.html import study_text, write_report
+    from ..study.runner import run_study
+    from ..study.spec import StudySpec, load_study
+    from ..study.spec import preset as make_preset
 
     spec = make_preset(preset) if preset else StudySpec()
     spec = (load_study(config_file, spec) if config_file else spec).with_options(
-        grits=_whole(grits, "--grits"), seeds=_whole(seeds, "--seeds"),
-        levels_of_max=_numbers(levels_of_max, "--levels-of-max"),
+        grits=whole(grits, "--grits"), seeds=whole(seeds, "--seeds"),
+        levels_of_max=numbers(levels_of_max, "--levels-of-max"),
         dressings=None if dressing is None else tuple(filter(None, map(
             str.strip, dressing.split(",")))),
-        work_speeds=_quantities(work_speeds, "speed", "--work-speeds"),
-        depths_of_cut=_quantities(depths_of_cut, "length", "--depths-of-cut"),
+        work_speeds=quantities(work_speeds, "speed", "--work-speeds"),
+        depths_of_cut=quantities(depths_of_cut, "length", "--depths-of-cut"),
         threads=threads, n_edge=n_edge, engine=engine)
     if engine is not None:
         engine_factory(engine)
@@ -632,11 +417,11 @@ def study_cmd(preset, config_file, grits, levels_of_max, dressing, seeds, work_s
 
 @main.command("report", short_help="Redraw the figures and report.html of a finished study.")
 @click.argument("study_dir", type=click.Path(file_okay=False))
-@_common(out=False, config=False, quiet=False)
-@_command
+@common_options(out=False, config=False, quiet=False)
+@cli_command
 def report_cmd(study_dir, debug):
     """Redraw every figure and report.html of the study in STUDY_DIR from its tables."""
-    from .report.html import write_report
+    from ..report.html import write_report
 
     report, drawn, skipped = write_report(study_dir)
     click.echo(f"{len(drawn)} figures ({', '.join(drawn)}) and {report}"
@@ -647,8 +432,8 @@ def report_cmd(study_dir, debug):
 @click.option("--show", is_flag=True, help="Print every setting with its default, commented.")
 @click.option("--check", "check_file", default=None, type=click.Path(dir_okay=False),
               help="Read a TOML file and report whether it is valid.")
-@_common(out=False, config=False, quiet=False)
-@_command
+@common_options(out=False, config=False, quiet=False)
+@cli_command
 def config_cmd(show, check_file, debug):
     """Print the defaults (--show) or check a configuration file (--check FILE)."""
     if check_file:
@@ -657,6 +442,3 @@ def config_cmd(show, check_file, debug):
     if show or not check_file:
         click.echo(show_config(), nl=False)
 
-
-if __name__ == "__main__":  # mpirun runs the ranks as python -m virtualwheel.cli
-    main()
