@@ -17,7 +17,15 @@ shows, level by level, what relaxing changes. Tables, one grit and seed per stud
 2. the alternative grain count after dressing with the dressing's rules switched
    off one at a time (no pull-out: F_t = 0; loose grains stay), fired without a
    bond bridge (--tolerance for another);
-3. the bridge curve: the counts, loose grains and body bonding against the reach.
+3. the dressing's reference plane: the grain count when the depth is measured from
+   the highest top (the model), from the mean top of the bed's columns, or from the
+   top that 90 % of the columns reach (a dresser that meets the whole top), with the
+   dresser's force of the nominal depth in every case;
+4. the bridge curve: every figure's quantity (body bonding, Figure 19; alternative
+   grain count, 20; protrusion, 22; pore volume, 24) against the reach, level by
+   level, and the largest change the reach makes to each over the levels.
+
+Every table dresses flat, as the paper preset does (the diamond's thread off).
 
 Takes a few seconds a level once the one-grit study it reads has run (~5 min for its
 press).
@@ -42,6 +50,11 @@ from virtualwheel.units import CM
 
 DRESSING = "10%"
 """The paper's default dressing depth, as in its Figures 20-25."""
+COLUMN_DIAMETERS = 1.0
+"""Width of a column of the bed's top, in mean particle diameters: the top of a
+column is the highest particle top within it."""
+WHOLE_TOP_QUANTILE = 0.1
+"""The reference "whole top": the height that 90 % of the columns' tops reach."""
 TOLERANCES = (0.0, 0.001, 0.003, 0.01, 0.03)
 """Bridge reaches of the curve, in mean particle radii."""
 
@@ -83,7 +96,7 @@ def kept_levels(study: Path, relaxed: Path | None) -> None:
 
 
 def dip_cause(study: Path, cfg: RunConfig, tolerance: float) -> None:
-    dcfg = replace(cfg.dressing, **dressing_depth(DRESSING, "dressing"))
+    dcfg = _flat(cfg)
     real = dressing.dresser_force
     variants = {"as modelled": (dcfg, real),
                 "no pull-out (F_t = 0)": (dcfg, lambda depth, speed: 0.0),
@@ -110,11 +123,76 @@ def dip_cause(study: Path, cfg: RunConfig, tolerance: float) -> None:
         dressing.dresser_force = real
 
 
+def _flat(cfg: RunConfig):
+    """The dressing of the tables: DRESSING deep, a flat cut (the paper preset's)."""
+    return replace(cfg.dressing, diamond_thread=False, **dressing_depth(DRESSING, "dressing"))
+
+
+def column_tops(fired) -> np.ndarray:
+    """The top of each column of the fired bed (columns COLUMN_DIAMETERS mean particle
+    diameters wide; empty ones left out), m."""
+    snap, r = fired.snapshot, fired.radii
+    width = COLUMN_DIAMETERS * 2.0 * float(np.mean(r))
+    n = max(int(snap.side // width), 1)
+    cell = np.clip((snap.positions[:, :2] / (snap.side / n)).astype(int), 0, n - 1)
+    tops = np.full(n * n, -np.inf)
+    np.maximum.at(tops, cell[:, 0] * n + cell[:, 1], snap.positions[:, 2] + r)
+    return tops[np.isfinite(tops)]
+
+
+def reference_plane(study: Path, cfg: RunConfig, tolerance: float) -> None:
+    """Table 3: the grain count with the dressing depth measured from three planes."""
+    dcfg = _flat(cfg)
+    real = dressing.dresser_force
+    print(f"\nalternative grain count (1/cm²; pulled out), dressing {DRESSING} from each "
+          f"plane, bridge {tolerance:g}; offset: the plane below the highest top, in mean "
+          "grain diameters")
+    print("| level of max | highest top (model) | mean column top: offset | count | whole "
+          "top (90 % of columns): offset | count |")
+    print("|---|---|---|---|---|---|")
+    firing = replace(cfg.firing, bridge_tolerance=tolerance)
+    try:
+        for level, path in _snapshots(study).items():
+            snap, _ = load_snapshot(path)
+            fired = fire(snap, firing)
+            d = 2.0 * float(np.mean(snap.grain_radii))
+            nominal = dcfg.depth_for(d)
+            dressing.dresser_force = lambda depth, speed: real(nominal, speed)
+            z_top = float(np.max(snap.positions[:, 2] + fired.radii))
+            tops = column_tops(fired)
+            cells = []
+            for plane in (z_top, float(np.mean(tops)),
+                          float(np.quantile(tops, WHOLE_TOP_QUANTILE))):
+                depth = nominal + (z_top - plane)
+                dressed = dressing.dress(fired, replace(dcfg, depth=depth))
+                st = count_states(dressed)
+                count = f"{_per_cm2(measure(dressed, cfg.measures), snap):.0f} ({st['pulled_out']})"
+                cells.append(count if plane == z_top else f"{(z_top - plane) / d:.2f} | {count}")
+            print(f"| {level:g} % | " + " | ".join(cells) + " |", flush=True)
+    finally:
+        dressing.dresser_force = real
+
+
+FIGURE_QUANTITIES = (
+    ("body bonding (N), Fig. 19", lambda m, snap: m.mean_bonding_strength),
+    ("alternative count (1/cm²), Fig. 20", lambda m, snap: _per_cm2(m, snap)),
+    ("alternative protrusion (µm), Fig. 22",
+     lambda m, snap: m.layers["alternative"].mean_protrusion / 1e-6),
+    ("alternative pore volume (mm³/mm²), Fig. 24",
+     lambda m, snap: m.layers["alternative"].total_pore_volume_per_area / 1e-3),
+)
+"""What the figures of the paper plot against the level, from one measured sample."""
+
+
 def bridge_curve(study: Path, cfg: RunConfig, tolerances: tuple[float, ...]) -> None:
-    dcfg = replace(cfg.dressing, **dressing_depth(DRESSING, "dressing"))
-    print("\n| level of max | reach t | alternative count (1/cm²) | alternative_35 count | "
-          "loose | pulled out | body bonding (N) | bridged necks | raised necks |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    """Table 4: the figures' quantities against the bridge reach, and the largest
+    change each reach makes to each over the levels (against no bridge)."""
+    dcfg = _flat(cfg)
+    names = [name for name, _ in FIGURE_QUANTITIES]
+    print("\n| level of max | reach t | " + " | ".join(names) + " | loose | pulled out | "
+          "bridged necks |")
+    print("|---|---|" + "---|" * (len(names) + 3))
+    values: dict[tuple[float, float], list[float]] = {}
     for level, path in _snapshots(study).items():
         snap, _ = load_snapshot(path)
         for t in tolerances:
@@ -122,10 +200,24 @@ def bridge_curve(study: Path, cfg: RunConfig, tolerances: tuple[float, ...]) -> 
             dressed = dressing.dress(fired, dcfg)
             m = measure(dressed, cfg.measures)
             st = count_states(dressed)
-            print(f"| {level:g} % | {t:g} | {_per_cm2(m, snap):.0f} | "
-                  f"{_per_cm2(m, snap, 'alternative_35'):.0f} | {st['loose']} | "
-                  f"{st['pulled_out']} | {m.mean_bonding_strength:.4g} | {fired.bridged_necks} | "
-                  f"{fired.raised_necks} |", flush=True)
+            values[level, t] = [f(m, snap) for _, f in FIGURE_QUANTITIES]
+            print(f"| {level:g} % | {t:g} | " + " | ".join(f"{v:.4g}" for v in values[level, t])
+                  + f" | {st['loose']} | {st['pulled_out']} | {fired.bridged_necks} |",
+                  flush=True)
+    if 0.0 not in tolerances:
+        return
+    levels = sorted({lv for lv, _ in values})
+    print("\nthe largest relative change over the levels against reach 0 (at which level)")
+    print("| reach t | " + " | ".join(names) + " |")
+    print("|---|" + "---|" * len(names))
+    for t in tolerances:
+        cells = []
+        for k in range(len(names)):
+            change = {lv: values[lv, t][k] / values[lv, 0.0][k] - 1.0 for lv in levels
+                      if (lv, 0.0) in values and values[lv, 0.0][k]}
+            worst = max(change, key=lambda lv: abs(change[lv]))
+            cells.append(f"{change[worst]:+.1%} ({worst:g} %)")
+        print(f"| {t:g} | " + " | ".join(cells) + " |")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -141,6 +233,7 @@ def main(argv: list[str] | None = None) -> None:
     cfg = RunConfig()
     kept_levels(a.study, a.relaxed)
     dip_cause(a.relaxed or a.study, cfg, a.tolerance)
+    reference_plane(a.relaxed or a.study, cfg, cfg.firing.bridge_tolerance)
     bridge_curve(a.relaxed or a.study, cfg, tuple(a.tolerances))
 
 

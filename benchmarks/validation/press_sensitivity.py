@@ -252,6 +252,15 @@ def _ratio(values, paper: float) -> str:
     return "-" if not len(v) else f"{v.mean() / paper:.2f}"
 
 
+def _not_passed(got: dict, grit: int, seeds) -> str:
+    """The cell of a grit whose beds all ended the survey before the reading passed."""
+    ends = [got[grit, s] for s in seeds if (grit, s) in got]
+    if not ends:
+        return "-"
+    return (f"not passed by {min(r['end_percent'] for r in ends):.1f} % "
+            f"({min(r['end_psi'] for r in ends):.0f} PSI)")
+
+
 def readings_table(rows: dict, variants, grits, seeds) -> None:
     """Every variant x reading: compression by grit, plate / floor / mean pressure over
     the paper's 2750 PSI (all grits), bonding over the paper's (grits 20, 80)."""
@@ -276,6 +285,7 @@ def readings_table(rows: dict, variants, grits, seeds) -> None:
                       f"{min(ends):.0f}-{max(ends):.0f} PSI (the end of the survey) |")
                 continue
             cells = [_mean_sd([at[g, s]["percent"] for s in seeds if at.get((g, s))])
+                     if any(at.get((g, s)) for s in seeds) else _not_passed(got, g, seeds)
                      for g in grits]
             for key in ("plate_psi", "floor_psi", "mean_psi"):
                 cells.append(_ratio([x[key] for x in at.values() if x], PAPER_PSI))
@@ -328,10 +338,13 @@ def main() -> None:
                 with atomic_path(f) as tmp:
                     Path(tmp).write_text(json.dumps(row, indent=1))
                 rows[variant, grit, seed] = row
+                stop = (f"{row['max_percent']:.3f} % at {row['pressure_psi']:.0f} PSI, body "
+                        f"bonding {row['body_bonding_n']:.3g} N, stopped by "
+                        f"{row.get('stop_contacts')}" if row["max_percent"] is not None
+                        else f"the model's reading not passed ({row['stop_reason']} at "
+                        f"{row['end_percent']:.3f} %)")
                 print(f"[{time.perf_counter() - t_start:7.0f} s] {variant:>8} grit {grit:>3} "
-                      f"seed {seed}: {row['max_percent']:.3f} % at {row['pressure_psi']:.0f} "
-                      f"PSI, body bonding {row['body_bonding_n']:.3g} N, stopped by "
-                      f"{row.get('stop_contacts')}; survey to {row.get('end_psi', 0):.0f} PSI",
+                      f"seed {seed}: {stop}; survey to {row.get('end_psi', 0):.0f} PSI",
                       flush=True)
     print(f"\nn_edge {a.n_edge}, {a.threads} threads, seeds {a.seeds}; mean ± SD over the "
           "seeds done (n)")
