@@ -261,28 +261,29 @@ def _not_passed(got: dict, grit: int, seeds) -> str:
             f"({min(r['end_psi'] for r in ends):.0f} PSI)")
 
 
-def readings_table(rows: dict, variants, grits, seeds) -> None:
+def readings_table(rows: dict, variants, grits, seeds) -> list[str]:
     """Every variant x reading: compression by grit, plate / floor / mean pressure over
-    the paper's 2750 PSI (all grits), bonding over the paper's (grits 20, 80)."""
-    print("| variant | reading | n | " + " | ".join(f"c grit {g} (%)" for g in grits)
-          + " | plate p / paper | floor p / paper | mean p / paper | "
-          + " | ".join(f"bonding {g} / paper" for g in PAPER_BONDING_N) + " |")
-    print("|---" * (6 + len(grits) + len(PAPER_BONDING_N)) + "|")
+    the paper's 2750 PSI (all grits), bonding over the paper's (grits 20, 80): the
+    table's lines."""
+    lines = ["| variant | reading | n | " + " | ".join(f"c grit {g} (%)" for g in grits)
+             + " | plate p / paper | floor p / paper | mean p / paper | "
+             + " | ".join(f"bonding {g} / paper" for g in PAPER_BONDING_N) + " |",
+             "|---" * (6 + len(grits) + len(PAPER_BONDING_N)) + "|"]
     for variant in variants:
         got = {(g, s): rows[variant, g, s] for g in grits for s in seeds
                if (variant, g, s) in rows and "readings" in rows[variant, g, s]}
         failed = [rows[variant, g, s]["error"] for g in grits for s in seeds
                   if "error" in rows.get((variant, g, s), {})]
         if failed:
-            print(f"| {variant} | - | {len(failed)} failed | {failed[0]} |")
+            lines.append(f"| {variant} | - | {len(failed)} failed | {failed[0]} |")
         if not got:
             continue
         for criterion in CORE_CRITERIA:
             at = {k: r["readings"].get(criterion) for k, r in got.items()}
             if not any(at.values()):
                 ends = [r["end_psi"] for r in got.values()]
-                print(f"| {variant} | {criterion} | {len(got)} | not passed by "
-                      f"{min(ends):.0f}-{max(ends):.0f} PSI (the end of the survey) |")
+                lines.append(f"| {variant} | {criterion} | {len(got)} | not passed by "
+                             f"{min(ends):.0f}-{max(ends):.0f} PSI (the end of the survey) |")
                 continue
             cells = [_mean_sd([at[g, s]["percent"] for s in seeds if at.get((g, s))])
                      if any(at.get((g, s)) for s in seeds) else _not_passed(got, g, seeds)
@@ -293,7 +294,22 @@ def readings_table(rows: dict, variants, grits, seeds) -> None:
                 cells.append(_ratio([at[g, s]["body_bonding_n"] for s in seeds
                                      if at.get((g, s))], paper))
             n = sum(1 for x in at.values() if x)
-            print(f"| {variant} | {criterion} | {n} | " + " | ".join(cells) + " |")
+            lines.append(f"| {variant} | {criterion} | {n} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def fill_document(doc: Path, n_edge: int, table: list[str]) -> None:
+    """The readings table into ``doc`` between its markers (see --into)."""
+    start, end = f"<!-- readings-n{n_edge} -->", "<!-- end -->"
+    text = doc.read_text()
+    if start not in text:
+        raise SystemExit(f"{doc}: no line {start}")
+    head, rest = text.split(start, 1)
+    if end not in rest:
+        raise SystemExit(f"{doc}: no {end} after {start}")
+    tail = rest.split(end, 1)[1]
+    with atomic_path(doc) as tmp:
+        Path(tmp).write_text(head + start + "\n" + "\n".join(table) + "\n" + end + tail)
 
 
 def main() -> None:
@@ -306,6 +322,9 @@ def main() -> None:
     ap.add_argument("--before-src", default=None)
     ap.add_argument("--out", default="benchmarks/out/sensitivity")
     ap.add_argument("--rows", default=None, help="default: readings-n<N_EDGE>/ beside this file")
+    ap.add_argument("--into", default=None, metavar="DOC",
+                    help="also write the readings table into DOC, between its lines "
+                    "<!-- readings-n<N_EDGE> --> and the next <!-- end -->")
     ap.add_argument("--table-only", action="store_true",
                     help="print the table of the rows kept so far; press nothing")
     a = ap.parse_args()
@@ -348,7 +367,10 @@ def main() -> None:
                       flush=True)
     print(f"\nn_edge {a.n_edge}, {a.threads} threads, seeds {a.seeds}; mean ± SD over the "
           "seeds done (n)")
-    readings_table(rows, a.variants, a.grits, a.seeds)
+    table = readings_table(rows, a.variants, a.grits, a.seeds)
+    print("\n".join(table))
+    if a.into:
+        fill_document(Path(a.into), a.n_edge, table)
     print()
     print("| variant | grit | n | max feasible compression (%) | pressure there (PSI) | "
           "body bonding strength (N) | pairs alone: compression (%) | pairs alone: "
