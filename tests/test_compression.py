@@ -5,7 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from virtualwheel.compression import (CompressionSettings, contact_plane_distances,
+from virtualwheel.compression import (CompressionError, CompressionSettings,
+                                      contact_plane_distances,
                                       core_contacts, press, touching_pairs)
 from virtualwheel.dem.engine import Box, EngineSettings, Simulation
 from virtualwheel.states.snapshot import SnapshotFormatError, load_snapshot, save_snapshot
@@ -154,6 +155,22 @@ def test_bad_settings_are_refused():
         CompressionSettings(relax_criterion="plate")
     with pytest.raises(ValueError, match="relax_kinetic_ratio"):
         CompressionSettings(relax_kinetic_ratio=0.0)
+    with pytest.raises(ValueError, match="converged up to 0.2"):
+        CompressionSettings(time_step_fraction=0.25)
+
+
+def test_a_time_step_longer_than_the_converged_one_is_refused(bed):
+    """A fixed step in seconds is checked against the bed's smallest particle: 1.25x
+    the longest converged step is refused before the press starts; the longest runs."""
+    from virtualwheel.compression import MAX_PRESS_TIME_STEP_FRACTION
+    from virtualwheel.dem.engine import stable_time_step
+
+    longest = stable_time_step(float(bed.checkpoint.radii.min()), bed.mix.particle_density,
+                               bed.mix.law, MAX_PRESS_TIME_STEP_FRACTION)
+    with pytest.raises(CompressionError, match="0.25 of the smallest particle's Rayleigh"):
+        press(bed, CompressionSettings(time_step=1.25 * longest), threads=THREADS)
+    r = press(bed, CompressionSettings(time_step=longest, target_percent=0.5), threads=THREADS)
+    assert r.time_step == longest
 
 
 def test_pressure_limit_stops_the_press(bed):

@@ -24,6 +24,9 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
   I=<x>        the plate at inertial number x (the plate's speed bound lifted)
   v=<x>        the plate at a fixed speed of x m/s, as a LIGGGHTS deck would move it
   dt=<x>       the press's time step fixed at x seconds, as a LIGGGHTS input gives it
+               (the press refuses a step above 0.2 of the smallest particle's
+               Rayleigh time; the rows of dt=1e-7 and dt=8.5e-8 at grit 80 in
+               readings-n15/, pressed without that check, show why)
   shell=<x>    a bond shell at least x µm thick: the grit's bond fraction raised so that
                its mean grain has that shell (a length scale: thicker, relatively, on
                finer grains; own pour)

@@ -75,6 +75,14 @@ MIN_RECORD_STEPS = 20
 """Fewest steps between records (the record's contact analysis costs about one step)."""
 INERTIAL_NUMBER_LIMIT = 1e-3
 """Quasi-static when the inertial number stays below this (docs/model.md)."""
+MAX_PRESS_TIME_STEP_FRACTION = DEFAULT_TIME_STEP_FRACTION
+"""The longest press time step accepted, as a fraction of the smallest particle's
+Rayleigh time: the default, which the convergence study verifies (half of it moves
+the curve by less than 2.5 %). A longer one is not converged: at 0.25 a C80K5V bed
+(n_edge 15, seed 1) heats up under the plate (kinetic/elastic energy 14x the
+default's at 6 % compression) and flows, to 17.2 % compression at the stop instead
+of 6.8 % (docs/verification.md). The Rayleigh time is a small-overlap estimate; the
+press's deep contacts are stiffer."""
 RECORD_SCALARS = 12
 """Scalar values per record: the fields of :class:`CompressionRecord` before its
 readings."""
@@ -108,7 +116,8 @@ class CompressionSettings:
     max_strain_rate: float = 100.0
     """Upper bound of plate speed / bed height (1/s)."""
     time_step_fraction: float = DEFAULT_TIME_STEP_FRACTION
-    """Time step / Rayleigh time of the smallest particle."""
+    """Time step / Rayleigh time of the smallest particle (at most
+    MAX_PRESS_TIME_STEP_FRACTION)."""
     time_step: float | None = None
     """s: a time step fixed in seconds, as a LIGGGHTS input gives it, instead of
     ``time_step_fraction`` of the Rayleigh time (a grit's contact time then sets how
@@ -205,6 +214,10 @@ class CompressionSettings:
         if self.time_step is not None and not (math.isfinite(self.time_step)
                                                and self.time_step > 0):
             raise ValueError(f"time_step {self.time_step!r} s must be positive")
+        if self.time_step_fraction > MAX_PRESS_TIME_STEP_FRACTION:
+            raise ValueError(f"time_step_fraction {self.time_step_fraction!r}: the press is "
+                             f"converged up to {MAX_PRESS_TIME_STEP_FRACTION:g} of the Rayleigh "
+                             "time, not beyond (docs/verification.md)")
         if not (isinstance(self.max_relax_steps, int) and self.max_relax_steps > 0):
             raise ValueError(f"max_relax_steps {self.max_relax_steps!r} must be a positive "
                              "integer")
@@ -395,6 +408,12 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     r_min = float(packing.checkpoint.radii.min())
     dt = settings.time_step if settings.time_step is not None else stable_time_step(
         r_min, rho, law, settings.time_step_fraction)
+    longest = stable_time_step(r_min, rho, law, MAX_PRESS_TIME_STEP_FRACTION)
+    if dt > longest * (1.0 + 1e-12):
+        raise CompressionError(
+            f"time_step {dt:.3g} s is {dt / longest * MAX_PRESS_TIME_STEP_FRACTION:.2f} of "
+            f"the smallest particle's Rayleigh time; the press is converged up to "
+            f"{MAX_PRESS_TIME_STEP_FRACTION:g} ({longest:.3g} s here, docs/verification.md)")
     box = Box(lx=side, ly=side, ceiling=packing.fill_height * 4)
     sim = engine(box, law, rho, dt,
                  EngineSettings(skin=settings.skin_fraction * d_p, threads=threads))
