@@ -30,6 +30,8 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
   shell=<x>    a bond shell at least x µm thick: the grit's bond fraction raised so that
                its mean grain has that shell (a length scale: thicker, relatively, on
                finer grains; own pour)
+  shellplus=<x> every grit's Equation-1 bond shell plus x µm (t0 + k d: relatively
+               thicker, smoothly, the finer the grain; own pour)
   mould=<x>    the mould's side (and fill) fixed at x mm, whatever the grit: n_edge
                = x / d_p,mean rounded (a length scale; own pour)
   maxpour=<x>  a pour that has not settled after x simulated seconds is an error
@@ -94,7 +96,8 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop", "maxpour", "shell", "mould")
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop", "maxpour", "shell", "shellplus",
+             "mould")
 """Variant parts that change the poured bed (each pours its own)."""
 
 
@@ -109,6 +112,14 @@ def _shell_at_least(mix: Mix, thickness: float) -> Recipe:
     recipe's own (a grit's sizes lie within a few per cent of its mean)."""
     r = mix.recipe
     factor = max(r.shell_factor, 1.0 + thickness / (0.5 * mix.grains.d_mean))
+    return replace(r, bond_fraction=r.grain_fraction * (factor ** 3 - 1.0))
+
+
+def _shell_thicker_by(mix: Mix, thickness: float) -> Recipe:
+    """The recipe whose bond fraction gives the grit's mean grain its own shell plus
+    ``thickness`` (m): a shell t0 + k d, relatively thicker the finer the grain."""
+    r = mix.recipe
+    factor = r.shell_factor + thickness / (0.5 * mix.grains.d_mean)
     return replace(r, bond_fraction=r.grain_fraction * (factor ** 3 - 1.0))
 
 
@@ -138,6 +149,8 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
             pour_settings["max_pour_time"] = float(value)
         elif key == "shell":
             mix = replace(mix, recipe=_shell_at_least(mix, float(value) * UM))
+        elif key == "shellplus":
+            mix = replace(mix, recipe=_shell_thicker_by(mix, float(value) * UM))
         elif key == "mould":
             pour_settings["n_edge"] = max(3, round(float(value) * MM
                                                    / mix.mean_particle_diameter))
