@@ -5,8 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from virtualwheel.compression import (CompressionError, CompressionSettings,
-                                      contact_plane_distances,
+from virtualwheel.compression import (CompressionSettings, contact_plane_distances,
                                       core_contacts, press, touching_pairs)
 from virtualwheel.dem.engine import Box, EngineSettings, Simulation
 from virtualwheel.states.snapshot import SnapshotFormatError, load_snapshot, save_snapshot
@@ -167,7 +166,7 @@ def test_a_time_step_longer_than_the_converged_one_is_refused(bed):
 
     longest = stable_time_step(float(bed.checkpoint.radii.min()), bed.mix.particle_density,
                                bed.mix.law, MAX_PRESS_TIME_STEP_FRACTION)
-    with pytest.raises(CompressionError, match="0.25 of the smallest particle's Rayleigh"):
+    with pytest.raises(ValueError, match="0.25 of the smallest particle's Rayleigh"):
         press(bed, CompressionSettings(time_step=1.25 * longest), threads=THREADS)
     r = press(bed, CompressionSettings(time_step=longest, target_percent=0.5), threads=THREADS)
     assert r.time_step == longest

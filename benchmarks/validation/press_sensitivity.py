@@ -362,7 +362,7 @@ def main() -> None:
                 try:
                     row = (_row_before(grit, seed, a) if variant == "before"
                            else _row_ours(grit, seed, variant, a))
-                except (PackingError, CompressionError) as exc:
+                except (PackingError, CompressionError, ValueError) as exc:
                     row = {"error": f"{type(exc).__name__}: {exc}"}
                     print(f"{variant} grit {grit} seed {seed}: {row['error']}", flush=True)
                     with atomic_path(f) as tmp:

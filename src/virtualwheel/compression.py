@@ -409,8 +409,8 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
     dt = settings.time_step if settings.time_step is not None else stable_time_step(
         r_min, rho, law, settings.time_step_fraction)
     longest = stable_time_step(r_min, rho, law, MAX_PRESS_TIME_STEP_FRACTION)
-    if dt > longest * (1.0 + 1e-12):
-        raise CompressionError(
+    if dt > longest * (1.0 + 1e-12):  # the limit itself, rounded, passes
+        raise ValueError(
             f"time_step {dt:.3g} s is {dt / longest * MAX_PRESS_TIME_STEP_FRACTION:.2f} of "
             f"the smallest particle's Rayleigh time; the press is converged up to "
             f"{MAX_PRESS_TIME_STEP_FRACTION:g} ({longest:.3g} s here, docs/verification.md)")
