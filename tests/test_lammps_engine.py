@@ -48,6 +48,8 @@ would move the compression above the loose top by ~37 %. It does not see the
 damping: LAMMPS' own Tsuji fit (a restitution of 0.65 for 0.5) moved the mean by
 -3.0 %, within chaos; the pair test above is the one that catches that."""
 PRESSURES = (0.25e6, 0.5e6, 1e6, 2e6)
+PRESS_TO = 1.1 * PRESSURES[-1]
+"""The presses of the comparison stop just past its highest pressure, Pa."""
 WEIGHT_TOL = 0.02
 """As tests/test_packing.py: a drained bed rests, up to the last particles' creep."""
 
@@ -164,9 +166,10 @@ def test_both_engines_press_a_bed_alike():
         bed = pour(mix, np.random.default_rng(seed), PackingSettings(n_edge=7, frames=0))
         curves = []
         for name in ("embedded", "lammps"):
-            r = press(bed, CompressionSettings(levels_of_max_percent=()),
+            r = press(bed, CompressionSettings(levels_of_max_percent=(),
+                                               pressure_limit=PRESS_TO),
                       engine=engine_factory(name))
-            assert r.stop_reason == "maximum feasible compression"
+            assert r.stop_reason == "pressure limit"
             rec = r.record
             curves.append(np.interp(PRESSURES, np.maximum.accumulate(rec.pressure),
                                     rec.compression_percent))
@@ -174,15 +177,27 @@ def test_both_engines_press_a_bed_alike():
     assert abs(float(np.median(rel))) < PRESS_TOLERANCE, rel
 
 
+FEWER_RECORDS = """\
+[compression]
+record_every = "0.2 %"
+keep_every = "0.2 %"
+press_on_to_pairs_alone = false
+"""
+"""A record (a LAMMPS run of its own) every 0.2 % instead of 0.02 %, and no press past
+the stop: the two-rank files are tested, not the curve's resolution."""
+
+
 @needs_lammps
 def test_press_on_two_mpi_ranks_writes_the_usual_files(tmp_path):
     out = tmp_path / "p"
     env = dict(os.environ)
     env.pop("VIRTUALWHEEL_MPI_CHILD", None)
+    config = tmp_path / "fewer-records.toml"
+    config.write_text(FEWER_RECORDS)
     res = subprocess.run([sys.executable, "-m", "virtualwheel.cli", "press", "A60K5V",
                           "--n-edge", "5", "--engine", "lammps", "--np", "2", "--quiet",
-                          "--out", str(out)], capture_output=True, text=True, env=env,
-                         timeout=600)
+                          "--config", str(config), "--out", str(out)],
+                         capture_output=True, text=True, env=env, timeout=600)
     assert res.returncode == 0, res.stdout + res.stderr
     summary = json.loads((out / "press.json").read_text())
     assert summary["results"]["max_feasible_compression_percent"] > 0

@@ -30,11 +30,12 @@ check_interval_time = "0.001 s"
 [compression]
 record_every = "0.2 %"
 keep_every = "0.2 %"
-press_on_to_pairs_alone = false
+pressure_limit = "1 N/mm²"
 """
 """Checks (and so saves, each of which sets the LAMMPS run up anew) 5-10 times apart
-than the defaults', and no press past the stop: what is tested is where the saves
-fall, not how many there are. A two-rank run takes ~45 s with these, ~85 s without."""
+than the defaults', and the press stopped at 1 N/mm² (about two thirds of its way to
+the maximum): what is tested is where the saves fall, not how many there are nor
+where the press ends."""
 
 
 def _press(args: list[str]) -> None:
@@ -59,5 +60,5 @@ def test_a_killed_lammps_press_resumes_and_ends_as_the_run_not_killed(tmp_path, 
             *(["--np", str(ranks)] if ranks > 1 else [])])
     assert not (out / "checkpoint").exists()
     got = press_files_of(out)
-    assert got["results"]["max_feasible_compression_percent"] > 0
+    assert got["results"]["stop_reason"] == "pressure limit"
     assert_same_press_files(press_files_of(ref), got)
