@@ -106,21 +106,25 @@ def _parts(variant: str) -> list[tuple[str, str]]:
     return [tuple(p.split("=", 1)) if "=" in p else (p, "") for p in variant.split("+")]
 
 
+def _recipe_of_shell_factor(recipe: Recipe, factor: float) -> Recipe:
+    """The recipe whose bond fraction gives particle / grain radius ``factor``:
+    f_b = f_g (factor^3 - 1) (Equation 1)."""
+    return replace(recipe, bond_fraction=recipe.grain_fraction * (factor ** 3 - 1.0))
+
+
 def _shell_at_least(mix: Mix, thickness: float) -> Recipe:
     """The recipe whose bond fraction gives the grit's mean grain a shell at least
     ``thickness`` (m) thick: f_b = f_g ((1 + t / R_g)^3 - 1) where that exceeds the
     recipe's own (a grit's sizes lie within a few per cent of its mean)."""
-    r = mix.recipe
-    factor = max(r.shell_factor, 1.0 + thickness / (0.5 * mix.grains.d_mean))
-    return replace(r, bond_fraction=r.grain_fraction * (factor ** 3 - 1.0))
+    factor = max(mix.recipe.shell_factor, 1.0 + thickness / (0.5 * mix.grains.d_mean))
+    return _recipe_of_shell_factor(mix.recipe, factor)
 
 
 def _shell_thicker_by(mix: Mix, thickness: float) -> Recipe:
     """The recipe whose bond fraction gives the grit's mean grain its own shell plus
     ``thickness`` (m): a shell t0 + k d, relatively thicker the finer the grain."""
-    r = mix.recipe
-    factor = r.shell_factor + thickness / (0.5 * mix.grains.d_mean)
-    return replace(r, bond_fraction=r.grain_fraction * (factor ** 3 - 1.0))
+    factor = mix.recipe.shell_factor + thickness / (0.5 * mix.grains.d_mean)
+    return _recipe_of_shell_factor(mix.recipe, factor)
 
 
 def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:

@@ -28,7 +28,7 @@ from .types import (DEFAULT_FIRE_TIME_STEP_FRACTION, DEFAULT_TIME_STEP_FRACTION,
                     WALL_FLOOR, WALL_PLATE, Box, EngineCheckpoint, EngineFactory,
                     EngineSettings, Frame, ParticleState, RunStats, SimulationMeasures,
                     stable_time_step)
-from .types import check_thread_count as check_thread_range
+from .types import check_thread_range
 from .neighbours import (build_half_list, cell_order, pair_rows, take_rows, touching_pairs,
                          transfer_history)
 

@@ -17,7 +17,7 @@ from .contact import ContactLaw, effective_moduli, rayleigh_time
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
            "ParticleState", "RunStats", "SimulationMeasures", "stable_time_step",
-           "check_thread_count", "WALL_FLOOR", "WALL_PLATE", "SIDE_WALLS", "N_WALLS",
+           "check_thread_range", "WALL_FLOOR", "WALL_PLATE", "SIDE_WALLS", "N_WALLS",
            "DEFAULT_TIME_STEP_FRACTION", "MAX_TIME_STEP_FRACTION",
            "DEFAULT_FIRE_TIME_STEP_FRACTION", "MAX_NEIGHBOURS_LIMIT"]
 
@@ -89,10 +89,10 @@ class EngineSettings:
                 and 1 <= self.max_neighbours <= MAX_NEIGHBOURS_LIMIT):
             raise ValueError(f"max_neighbours {self.max_neighbours!r}: expected an integer "
                              f"1-{MAX_NEIGHBOURS_LIMIT}")
-        check_thread_count(self.threads)
+        check_thread_range(self.threads)
 
 
-def check_thread_count(threads: int) -> None:
+def check_thread_range(threads: int) -> None:
     """A ValueError unless ``threads`` is a thread count an engine can take (1-256).
     The embedded engine checks this machine's limit besides
     (:func:`virtualwheel.dem.engine.check_thread_count`)."""
