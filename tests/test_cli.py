@@ -58,9 +58,12 @@ def test_press_writes_every_file(press_out):
     over = stop["at_stop"]["particles_over_the_criterion"]
     assert over["any"] > 0.005 * stop["at_stop"]["particles_in_bed"]
     assert set(over) == {"any", "pairs", "floor", "side_walls", "plate"}
-    assert r["pairs_alone_compression_percent"] >= r["max_feasible_compression_percent"]
-    assert stop["pairs_alone"]["particles_over_the_criterion"]["pairs"] > \
-        0.005 * stop["pairs_alone"]["particles_in_bed"]
+    # the default reading counts particle pairs alone; with the walls the share passed
+    # no later
+    assert stop["criterion"] == "pairs" and stop["pairs_alone"] is None
+    assert over["pairs"] > 0.005 * stop["at_stop"]["particles_in_bed"]
+    walls = next(s for s in r["reading_stops"] if s["criterion"] == "all")
+    assert walls["compression_percent"] <= r["max_feasible_compression_percent"]
     # the floor carries less than the plate (the side walls' friction holds some)
     assert 0 < r["floor_pressure_at_max_psi"] < r["pressure_at_max_psi"]
     assert summary["settings"]["mould"] == {"youngs_modulus": 210e9, "poisson_ratio": 0.3}

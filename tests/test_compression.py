@@ -215,24 +215,32 @@ def test_a_wall_contact_reaches_the_core_by_the_particles_share_of_the_approach(
         assert core.max_overlap_ratio == pytest.approx(delta / r, rel=1e-9)
 
 
-def test_what_stopped_the_press_and_where_pairs_alone_would(bed, pressed):
-    """The stop's record names the contacts in grain cores by kind; pressed on, pairs
-    alone pass the share later; a press whose criterion counts pairs only follows the
-    same path (one machine, one thread count) and stops exactly there."""
+def test_what_stopped_the_press_and_where_the_walls_would_have(bed, pressed):
+    """The stop's record names the contacts in grain cores by kind. The default reading
+    counts particle pairs alone; counting the mould's walls and plate too ("all")
+    stops the same path (one machine, one thread count) earlier, exactly where the
+    default press saw that reading pass, and pressed on from there, pairs alone pass
+    the share exactly at the default's stop."""
+    limit = pressed.settings.core_share_limit
     core = pressed.stop_contacts
-    assert core.any == round(pressed.record.core_share[-1] * core.particles)
-    assert core.any > pressed.settings.core_share_limit * core.particles
+    assert pressed.settings.core_criterion == "pairs"
+    assert core.pairs == round(pressed.record.core_share[-1] * core.particles)
+    assert core.pairs > limit * core.particles
     assert max(core.pairs, core.floor, core.side_walls, core.plate) <= core.any <= \
         core.pairs + core.floor + core.side_walls + core.plate
-    assert core.pairs == round(pressed.record.pair_core_share[-1] * core.particles)
-    c_alone = pressed.pairs_alone_percent
-    assert c_alone >= pressed.max_feasible_percent
-    assert pressed.pairs_alone_pressure >= pressed.max_feasible_pressure
-    assert pressed.pairs_alone_contacts.pair_share > pressed.settings.core_share_limit
-    pairs = press(bed, replace(pressed.settings, core_criterion="pairs"), threads=THREADS)
-    assert pairs.stop_reason == "maximum feasible compression"
-    assert pairs.max_feasible_percent == c_alone
-    assert pairs.max_feasible_pressure == pressed.pairs_alone_pressure
-    assert pairs.pairs_alone_percent is None  # nothing to press on to
+    assert pressed.pairs_alone_percent is None  # nothing to press on to
+    walls = pressed.reading_stop("all")
+    assert walls.compression_percent <= pressed.max_feasible_percent
+    counted = press(bed, replace(pressed.settings, core_criterion="all"), threads=THREADS)
+    assert counted.stop_reason == "maximum feasible compression"
+    assert counted.max_feasible_percent == walls.compression_percent
+    assert counted.max_feasible_pressure == walls.plate_pressure
+    core = counted.stop_contacts
+    assert core.any == round(counted.record.core_share[-1] * core.particles)
+    assert core.any > limit * core.particles
+    assert core.pairs == round(counted.record.pair_core_share[-1] * core.particles)
+    assert counted.pairs_alone_percent == pressed.max_feasible_percent
+    assert counted.pairs_alone_pressure == pressed.max_feasible_pressure
+    assert counted.pairs_alone_contacts.pair_share > limit
     with pytest.raises(ValueError, match="core_criterion"):
         CompressionSettings(core_criterion="walls")

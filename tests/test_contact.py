@@ -1,12 +1,14 @@
-"""The contact law: Tsuji damping calibration, Hertz contact time, restitution."""
+"""The contact law: Tsuji damping calibration, Hertz contact time, restitution,
+cohesion."""
 
 import math
+from dataclasses import replace
 
 import pytest
 from scipy.special import beta
 
-from virtualwheel.dem.contact import (ContactLaw, ContactMaterial, effective_moduli,
-                                      restitution_of_alpha, tsuji_alpha)
+from virtualwheel.dem.contact import (WATER_SURFACE_TENSION, ContactLaw, ContactMaterial,
+                                      effective_moduli, restitution_of_alpha, tsuji_alpha)
 
 from conftest import BOND, R, RHO, make_law, make_sim
 
@@ -118,3 +120,58 @@ def test_the_particle_takes_its_compliance_share_of_a_wall_approach():
     assert ContactLaw(BOND, STEEL_WALL).particle_share_against_wall == pytest.approx(
         210 / 216.2, rel=1e-12)
     assert ContactLaw(BOND, BOND).particle_share_against_wall == pytest.approx(0.5, rel=1e-15)
+
+
+COHESION_TOL = 1e-6
+"""Relative: the resting overlap against the DMT balance, after the oscillation's
+amplitude has decayed by more than 1e-6 (e = 0.3, ~25 periods)."""
+
+
+def test_cohesion_holds_two_spheres_at_the_dmt_overlap():
+    """Two spheres at rest, touching, without gravity: the pull-off 4 pi gamma R* draws
+    them together until the Hertz repulsion (4/3) E* sqrt(R*) delta^1.5 balances it,
+    delta = (3 pi gamma sqrt(R*) / E*)^(2/3) (1.5e-8 m here: water's surface energy on
+    the bond, R* = R / 2); momentum stays zero."""
+    gamma = WATER_SURFACE_TENSION
+    law = replace(make_law(restitution=0.3), cohesion=gamma)
+    sim = make_sim(law, gravity=0.0)
+    e_star, _ = effective_moduli(BOND, BOND)
+    r_eff = R / 2
+    delta_eq = (3 * math.pi * gamma * math.sqrt(r_eff) / e_star) ** (2 / 3)
+    c = 20 * R
+    gap = 0.05 * delta_eq  # touching, barely
+    sim.add([[c, c, c - R + gap], [c, c, c + R - gap]], [R, R], [R / 1.06, R / 1.06])
+    sim.run(20_000)
+    delta = 2 * R - (sim.x[1, 2] - sim.x[0, 2])
+    assert delta == pytest.approx(delta_eq, rel=COHESION_TOL)
+    assert abs(sim.v[:, 2].sum()) < 1e-15
+
+
+def test_cohesion_acts_between_particles_not_on_the_walls():
+    """A sphere settling on the floor comes to the same state, bit for bit (one
+    machine), with and without the particles' cohesion: the mould is released."""
+    def settled(gamma):
+        sim = make_sim(replace(make_law(restitution=0.3), cohesion=gamma))
+        sim.add([[20 * R, 20 * R, 1.01 * R]], [R], [R / 1.06])
+        sim.run(5_000)
+        return sim.x.copy(), sim.v.copy()
+
+    (x0, v0), (x1, v1) = settled(0.0), settled(WATER_SURFACE_TENSION)
+    assert (x0 == x1).all() and (v0 == v1).all()
+
+
+@pytest.mark.parametrize("gamma", [-0.01, math.inf, math.nan])
+def test_cohesion_is_checked(gamma):
+    with pytest.raises(ValueError, match="cohesion"):
+        replace(make_law(), cohesion=gamma)
+
+
+def test_lammps_refuses_cohesion_in_one_line():
+    """LAMMPS' DMT model cannot keep its pull-off and limit its damping: the backend
+    refuses the law before it starts LAMMPS (so this runs without it)."""
+    from virtualwheel.dem.lammps_engine import LammpsSimulation
+    from virtualwheel.dem.types import Box, EngineSettings
+
+    law = replace(make_law(), cohesion=WATER_SURFACE_TENSION)
+    with pytest.raises(ValueError, match="cohesion 0.072 J/m²: the embedded engine's alone"):
+        LammpsSimulation(Box(40 * R, 40 * R, 400 * R), law, RHO, 1e-8, EngineSettings(skin=R))

@@ -92,7 +92,7 @@ def bed():
 
 @pytest.fixture(scope="module")
 def survey(bed):
-    return press(bed, CompressionSettings(press_on_to_every_reading=True,
+    return press(bed, CompressionSettings(core_criterion="all", press_on_to_every_reading=True,
                                           keep_reading_states=True,
                                           pressure_limit=SURVEY_LIMIT), threads=THREADS)
 

@@ -19,6 +19,9 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
   muw=<x>      friction with the walls alone x (own pour)
   e=<x>        coefficient of restitution x (own pour)
   rho=<x>      grain and bond densities times x (own pour)
+  coh=<x>      cohesion between the coated grains: surface energy x J/m² (the DMT pull-off
+               4 pi x R*, a length scale: ~ R against the weight's R^3 and the press's
+               R^2; 0.072, water's, is a water bridge's largest force; own pour)
   drop=<x>     the insertion region x mould sides high above the bed (default 1: poured
                from height above 1, gently below; own pour)
   I=<x>        the plate at inertial number x (the plate's speed bound lifted)
@@ -96,7 +99,7 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "drop", "maxpour", "shell", "shellplus",
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "drop", "maxpour", "shell", "shellplus",
              "mould")
 """Variant parts that change the poured bed (each pours its own)."""
 
@@ -147,6 +150,8 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
         elif key == "rho":
             mix = replace(mix, grain_density=mix.grain_density * float(value),
                           bond_density=mix.bond_density * float(value))
+        elif key == "coh":
+            mix = replace(mix, cohesion=float(value))
         elif key == "drop":
             pour_settings["batch_height_factor"] = float(value)
         elif key == "maxpour":
@@ -187,7 +192,10 @@ def _bed(variant: str, grit: int, seed: int, n_edge: int, threads: int, out: Pat
 
 def _settings(variant: str, bed) -> CompressionSettings:
     """The survey press of ``variant``: every reading's stop, each with its bed."""
-    base = CompressionSettings(press_on_to_every_reading=True, keep_reading_states=True)
+    # the rows' "max_percent" and "pressure_psi" are the "all" reading's, as they were
+    # before the default moved to "pairs" (each reading's stop is in "readings")
+    base = CompressionSettings(core_criterion="all", press_on_to_every_reading=True,
+                               keep_reading_states=True)
     for key, value in _parts(variant):
         if key == "I":
             base = replace(base, inertial_number=float(value),

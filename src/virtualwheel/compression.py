@@ -71,6 +71,14 @@ DEFAULT_PRESSURE_LIMIT = 35.0 * N_PER_MM2
 """Maximum particle compression pressure, the paper's Table 1 (35 N/mm², ~5000 PSI)."""
 DEFAULT_CORE_SHARE_LIMIT = 0.005
 """Share of particles with a contact inside the grain core that ends the press (0.5 %)."""
+DEFAULT_CORE_CRITERION = "pairs"
+"""The reading of the paper's stop criterion: the share of particles with a contact in
+the grain core over particle pairs alone. The paper's sentence names particles and no
+wall, its Table 1 has one material and no mould, and what it exports from LIGGGHTS are
+pair contacts. Measured (docs/paper-comparison.md, grits 20-80 x 3 seeds, n_edge 25):
+0.71 of the paper's pressure and 0.71 / 0.81 of its bonding (grits 20 / 80), against
+0.62 and 0.64 / 0.73 with the mould's walls and plate counted ("all", the default
+before)."""
 MIN_RECORD_STEPS = 20
 """Fewest steps between records (the record's contact analysis costs about one step)."""
 INERTIAL_NUMBER_LIMIT = 1e-3
@@ -134,17 +142,17 @@ class CompressionSettings:
     """Pa; the press stops when the plate pressure reaches it."""
     core_share_limit: float = DEFAULT_CORE_SHARE_LIMIT
     """Share of particles with a core contact that marks the maximum feasible compression."""
-    core_criterion: str = "all"
-    """The reading of the paper's stop criterion (core_readings.CORE_CRITERIA): "all",
-    the share of particles with a contact in the grain core over particle pairs and the
-    mould's floor, side walls and plate (the paper's criterion names no kind); "pairs",
-    the same over particle pairs only; "contacts", the share of contacts; "radius", one
+    core_criterion: str = DEFAULT_CORE_CRITERION
+    """The reading of the paper's stop criterion (core_readings.CORE_CRITERIA): "pairs"
+    (the default), the share of particles with a contact in the grain core over particle
+    pairs only; "all", the same over particle pairs and the mould's floor, side walls
+    and plate; "contacts", the share of contacts; "radius", one
     particle's compressed radius 0.5 % below its grain radius; "mean-overlap", the mean
     one; each with "-pairs" for particle pairs alone."""
     press_on_to_pairs_alone: bool = True
-    """Once the maximum feasible compression is reached by all contacts, press on (the
-    bed past the maximum is not kept) to the record where particle pairs alone pass
-    the share, and report that compression and pressure: how much the mould's walls
+    """Under the criterion "all" (walls counted): once its maximum feasible compression
+    is reached, press on (the bed past the maximum is not kept) to the record where
+    particle pairs alone pass the share, and report that compression and pressure: how much the mould's walls
     and plate advance the stop. On A46K5V (n_edge 10, seed 0, steel walls) the press
     stopped at 7.26 % and 1269 PSI, 4 of its 5 particles over the share by the plate;
     pairs alone passed it at 7.96 % and 1575 PSI."""
@@ -597,6 +605,11 @@ def press(packing: PackingResult, settings: CompressionSettings = CompressionSet
         progress("press", 1.0, f"particle pairs alone pass the share at c = "
                  f"{alone.compression_percent:.3f} %, p = "
                  f"{alone.plate_pressure / N_PER_MM2:.3f} N/mm²")
+    walls = next((r for r in reading_stops if r.criterion == "all"), None)
+    if settings.core_criterion == "pairs" and walls is not None:
+        progress("press", 1.0, f"counting the mould's walls and plate too, the share was "
+                 f"passed at c = {walls.compression_percent:.3f} %, p = "
+                 f"{walls.plate_pressure / N_PER_MM2:.3f} N/mm²")
     return CompressionResult(
         settings=settings, record=record, snapshots=tuple(snaps) + (final,), h0=h0, side=side,
         stop_reason=stop, max_feasible_percent=max_c, max_feasible_pressure=max_p,

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dem.contact import (DEFAULT_FRICTION, DEFAULT_RESTITUTION, ContactLaw,
-                          ContactMaterial)
+from .dem.contact import (DEFAULT_COHESION, DEFAULT_FRICTION, DEFAULT_RESTITUTION,
+                          ContactLaw, ContactMaterial)
 from .grains import GrainSizeDistribution, Recipe, composite_density, grain_distribution
 from .spec import WheelSpec
 
@@ -58,6 +58,8 @@ class Mix:
     restitution: float = DEFAULT_RESTITUTION
     friction: float = DEFAULT_FRICTION
     wall_friction: float = DEFAULT_FRICTION
+    cohesion: float = DEFAULT_COHESION
+    """J/m²: the coated grains' surface energy (ContactLaw.cohesion)."""
 
     @property
     def particle_density(self) -> float:
@@ -71,7 +73,7 @@ class Mix:
     @property
     def law(self) -> ContactLaw:
         return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
-                          self.wall_friction)
+                          self.wall_friction, self.cohesion)
 
     def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""

@@ -27,7 +27,7 @@ imports no compiler (the LAMMPS backend uses it too).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 from scipy.integrate import solve_ivp
@@ -40,12 +40,22 @@ __all__ = [
     "restitution_of_alpha",
     "rayleigh_time",
     "effective_moduli",
+    "DEFAULT_COHESION",
+    "WATER_SURFACE_TENSION",
 ]
 
 DEFAULT_FRICTION = 0.5
 """Coulomb friction coefficient, docs/model.md §4 (LIGGGHTS' usual default)."""
 DEFAULT_RESTITUTION = 0.5
 """Coefficient of restitution, docs/model.md §4."""
+DEFAULT_COHESION = 0.0
+"""Surface energy of the particles' contacts (J/m²): none, the paper's model (its
+LIGGGHTS contacts are Hertz-Mindlin without cohesion). WATER_SURFACE_TENSION is the
+wetting agent's scale."""
+WATER_SURFACE_TENSION = 0.072
+"""J/m² at 25 °C (CRC Handbook of Chemistry and Physics): with it the DMT pull-off
+4 pi gamma R* of two equal spheres, 2 pi gamma R, is the largest force of a water
+bridge between them at zero contact angle."""
 
 @dataclass(frozen=True)
 class ContactMaterial:
@@ -93,13 +103,19 @@ class ContactLaw:
     restitution: float = DEFAULT_RESTITUTION
     friction: float = DEFAULT_FRICTION
     wall_friction: float = DEFAULT_FRICTION
+    cohesion: float = DEFAULT_COHESION
+    """Surface energy gamma (J/m²) of contacts between particles (not the walls: a
+    mould is released): while two particles overlap, the DMT pull-off 4 pi gamma R*
+    pulls them together and adds to the normal force that bounds friction
+    (docs/model.md §4)."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.restitution <= 1.0:
             raise ValueError(f"restitution {self.restitution!r} must lie in (0, 1]")
-        for name in ("friction", "wall_friction"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"{name} {getattr(self, name)!r} must be >= 0")
+        for name in ("friction", "wall_friction", "cohesion"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} {v!r} must be finite and >= 0")
 
     @property
     def alpha(self) -> float:
@@ -119,8 +135,8 @@ class ContactLaw:
 
     def with_modulus_factor(self, factor: float) -> "ContactLaw":
         """Both materials' moduli scaled by ``factor`` (the fast pour of docs/model.md §4)."""
-        return ContactLaw(self.particle.scaled(factor), self.wall.scaled(factor),
-                          self.restitution, self.friction, self.wall_friction)
+        return replace(self, particle=self.particle.scaled(factor),
+                       wall=self.wall.scaled(factor))
 
 
 def rayleigh_time(radius: float, density: float, material: ContactMaterial) -> float:

@@ -21,12 +21,14 @@ set), so the engine's non-finite checks stay valid."""
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
-                  r_eff, m_eff, e_star, g_star, alpha, mu, dt):
+                  r_eff, m_eff, e_star, g_star, alpha, mu, dt, f_pull):
     """Force of the law on body i for one contact (see module docstring).
 
     ``n`` points from j to i, ``vr`` is the velocity of i's contact point relative
-    to j's, ``s`` the tangential displacement history. Returns the force on i
-    (fx, fy, fz), the normal force magnitude, and the updated history.
+    to j's, ``s`` the tangential displacement history, ``f_pull`` the contact's DMT
+    pull-off force 4 pi gamma R* (0 without cohesion). Returns the force on i
+    (fx, fy, fz), its tangential part, the normal force (negative: attraction), and
+    the updated history.
     """
     sqrt_rd = math.sqrt(r_eff * delta)
     kn = (4.0 / 3.0) * e_star * sqrt_rd
@@ -36,7 +38,11 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     # square root less per contact (the constant one is hoisted out of the loop)
     eta_t = eta_n * math.sqrt(4.0 * g_star / e_star)
     vn = vrx * nx + vry * ny + vrz * nz
-    fn = max(kn * delta - eta_n * vn, 0.0)
+    # the repulsion (damping never pulls), less the adhesion; friction is bounded by
+    # the repulsion plus the pull-off (LAMMPS' DMT: |F_ne + 2 F_pulloff|), which is
+    # the repulsion alone without cohesion
+    f_rep = max(kn * delta - eta_n * vn, 0.0)
+    fn = f_rep - f_pull
     # tangential relative velocity
     vtx = vrx - vn * nx
     vty = vry - vn * ny
@@ -53,7 +59,7 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     fty = -kt * sy - eta_t * vty
     ftz = -kt * sz - eta_t * vtz
     ft2 = ftx * ftx + fty * fty + ftz * ftz
-    fmax = mu * fn
+    fmax = mu * (f_rep + f_pull)
     # sliding: the force at the Coulomb limit, the history consistent with it
     # (LAMMPS/LIGGGHTS convention). Written as selects, not a branch, so that the
     # compiler can vectorise a loop over contacts; where it slides, ft2 > 0 and

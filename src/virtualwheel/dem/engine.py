@@ -167,6 +167,7 @@ class Simulation(SimulationMeasures):
         p[K.P_GSTAR] = g_star
         p[K.P_ALPHA] = law.alpha
         p[K.P_MU] = law.friction
+        p[K.P_PULL] = 4.0 * math.pi * law.cohesion
         p[K.P_ESTAR_W] = e_star_w
         p[K.P_GSTAR_W] = g_star_w
         p[K.P_MU_W] = law.wall_friction
@@ -506,6 +507,8 @@ class Simulation(SimulationMeasures):
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench
             self._prm[:] = cp.params
+            # a checkpoint saved before cohesion held the box's ceiling in its slot
+            self._prm[K.P_PULL] = 4.0 * math.pi * self._law.cohesion
             self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True
             return

@@ -66,8 +66,9 @@ P_PLATE_V = 12
 P_PLATE_ON = 13
 P_SIDES_ON = 14
 P_HALF_SKIN = 15
-# slot 16 is free: no parameter there (it keeps the later slots, and so saved
-# checkpoints' parameter arrays, where they are)
+P_PULL = 16  # 4 pi gamma: a pair's DMT pull-off over its R* (N/m); 0 without cohesion.
+# Checkpoints saved before it held the box's ceiling here: the engine sets it from its
+# own law after a restore
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
@@ -171,7 +172,7 @@ def _store_results(b, q, f0, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz):
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
+def _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull):
     """The contact law on the ``nt`` pairs of one block ``b``: field f of pair q at
     ``b[f * STRIDE + q]``, inputs B_DX ... B_SZ, results B_FX ... B_NSZ. The loop reads
     and writes one array at fixed distances, so the compiler vectorises it (4 pairs
@@ -206,7 +207,7 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt):
         fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
             delta, nx, ny, nz, vrx, vry, vrz,
             b[B_SX * STRIDE + q], b[B_SY * STRIDE + q], b[B_SZ * STRIDE + q],
-            r_eff, m_eff, e_star, g_star, alpha, mu, dt)
+            r_eff, m_eff, e_star, g_star, alpha, mu, dt, pull * r_eff)
         # n x F_t: the torque on i is -R_i n x F_t, on j -R_j n x F_t
         _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
@@ -224,6 +225,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     g_star = prm[P_GSTAR]
     alpha = prm[P_ALPHA]
     mu = prm[P_MU]
+    pull = prm[P_PULL]
     b = blk[c]
     bk = blk_k[c]
     lo = chunks[c]
@@ -296,7 +298,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             b[B_SY * STRIDE + q] = shear[k3 + U1]
             b[B_SZ * STRIDE + q] = shear[k3 + U2]
         # (3) the law
-        _law_block(b, nt, e_star, g_star, alpha, mu, dt)
+        _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull)
         # (4) the forces on i, the reactions on j (deferred beyond the chunk)
         for q in range(nt):
             kk = bk[q]
@@ -354,7 +356,7 @@ def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt):
             b[W_DELTA * STRIDE + q], nx, ny, nz,
             b[W_VX * STRIDE + q], b[W_VY * STRIDE + q], b[W_VZ * STRIDE + q],
             b[W_SX * STRIDE + q], b[W_SY * STRIDE + q], b[W_SZ * STRIDE + q],
-            b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt)
+            b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt, 0.0)
         # n x F_t: the torque on the particle is -R n x F_t
         _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 

@@ -202,6 +202,10 @@ class LammpsSimulation(SimulationMeasures):
         """``side_wall_forces``: record the side walls' vertical force too (their
         ``contacts`` arrays and sums cost ~5 % of a step, and no stage reads them: the
         tests of the bed's force balance do); without it ``RunStats`` holds NaN."""
+        if law.cohesion > 0.0:
+            raise ValueError(f"cohesion {law.cohesion!r} J/m²: the embedded engine's alone "
+                             "(LAMMPS' DMT model cannot keep its pull-off and limit its "
+                             "damping; docs/lammps.md)")
         lammps = _load_lammps()
         self.box = box
         self.side_wall_forces = bool(side_wall_forces)
