@@ -78,6 +78,16 @@ def test_one_pair_rebounds_with_the_set_restitution():
 
 
 @needs_lammps
+def test_a_lift_adds_its_speed_to_every_particle():
+    """A tap (packing's taps) on LAMMPS: every vertical velocity grows by the lift."""
+    sim = _lammps_sim()
+    sim.add(np.array([[6 * R, 6 * R, 100 * R], [4 * R, 6 * R, 50 * R]]), np.full(2, R),
+            np.full(2, 0.9 * R), np.array([[0.01, 0, 0], [0, 0, -0.02]]))
+    sim.lift(0.08)
+    assert sim.v == pytest.approx(np.array([[0.01, 0, 0.08], [0, 0, 0.06]]), abs=1e-15)
+
+
+@needs_lammps
 def test_the_tsuji_fit_as_handed_to_lammps_gives_the_exact_alpha():
     from virtualwheel.dem.contact import tsuji_alpha
     from virtualwheel.dem.lammps_engine import TSUJI_FIT, lammps_restitution

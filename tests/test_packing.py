@@ -1,4 +1,6 @@
-"""The pour: packing fraction, rest, fill, seeds."""
+"""The pour: packing fraction, rest, fill, seeds, taps."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -103,3 +105,40 @@ def test_same_seed_same_bed_other_seed_other_bed():
     assert np.array_equal(a.checkpoint.positions, b.checkpoint.positions)
     assert a.count == b.count
     assert a.count != c.count or not np.array_equal(a.checkpoint.positions, c.checkpoint.positions)
+
+
+TAP_GAIN = 0.01
+"""Least rise of the packing fraction from ten taps of one mean diameter: measured on
+this bed +0.024 and +0.022 (seeds 0 and 1: 0.536 -> 0.560, 0.539 -> 0.561), against a
+spread of 0.004 between the seeds' untapped beds."""
+
+
+def test_taps_densify_the_bed():
+    """Tapped, the settled bed packs closer (the top-up then fills the room it leaves)."""
+    untapped = pour(_mix(), np.random.default_rng(0), SMALL, threads=1)
+    tapped = pour(_mix(), np.random.default_rng(0), replace(SMALL, taps=10), threads=1)
+    assert tapped.packing_fraction > untapped.packing_fraction + TAP_GAIN
+    assert tapped.pour_steps > untapped.pour_steps
+    with pytest.raises(ValueError, match="taps"):
+        PackingSettings(taps=-1)
+
+
+def test_a_lift_adds_its_speed_to_every_particle():
+    """A tap seen from the mould: every vertical velocity grows by the lift, the rest
+    is untouched; a particle in free flight then rises v² / 2g (velocity Verlet is
+    exact under constant gravity)."""
+    mix = _mix()
+    law = mix.law.with_modulus_factor(1e-3)
+    r = 1.7e-4
+    dt = stable_time_step(r, mix.particle_density, law, 0.2)
+    sim = Simulation(Box(40 * r, 40 * r, 400 * r), law, mix.particle_density, dt,
+                     EngineSettings(skin=0.1 * r))
+    sim.add([[20 * r, 20 * r, 50 * r]], [r], [r / 1.06], [[0.01, 0.0, 0.0]])
+    speed = 0.08
+    sim.lift(speed)
+    assert sim.v[0].tolist() == [0.01, 0.0, speed]
+    z0, top = sim.x[0, 2], sim.x[0, 2]
+    while sim.v[0, 2] > 0:
+        sim.run(10)
+        top = max(top, sim.x[0, 2])
+    assert top - z0 == pytest.approx(speed ** 2 / (2 * 9.81), rel=1e-3)

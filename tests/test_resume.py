@@ -221,3 +221,21 @@ def test_a_finished_run_leaves_no_checkpoint(tmp_path, monkeypatch):
     assert res.exit_code == 0, res.output
     assert "press" in saved
     assert (out / "summary.json").exists() and not (out / "checkpoint").exists()
+
+
+def test_a_pour_crashed_between_taps_resumes_bitwise(tmp_path):
+    """A tapped pour killed while the bed settles from its second tap goes on as if it
+    had never stopped: the taps done are part of the saved pour."""
+    job = replace(JOB, packing=replace(JOB.packing, taps=3))
+    plain = run_press(job)
+
+    class Crashing(_CrashingCheckpoints):
+        def __init__(self, folder):
+            Checkpoints.__init__(self, folder, job_digest(job), interval_s=0.0)
+            self.n, self.seen = 3, 0
+            self.when = lambda stage, meta: stage == "pour" and meta["taps_done"] == 2
+
+    with pytest.raises(_Crash):
+        run_press(job, checkpoints=Crashing(tmp_path))
+    resumed = run_press(job, checkpoints=Checkpoints(tmp_path, job_digest(job), None))
+    _assert_same(plain, resumed)

@@ -37,6 +37,8 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
                thicker, smoothly, the finer the grain; own pour)
   mould=<x>    the mould's side (and fill) fixed at x mm, whatever the grit: n_edge
                = x / d_p,mean rounded (a length scale; own pour)
+  tap=<n>      the settled pour tapped n times (each a lift of one mean diameter) before
+               it is topped up: a denser bed (own pour)
   maxpour=<x>  a pour that has not settled after x simulated seconds is an error
                (default 2; a row whose pour or press fails records the error)
 
@@ -99,8 +101,8 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "drop", "maxpour", "shell", "shellplus",
-             "mould")
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "drop", "tap", "maxpour", "shell",
+             "shellplus", "mould")
 """Variant parts that change the poured bed (each pours its own)."""
 
 
@@ -154,6 +156,8 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
             mix = replace(mix, cohesion=float(value))
         elif key == "drop":
             pour_settings["batch_height_factor"] = float(value)
+        elif key == "tap":
+            pour_settings["taps"] = int(value)
         elif key == "maxpour":
             pour_settings["max_pour_time"] = float(value)
         elif key == "shell":

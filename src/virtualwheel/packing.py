@@ -92,6 +92,12 @@ class PackingSettings:
     """The mould is full when this quantile of column heights reaches the fill height."""
     frames: int = 20
     """Snapshots of the pour kept for the ParaView series."""
+    taps: int = 0
+    """Taps of the mould after the pour settles, before it is topped up: each lifts
+    every particle at sqrt(2 g h) (the mould jerked down; the bed flies h and falls
+    back) and the bed settles again. None by default: the paper pours and presses."""
+    tap_height_factor: float = 1.0
+    """h of a tap, in mean particle diameters (0.34 mm for grit 46)."""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_edge, int) and 3 <= self.n_edge <= 400):
@@ -102,7 +108,8 @@ class PackingSettings:
             raise ValueError(f"time_step_fraction {self.time_step_fraction!r} must lie in (0, 0.5]")
         if not 0 < self.batch_solid_fraction <= 0.35:
             raise ValueError(f"batch_solid_fraction {self.batch_solid_fraction!r} must lie in (0, 0.35]")
-        for name in ("skin_fraction", "batch_height_factor", "settle_energy_ratio",
+        for name in ("skin_fraction", "batch_height_factor", "tap_height_factor",
+                     "settle_energy_ratio",
                      "drain_energy_ratio", "check_interval_time", "max_pour_time"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -114,7 +121,8 @@ class PackingSettings:
             raise ValueError(f"overfill {self.overfill!r} must be >= 0")
         if not 0 <= self.full_quantile <= 1:
             raise ValueError(f"full_quantile {self.full_quantile!r} must lie in [0, 1]")
-        for name, least in (("drain_stages", 1), ("max_drain_steps", 1), ("frames", 0)):
+        for name, least in (("drain_stages", 1), ("max_drain_steps", 1), ("frames", 0),
+                            ("taps", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < least:
                 raise ValueError(f"{name} {v!r}: expected a whole number >= {least}")
@@ -263,6 +271,7 @@ class _Pour:
         self.phase = "fill"  # fill (pour, settle, top up), then drain
         self.settling = True  # fill: a settle is under way
         self.top_ups = 0
+        self.taps_done = 0
         self.t_end: float | None = None  # simulated time by which the settle must end
         self.drain_stage = 1
         self.stage_begun = False  # drain: the stage's modulus is set
@@ -276,7 +285,7 @@ class _Pour:
                  f"dt {self.dt_pour:.3g} s")
 
     _COUNTERS = ("queue", "initial_pe", "steps", "phase", "settling",
-                 "top_ups", "t_end", "drain_stage", "stage_begun", "calm", "drained",
+                 "top_ups", "taps_done", "t_end", "drain_stage", "stage_begun", "calm", "drained",
                  "inserted", "removed", "pour_time", "wall")
 
     def state(self) -> tuple[dict, dict[str, np.ndarray]]:
@@ -291,8 +300,8 @@ class _Pour:
     def resume(self, saved: Saved) -> None:
         """Continue from a checkpoint of this pour (the same mix, settings and threads)."""
         meta, arrays = saved.meta, saved.arrays
-        for name in self._COUNTERS:
-            setattr(self, name, meta[name])
+        for name in self._COUNTERS:  # a counter newer than the checkpoint: its start
+            setattr(self, name, meta.get(name, getattr(self, name)))
         self.rng.bit_generator.state = meta["rng"]
         self.radii, self.grain_radii = arrays["radii"].copy(), arrays["grain_radii"].copy()
         self.frames = unpack_list(Frame, arrays, "frame.")
@@ -364,8 +373,12 @@ class _Pour:
         """Pour and settle; top up until the mould is full (docs/model.md §4, T = 0 ... 5)."""
         while True:
             if self.settling:
-                self.settle("pour" if self.top_ups == 0 else "top-up")
+                self.settle("pour" if self.top_ups == 0 and self.taps_done == 0
+                            else "tap" if self.top_ups == 0 else "top-up")
                 self.settling = False
+            if self.taps_done < self.settings.taps:
+                self.tap()
+                continue
             cols = _column_heights(self.sim.x, self.sim.radius, self.side, self.d_p)
             level = float(np.quantile(cols, self.settings.full_quantile))
             if level >= self.fill_height:
@@ -381,6 +394,16 @@ class _Pour:
                           f"adding {missing}")
             self.top_ups += 1
             self.settling = True
+
+    def tap(self) -> None:
+        """Lift the settled bed at sqrt(2 g h) and let it settle again (the next
+        settle): the mould tapped once."""
+        h = self.settings.tap_height_factor * self.d_p
+        self.sim.lift(math.sqrt(2.0 * self.sim.settings.gravity * h))
+        self.taps_done += 1
+        self.settling = True
+        self.progress("tap", self.taps_done / self.settings.taps,
+                      f"tap {self.taps_done} of {self.settings.taps}, {h * 1e3:.3f} mm")
 
     def trim(self) -> int:
         """Remove the particles sticking out above the fill height (T = 6)."""

@@ -231,6 +231,12 @@ class Simulation(SimulationMeasures):
         self.v[:] = 0.0
         self.w[:] = 0.0
 
+    def lift(self, speed: float) -> None:
+        """Add ``speed`` (m/s) to every particle's vertical velocity: the mould jerked
+        down at that speed, seen from the mould (a tap)."""
+        self.v[:, 2] += speed
+        self._forces_valid = False  # the damping forces follow the velocities
+
     def _permute(self, old_of_new: np.ndarray) -> None:
         names = ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
                  "wall_shear")

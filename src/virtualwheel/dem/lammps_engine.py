@@ -484,6 +484,11 @@ class LammpsSimulation(SimulationMeasures):
         self._invalidate()
         return len(gone)
 
+    def lift(self, speed: float) -> None:
+        """Add ``speed`` (m/s) to every particle's vertical velocity (a tap)."""
+        self._command(f"velocity all set NULL NULL {float(speed)!r} sum yes")
+        self._invalidate()
+
     def stop(self) -> None:
         """Set every velocity and angular velocity to zero."""
         self._commands("""
