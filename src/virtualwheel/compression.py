@@ -152,10 +152,10 @@ class CompressionSettings:
     press_on_to_pairs_alone: bool = True
     """Under the criterion "all" (walls counted): once its maximum feasible compression
     is reached, press on (the bed past the maximum is not kept) to the record where
-    particle pairs alone pass the share, and report that compression and pressure: how much the mould's walls
-    and plate advance the stop. On A46K5V (n_edge 10, seed 0, steel walls) the press
-    stopped at 7.26 % and 1269 PSI, 4 of its 5 particles over the share by the plate;
-    pairs alone passed it at 7.96 % and 1575 PSI."""
+    particle pairs alone pass the share, and report that compression and pressure:
+    how much the mould's walls and plate advance the stop. On A46K5V (n_edge 10, seed
+    0, steel walls) the press stopped at 7.26 % and 1269 PSI, 4 of its 5 particles
+    over the share by the plate; pairs alone passed it at 7.96 % and 1575 PSI."""
     press_on_to_every_reading: bool = False
     """Once the criterion's stop is reached, press on (nothing of the bed past it is
     kept but the states below) until every reading of CORE_CRITERIA has passed the

@@ -284,8 +284,8 @@ class _Pour:
         progress("pour", 0.0, f"{n_total} particles, mould {self.side * 1e3:.3f} mm, "
                  f"dt {self.dt_pour:.3g} s")
 
-    _COUNTERS = ("queue", "initial_pe", "steps", "phase", "settling",
-                 "top_ups", "taps_done", "t_end", "drain_stage", "stage_begun", "calm", "drained",
+    _COUNTERS = ("queue", "initial_pe", "steps", "phase", "settling", "top_ups",
+                 "taps_done", "t_end", "drain_stage", "stage_begun", "calm", "drained",
                  "inserted", "removed", "pour_time", "wall")
 
     def state(self) -> tuple[dict, dict[str, np.ndarray]]:
