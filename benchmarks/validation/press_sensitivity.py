@@ -330,9 +330,24 @@ def readings_table(rows: dict, variants, grits, seeds) -> list[str]:
     return lines
 
 
-def fill_document(doc: Path, n_edge: int, table: list[str]) -> None:
-    """The readings table into ``doc`` between its markers (see --into)."""
-    start, end = f"<!-- readings-n{n_edge} -->", "<!-- end -->"
+def pour_table(rows: dict, variants, grits, seeds) -> list[str]:
+    """The poured bed's packing fraction (below its mean top, the wall zone included)
+    by variant and grit, mean ± SD over the seeds: the table's lines."""
+    lines = ["| variant | n | " + " | ".join(f"packing fraction, grit {g}" for g in grits)
+             + " |", "|---" * (2 + len(grits)) + "|"]
+    for variant in variants:
+        got = {(g, s): rows[variant, g, s]["packing_fraction"] for g in grits for s in seeds
+               if "packing_fraction" in rows.get((variant, g, s), {})}
+        if got:
+            cells = [_mean_sd([got[g, s] for s in seeds if (g, s) in got]) for g in grits]
+            lines.append(f"| {variant} | {len(got)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def fill_document(doc: Path, start: str, table: list[str]) -> None:
+    """``table`` into ``doc`` between the line ``start`` and the next <!-- end -->
+    (see --into)."""
+    end = "<!-- end -->"
     text = doc.read_text()
     if start not in text:
         raise SystemExit(f"{doc}: no line {start}")
@@ -356,7 +371,8 @@ def main() -> None:
     ap.add_argument("--rows", default=None, help="default: readings-n<N_EDGE>/ beside this file")
     ap.add_argument("--into", default=None, metavar="DOC",
                     help="also write the readings table into DOC, between its lines "
-                    "<!-- readings-n<N_EDGE> --> and the next <!-- end -->")
+                    "<!-- readings-n<N_EDGE> --> and the next <!-- end -->, and the "
+                    "packing fractions between <!-- pour-n<N_EDGE> --> and its <!-- end -->")
     ap.add_argument("--table-only", action="store_true",
                     help="print the table of the rows kept so far; press nothing")
     a = ap.parse_args()
@@ -401,8 +417,11 @@ def main() -> None:
           "seeds done (n)")
     table = readings_table(rows, a.variants, a.grits, a.seeds)
     print("\n".join(table))
+    pours = pour_table(rows, a.variants, a.grits, a.seeds)
+    print("\n".join(["", *pours]))
     if a.into:
-        fill_document(Path(a.into), a.n_edge, table)
+        fill_document(Path(a.into), f"<!-- readings-n{a.n_edge} -->", table)
+        fill_document(Path(a.into), f"<!-- pour-n{a.n_edge} -->", pours)
     print()
     print("| variant | grit | n | max feasible compression (%) | pressure there (PSI) | "
           "body bonding strength (N) | pairs alone: compression (%) | pairs alone: "
