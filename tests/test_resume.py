@@ -33,8 +33,8 @@ class _Crash(Exception):
 class _CrashingCheckpoints(Checkpoints):
     """Saves at every check and raises after the n-th save where ``when(stage, meta)``."""
 
-    def __init__(self, folder, n, when):
-        super().__init__(folder, job_digest(JOB), interval_s=0.0)
+    def __init__(self, folder, n, when, job=JOB):
+        super().__init__(folder, job_digest(job), interval_s=0.0)
         self.n, self.when, self.seen = n, when, 0
 
     def save(self, stage, meta, arrays):
@@ -228,14 +228,9 @@ def test_a_pour_crashed_between_taps_resumes_bitwise(tmp_path):
     had never stopped: the taps done are part of the saved pour."""
     job = replace(JOB, packing=replace(JOB.packing, taps=3))
     plain = run_press(job)
-
-    class Crashing(_CrashingCheckpoints):
-        def __init__(self, folder):
-            Checkpoints.__init__(self, folder, job_digest(job), interval_s=0.0)
-            self.n, self.seen = 3, 0
-            self.when = lambda stage, meta: stage == "pour" and meta["taps_done"] == 2
-
+    second_tap = _CrashingCheckpoints(
+        tmp_path, 3, lambda stage, meta: stage == "pour" and meta["taps_done"] == 2, job)
     with pytest.raises(_Crash):
-        run_press(job, checkpoints=Crashing(tmp_path))
+        run_press(job, checkpoints=second_tap)
     resumed = run_press(job, checkpoints=Checkpoints(tmp_path, job_digest(job), None))
     _assert_same(plain, resumed)
