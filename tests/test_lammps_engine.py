@@ -191,10 +191,10 @@ FEWER_RECORDS = """\
 [compression]
 record_every = "0.2 %"
 keep_every = "0.2 %"
-press_on_to_pairs_alone = false
 """
-"""A record (a LAMMPS run of its own) every 0.2 % instead of 0.02 %, and no press past
-the stop: the two-rank files are tested, not the curve's resolution."""
+"""A record (a LAMMPS run of its own) every 0.2 % instead of 0.02 % (the default reading,
+pairs, presses on past no stop): the two-rank files are tested, not the curve's
+resolution."""
 
 
 @needs_lammps

@@ -6,7 +6,8 @@ over the seeds).
     python benchmarks/validation/press_sensitivity.py --grits 20 46 80 --seeds 0 1 2 \\
         --variants steel bond mu=0.1 --threads 1 --out benchmarks/out/sensitivity
 
-Every press is a survey: it goes on past the model's stop to the latest stop of every
+Every press is a survey: it goes on past the stop of "all" (the rows' max_percent,
+the default reading before "pairs") to the latest stop of every
 reading of the criterion (core_readings.CORE_CRITERIA) or the pressure limit, and each
 reading's stop is fired: one press per bed gives every reading's compression, plate,
 floor and mean pressure and body bonding strength. Variants, joined with "+" to combine
@@ -408,7 +409,7 @@ def main() -> None:
                 stop = (f"{row['max_percent']:.3f} % at {row['pressure_psi']:.0f} PSI, body "
                         f"bonding {row['body_bonding_n']:.3g} N, stopped by "
                         f"{row.get('stop_contacts')}" if row["max_percent"] is not None
-                        else f"the model's reading not passed ({row['stop_reason']} at "
+                        else f"the reading all not passed ({row['stop_reason']} at "
                         f"{row['end_percent']:.3f} %)")
                 print(f"[{time.perf_counter() - t_start:7.0f} s] {variant:>8} grit {grit:>3} "
                       f"seed {seed}: {stop}; survey to {row.get('end_psi', 0):.0f} PSI",

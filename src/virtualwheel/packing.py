@@ -373,8 +373,8 @@ class _Pour:
         """Pour and settle; top up until the mould is full (docs/model.md §4, T = 0 ... 5)."""
         while True:
             if self.settling:
-                self.settle("pour" if self.top_ups == 0 and self.taps_done == 0
-                            else "tap" if self.top_ups == 0 else "top-up")
+                self.settle("top-up" if self.top_ups else "tap" if self.taps_done
+                            else "pour")
                 self.settling = False
             if self.taps_done < self.settings.taps:
                 self.tap()

@@ -513,7 +513,7 @@ class Simulation(SimulationMeasures):
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench
             self._prm[:] = cp.params
-            # a checkpoint saved before cohesion held the box's ceiling in its slot
+            # an older checkpoint may hold the box's ceiling in the cohesion's slot
             self._prm[K.P_PULL] = 4.0 * math.pi * self._law.cohesion
             self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True

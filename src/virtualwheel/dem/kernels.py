@@ -67,8 +67,8 @@ P_PLATE_ON = 13
 P_SIDES_ON = 14
 P_HALF_SKIN = 15
 P_PULL = 16  # 4 pi gamma: a pair's DMT pull-off over its R* (N/m); 0 without cohesion.
-# Checkpoints saved before it held the box's ceiling here: the engine sets it from its
-# own law after a restore
+# Checkpoints saved while this slot held the box's ceiling (a slot since freed) may
+# carry it here: the engine sets it from its own law after a restore
 P_QUENCH = 17  # 0: none, 1: FIRE relaxation (velocity mixing and quenching)
 P_FIRE_ALPHA = 18  # FIRE mixing parameter, evolves during the run
 P_FIRE_POSITIVE = 19  # FIRE: steps since the power was last negative
