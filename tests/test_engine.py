@@ -1,5 +1,7 @@
 """The particle engine: conservation, neighbour search, history, typed errors."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -116,21 +118,28 @@ def test_neighbour_rows_at_the_single_scans_room(k, in_cell_order):
     assert np.diff(start).max() == k  # all in one row (the big one is first in cell order)
 
 
-def test_history_follows_a_permutation(rng):
+@pytest.mark.parametrize("odd", [True, False])
+def test_history_follows_a_permutation(rng, odd):
+    """A pair's history goes with it; where its two particles swap their order, the
+    tangential one (``odd``, of v_i - v_j) changes sign, the rolling one (of
+    (w_i - w_j) x n, both factors turning) does not."""
     x = rng.random((50, 3)) * 6 * R
     r = np.full(50, R)
     start, nbr = build_half_list(x, r, 0.5 * R)
     shear = rng.normal(size=(len(nbr), 3))
     perm = rng.permutation(50)  # new i is old perm[i]
     start2, nbr2 = build_half_list(x[perm], r, 0.5 * R)
-    shear2 = transfer_history(start, nbr, shear, start2, nbr2, perm)
+    shear2 = transfer_history(start, nbr, shear, start2, nbr2, perm, odd=odd)
     old = {(i, int(j)): shear[k] for i in range(50) for k, j in
            enumerate(nbr[start[i]:start[i + 1]], start[i])}
+    swapped = 0
     for i in range(50):
         for k in range(start2[i], start2[i + 1]):
             a, b = perm[i], perm[nbr2[k]]
-            want = old[(a, b)] if (a, b) in old else -old[(b, a)]
+            swapped += (a, b) not in old
+            want = old[(a, b)] if (a, b) in old else (-1 if odd else 1) * old[(b, a)]
             assert np.array_equal(shear2[k], want)
+    assert swapped > 0
 
 
 def test_thread_count_gives_same_physics(rng):
@@ -298,11 +307,11 @@ def test_fire_step_is_held_by_stiff_contacts():
     assert sim.time - t0 == pytest.approx(500 * sim.dt, rel=1e-12)
 
 
-def _walled_pile(threads):
+def _walled_pile(threads, law=None):
     """A pile filling a narrow mould from wall to wall, landed, with a plate coming
     down on it faster than any press (so that the plate itself asks for rebuilds)."""
     rng = np.random.default_rng(5)
-    sim = make_sim(make_law(), box_side=8.2 * R, threads=threads)
+    sim = make_sim(law or make_law(), box_side=8.2 * R, threads=threads)
     pts = lattice(4, 2.05 * R, [1.05 * R, 1.05 * R, 1.05 * R], rng, jitter=0.02)
     sim.add(pts, np.full(len(pts), R), np.full(len(pts), R / 1.06))
     sim.run(2000)
@@ -376,20 +385,38 @@ def test_pooled_arrays_give_the_same_run(threads, monkeypatch):
     assert a.x.base is None and a._mass.base is None
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_an_exact_restore_goes_on_bit_for_bit(threads):
+@pytest.mark.parametrize("threads,mu_r", [(1, 0.0), (2, 0.0), (2, 0.2)])
+def test_an_exact_restore_goes_on_bit_for_bit(threads, mu_r):
     """A resumed run (tests/test_resume.py, on one thread): restored exactly into a new
     simulation, the pile under the moving plate goes on as the one never stopped, on
-    each thread count, through the contacts' histories and the rebuilds after it."""
-    a = _walled_pile(threads)
+    each thread count, through the contacts' histories (rolling ones too) and the
+    rebuilds after it."""
+    law = replace(make_law(), rolling_friction=mu_r)
+    a = _walled_pile(threads, law)
     a.run(100)
     cp = a.checkpoint()
-    b = make_sim(make_law(), box_side=8.2 * R, threads=threads)
+    b = make_sim(law, box_side=8.2 * R, threads=threads)
     b.restore(cp, exact=True)
     rebuilds = a.rebuild_count
     for _ in range(10):
         ra, rb = a.run(25), b.run(25)
         assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w), "diverged"
         assert np.array_equal(a.wall_shear, b.wall_shear) and ra == rb
+        assert np.array_equal(a.wall_roll, b.wall_roll)
     assert a.rebuild_count > rebuilds  # the histories went through a rebuild
-    assert np.array_equal(a.checkpoint().shear, b.checkpoint().shear)
+    ca, cb = a.checkpoint(), b.checkpoint()
+    assert np.array_equal(ca.shear, cb.shear) and np.array_equal(ca.roll, cb.roll)
+    assert bool(np.any(ca.roll)) == (mu_r > 0) and bool(np.any(ca.wall_roll)) == (mu_r > 0)
+
+
+def test_an_older_checkpoint_restores_without_rolling_histories():
+    """A checkpoint saved before the rolling histories and the rolling friction's
+    parameter slot (none of the three) restores exactly and goes on as the saved run."""
+    a = _walled_pile(1)
+    a.run(100)
+    cp = a.checkpoint()
+    old = replace(cp, roll=None, wall_roll=None, params=cp.params[:K.P_MU_ROLL])
+    b = make_sim(make_law(), box_side=8.2 * R)
+    b.restore(old, exact=True)
+    a.run(100), b.run(100)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w)

@@ -23,6 +23,8 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
   coh=<x>      cohesion between the coated grains: surface energy x J/m² (the DMT pull-off
                4 pi x R*, a length scale: ~ R against the weight's R^3 and the press's
                R^2; 0.072, water's, is a water bridge's largest force; own pour)
+  roll=<x>     rolling friction mu_r = x on every contact (what a sphere lacks of a grain's
+               shape; 0.05-0.3 from rounded to angular; own pour)
   drop=<x>     the insertion region x mould sides high above the bed (default 1: poured
                from height above 1, gently below; own pour)
   I=<x>        the plate at inertial number x (the plate's speed bound lifted)
@@ -102,8 +104,8 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "drop", "tap", "maxpour", "shell",
-             "shellplus", "mould")
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "roll", "drop", "tap", "maxpour",
+             "shell", "shellplus", "mould")
 """Variant parts that change the poured bed (each pours its own)."""
 
 
@@ -155,6 +157,8 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
                           bond_density=mix.bond_density * float(value))
         elif key == "coh":
             mix = replace(mix, cohesion=float(value))
+        elif key == "roll":
+            mix = replace(mix, rolling_friction=float(value))
         elif key == "drop":
             pour_settings["batch_height_factor"] = float(value)
         elif key == "tap":

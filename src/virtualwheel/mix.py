@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dem.contact import (DEFAULT_COHESION, DEFAULT_FRICTION, DEFAULT_RESTITUTION,
-                          ContactLaw, ContactMaterial)
+                          DEFAULT_ROLLING_FRICTION, ContactLaw, ContactMaterial)
 from .grains import GrainSizeDistribution, Recipe, composite_density, grain_distribution
 from .spec import WheelSpec
 
@@ -60,6 +60,8 @@ class Mix:
     wall_friction: float = DEFAULT_FRICTION
     cohesion: float = DEFAULT_COHESION
     """J/m²: the coated grains' surface energy (ContactLaw.cohesion)."""
+    rolling_friction: float = DEFAULT_ROLLING_FRICTION
+    """-: the contacts' rolling friction mu_r (ContactLaw.rolling_friction)."""
 
     @property
     def particle_density(self) -> float:
@@ -73,7 +75,7 @@ class Mix:
     @property
     def law(self) -> ContactLaw:
         return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
-                          self.wall_friction, self.cohesion)
+                          self.wall_friction, self.cohesion, self.rolling_friction)
 
     def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""

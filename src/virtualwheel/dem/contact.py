@@ -41,6 +41,7 @@ __all__ = [
     "rayleigh_time",
     "effective_moduli",
     "DEFAULT_COHESION",
+    "DEFAULT_ROLLING_FRICTION",
     "WATER_SURFACE_TENSION",
 ]
 
@@ -52,6 +53,12 @@ DEFAULT_COHESION = 0.0
 """Surface energy of the particles' contacts (J/m²): none, the paper's model (its
 LIGGGHTS contacts are Hertz-Mindlin without cohesion). WATER_SURFACE_TENSION is the
 wetting agent's scale."""
+DEFAULT_ROLLING_FRICTION = 0.0
+"""Rolling friction mu_r (-): none, the paper's model (its LIGGGHTS contacts have no
+rolling resistance model; a sphere's rolling then meets no torque but that of
+sliding friction). Typical values for rough or angular grains are 0.05-0.3 (Ai et
+al., Powder Technol. 206 (2011) 269; Wensrich & Katterfeld, Powder Technol. 217
+(2012) 409, where mu_r stands in for particle shape)."""
 WATER_SURFACE_TENSION = 0.072
 """J/m² at 25 °C (CRC Handbook of Chemistry and Physics): with it the DMT pull-off
 4 pi gamma R* of two equal spheres, 2 pi gamma R, is the largest force of a water
@@ -108,11 +115,15 @@ class ContactLaw:
     mould is released): while two particles overlap, the DMT pull-off 4 pi gamma R*
     pulls them together and adds to the normal force that bounds friction
     (docs/model.md §4)."""
+    rolling_friction: float = DEFAULT_ROLLING_FRICTION
+    """mu_r (-) of every contact, particles and walls: a rolling spring-dashpot with
+    Mindlin's tangential stiffness, its torque capped at mu_r R* F_n (docs/model.md
+    §4; contact_force.rolling_resistance)."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.restitution <= 1.0:
             raise ValueError(f"restitution {self.restitution!r} must lie in (0, 1]")
-        for name in ("friction", "wall_friction", "cohesion"):
+        for name in ("friction", "wall_friction", "cohesion", "rolling_friction"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} {v!r} must be finite and >= 0")

@@ -11,12 +11,50 @@ import math
 
 import numba
 
-__all__ = ["FASTMATH", "hertz_mindlin"]
+__all__ = ["FASTMATH", "hertz_mindlin", "rolling_resistance", "spring_slider"]
 
 FASTMATH = {"contract", "arcp", "nsz", "afn", "reassoc"}
 """LLVM fast-math flags of the force loop: fused multiply-add, reciprocals,
 re-association. NaN and infinity semantics are kept ("nnan", "ninf" are not
 set), so the engine's non-finite checks stay valid."""
+
+
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def spring_slider(nx, ny, nz, ux, uy, uz, sx, sy, sz, k, eta, fmax, dt):
+    """A tangential spring-dashpot with a Coulomb slider, and its history.
+
+    ``u`` is the tangential velocity that stretches the spring, ``s`` the spring's
+    extension, kept in the tangent plane of ``n`` (projection, as LAMMPS'
+    gran/*/history), ``k`` and ``eta`` its stiffness and damping, ``fmax`` the
+    slider's limit. Returns the force -k s - eta u capped at fmax, and the new
+    extension: where it slides, the one consistent with the capped force
+    (LAMMPS/LIGGGHTS convention). Mindlin's friction and the rolling resistance
+    are both this element (docs/model.md §4).
+    """
+    sn = sx * nx + sy * ny + sz * nz
+    sx -= sn * nx
+    sy -= sn * ny
+    sz -= sn * nz
+    sx += ux * dt
+    sy += uy * dt
+    sz += uz * dt
+    fx = -k * sx - eta * ux
+    fy = -k * sy - eta * uy
+    fz = -k * sz - eta * uz
+    f2 = fx * fx + fy * fy + fz * fz
+    # written as selects, not a branch, so that the compiler can vectorise a loop over
+    # contacts; where it slides, f2 > 0 and k > 0 since delta > 0 (the values where it
+    # does not slide are discarded)
+    slide = f2 > fmax * fmax
+    scale = fmax / math.sqrt(f2) if slide else 1.0
+    fx *= scale
+    fy *= scale
+    fz *= scale
+    inv_k = 1.0 / k
+    sx = -(fx + eta * ux) * inv_k if slide else sx
+    sy = -(fy + eta * uy) * inv_k if slide else sy
+    sz = -(fz + eta * uz) * inv_k if slide else sz
+    return fx, fy, fz, sx, sy, sz
 
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
@@ -27,8 +65,9 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     ``n`` points from j to i, ``vr`` is the velocity of i's contact point relative
     to j's, ``s`` the tangential displacement history, ``f_pull`` the contact's DMT
     pull-off force 4 pi gamma R* (0 without cohesion). Returns the force on i
-    (fx, fy, fz), its tangential part, the normal force (negative: attraction), and
-    the updated history.
+    (fx, fy, fz), its tangential part, the normal force (negative: attraction), the
+    updated history, and what the rolling resistance takes from the contact: the
+    tangential stiffness and damping and the normal force that bounds friction.
     """
     sqrt_rd = math.sqrt(r_eff * delta)
     kn = (4.0 / 3.0) * e_star * sqrt_rd
@@ -43,37 +82,40 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     # the repulsion alone without cohesion
     f_rep = max(kn * delta - eta_n * vn, 0.0)
     fn = f_rep - f_pull
+    f_bound = f_rep + f_pull
     # tangential relative velocity
     vtx = vrx - vn * nx
     vty = vry - vn * ny
     vtz = vrz - vn * nz
-    # keep the history in the tangent plane (projection, as LAMMPS' gran/*/history)
-    sn = sx * nx + sy * ny + sz * nz
-    sx -= sn * nx
-    sy -= sn * ny
-    sz -= sn * nz
-    sx += vtx * dt
-    sy += vty * dt
-    sz += vtz * dt
-    ftx = -kt * sx - eta_t * vtx
-    fty = -kt * sy - eta_t * vty
-    ftz = -kt * sz - eta_t * vtz
-    ft2 = ftx * ftx + fty * fty + ftz * ftz
-    fmax = mu * (f_rep + f_pull)
-    # sliding: the force at the Coulomb limit, the history consistent with it
-    # (LAMMPS/LIGGGHTS convention). Written as selects, not a branch, so that the
-    # compiler can vectorise a loop over contacts; where it slides, ft2 > 0 and
-    # kt > 0 since delta > 0 (the values where it does not slide are discarded)
-    slide = ft2 > fmax * fmax
-    scale = fmax / math.sqrt(ft2) if slide else 1.0
-    ftx *= scale
-    fty *= scale
-    ftz *= scale
-    inv_kt = 1.0 / kt
-    sx = -(ftx + eta_t * vtx) * inv_kt if slide else sx
-    sy = -(fty + eta_t * vty) * inv_kt if slide else sy
-    sz = -(ftz + eta_t * vtz) * inv_kt if slide else sz
+    ftx, fty, ftz, sx, sy, sz = spring_slider(nx, ny, nz, vtx, vty, vtz, sx, sy, sz,
+                                              kt, eta_t, mu * f_bound, dt)
     fx = fn * nx + ftx
     fy = fn * ny + fty
     fz = fn * nz + ftz
-    return fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz
+    return fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound
+
+
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def rolling_resistance(nx, ny, nz, ox, oy, oz, rx, ry, rz, r_eff, kt, eta_t, mu_r,
+                       f_bound, dt):
+    """The rolling resistance's torque on body i for one contact, and its history.
+
+    ``o`` is i's angular velocity less j's, ``r`` the rolling displacement: a
+    spring-dashpot-slider (LAMMPS' ``rolling sds``; Luding, Granular Matter 10 (2008)
+    235) on the rolling velocity u = R* o x n, with Mindlin's tangential stiffness
+    and damping (so that the rotational stiffness is k_t R*², as Iwashita & Oda,
+    J. Eng. Mech. 124 (1998) 285, and LIGGGHTS' epsd2) and the limit mu_r times the
+    normal force, a torque of at most mu_r R* F_n (Ai et al., Powder Technol. 206
+    (2011) 269). The torque on i is R* n x F_r, on j its opposite: a couple, so
+    momentum and angular momentum are kept; the spring stores what it takes and the
+    damper dissipates (F_r . u is the power the couple takes from the spins).
+    """
+    ux = r_eff * (oy * nz - oz * ny)
+    uy = r_eff * (oz * nx - ox * nz)
+    uz = r_eff * (ox * ny - oy * nx)
+    fx, fy, fz, rx, ry, rz = spring_slider(nx, ny, nz, ux, uy, uz, rx, ry, rz,
+                                           kt, eta_t, mu_r * f_bound, dt)
+    mx = r_eff * (ny * fz - nz * fy)
+    my = r_eff * (nz * fx - nx * fz)
+    mz = r_eff * (nx * fy - ny * fx)
+    return mx, my, mz, rx, ry, rz

@@ -113,11 +113,13 @@ class Simulation(SimulationMeasures):
         self.radius = np.zeros(n)
         self.core_radius = np.zeros(n)
         self.wall_shear = np.zeros((n, K.N_WALLS, 3))
+        self.wall_roll = np.zeros((n, K.N_WALLS, 3))
         self._nbr_start = np.zeros(1, np.int64)
         self._nbr = np.zeros(0, np.int64)
         self._pairs = (self._nbr_start.view(np.uint64), np.zeros(0, np.uint64),
                        self._nbr.view(np.uint64))
         self._shear = np.zeros((0, 3))
+        self._roll = np.zeros((0, 3))
         self._touched = np.zeros(0, np.uint8)
         self._x_ref = np.zeros((0, 3))
         self._forces_valid = False
@@ -145,6 +147,7 @@ class Simulation(SimulationMeasures):
         far = np.ones(self.count, bool) if height is None else \
             self.plate_height - self.x[:, 2] >= self.radius + self.settings.skin
         self.wall_shear[far, 1] = 0.0
+        self.wall_roll[far, 1] = 0.0
         self._set_params()
         if hasattr(self, "_chunks"):  # else the first list chooses them
             self._choose_wall_candidates()
@@ -168,6 +171,7 @@ class Simulation(SimulationMeasures):
         p[K.P_ALPHA] = law.alpha
         p[K.P_MU] = law.friction
         p[K.P_PULL] = 4.0 * math.pi * law.cohesion
+        p[K.P_MU_ROLL] = law.rolling_friction
         p[K.P_ESTAR_W] = e_star_w
         p[K.P_GSTAR_W] = g_star_w
         p[K.P_MU_W] = law.wall_friction
@@ -210,6 +214,7 @@ class Simulation(SimulationMeasures):
         self.radius = np.concatenate([self.radius, radii])
         self.core_radius = np.concatenate([self.core_radius, core_radii])
         self.wall_shear = np.concatenate([self.wall_shear, np.zeros((m, K.N_WALLS, 3))])
+        self.wall_roll = np.concatenate([self.wall_roll, np.zeros((m, K.N_WALLS, 3))])
         old_of_new = np.concatenate([np.arange(old_n), -np.ones(m, np.int64)])
         self._rebuild(old_of_new)
         self._forces_valid = False
@@ -239,7 +244,7 @@ class Simulation(SimulationMeasures):
 
     def _permute(self, old_of_new: np.ndarray) -> None:
         names = ("ids", "x", "v", "w", "force", "torque", "radius", "core_radius",
-                 "wall_shear")
+                 "wall_shear", "wall_roll")
         old = [getattr(self, name) for name in names]
         new = pooled([((len(old_of_new),) + a.shape[1:], a.dtype) for a in old])
         for name, a, out in zip(names, old, new):
@@ -255,31 +260,35 @@ class Simulation(SimulationMeasures):
             old_of_new = np.arange(n)
         shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
                                  old_of_new)
+        roll = transfer_history(self._nbr_start, self._nbr, self._roll, start, nbr,
+                                old_of_new, odd=False) if self._law.rolling_friction \
+            else np.zeros_like(shear)
         # a pair may have touched where it has a history (a touching pair with none
         # needs no clearing when it parts; the force loop sets the flags again)
         touched = np.empty(len(nbr), np.uint8)
-        K.has_history(shear, touched)
-        self._install_list(start, nbr, shear, touched, self.x)
+        K.has_history(shear, roll, touched)
+        self._install_list(start, nbr, shear, roll, touched, self.x)
         self.rebuild_count += 1
 
     def _install_list(self, start: np.ndarray, nbr: np.ndarray, shear: np.ndarray,
-                      touched: np.ndarray, x_ref: np.ndarray) -> None:
-        """Make ``start, nbr`` (histories ``shear``, flags ``touched``, built at the
-        positions ``x_ref``) the neighbour list, with the chunks and buffers it needs.
-        The arrays are copied, with the masses beside them, into one block
-        (hugepages.py)."""
+                      roll: np.ndarray, touched: np.ndarray, x_ref: np.ndarray) -> None:
+        """Make ``start, nbr`` (histories ``shear`` and ``roll``, flags ``touched``,
+        built at the positions ``x_ref``) the neighbour list, with the chunks and
+        buffers it needs. The arrays are copied, with the masses beside them, into one
+        block (hugepages.py)."""
         n = self.count
-        given = (start, nbr, pair_rows(start), shear, touched, x_ref)
+        given = (start, nbr, pair_rows(start), shear, roll, touched, x_ref)
         *arrays, mass, inv_mass, inv_inertia = pooled(
             [(a.shape, a.dtype) for a in given] + [((n,), np.float64)] * 3)
         for a, out in zip(given, arrays):
             out[...] = a
-        start, nbr, nbr_i, shear, touched, x_ref = arrays
+        start, nbr, nbr_i, shear, roll, touched, x_ref = arrays
         mass[:] = self.mass
         np.divide(1.0, mass, out=inv_mass)
         np.divide(1.0, 0.4 * mass * self.radius ** 2, out=inv_inertia)
         self._mass, self._inv_mass, self._inv_inertia = mass, inv_mass, inv_inertia
-        self._nbr_start, self._nbr, self._shear, self._touched = start, nbr, shear, touched
+        self._nbr_start, self._nbr, self._touched = start, nbr, touched
+        self._shear, self._roll = shear, roll
         # the kernels' view of the list: (start, each pair's i, its j), unsigned (see
         # kernels.py)
         self._pairs = (start.view(np.uint64), nbr_i.view(np.uint64), nbr.view(np.uint64))
@@ -290,9 +299,11 @@ class Simulation(SimulationMeasures):
         targets = cum[-1] * np.arange(1, c) / c
         inner = np.searchsorted(cum, targets)
         self._chunks = np.concatenate([[0], np.clip(inner, 0, n), [n]]).astype(np.int64)
-        # room for the reactions each chunk defers to later chunks
-        room = max(int(np.count_nonzero(nbr[start[lo]:start[hi]] >= hi))
-                   for lo, hi in zip(self._chunks[:-1], self._chunks[1:]))
+        # room for the reactions each chunk defers to later chunks: two a pair, its
+        # force and torque and its rolling torque (kept whether or not the law has
+        # rolling resistance, which set_law may turn on)
+        room = 2 * max(int(np.count_nonzero(nbr[start[lo]:start[hi]] >= hi))
+                       for lo, hi in zip(self._chunks[:-1], self._chunks[1:]))
         if getattr(self, "_defer_j", None) is None or self._defer_j.shape[1] < room \
                 or self._defer_j.shape[0] != c:
             self._defer_j = np.zeros((c, room + 16), np.uint64)
@@ -383,10 +394,12 @@ class Simulation(SimulationMeasures):
         resume = False
         rebuilds = 0
         while remaining > 0:
+            roll, wall_roll = self._rolling_histories()  # (a rebuild makes new ones)
             status, done = K.run_steps(
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
-                *self._pairs, self._shear, self._touched, self.wall_shear, *self._near,
+                *self._pairs, self._shear, roll, self._touched, self.wall_shear, wall_roll,
+                *self._near,
                 self._chunks, self._defer_j, self._defer_f, self._defer_n, self._blk_k,
                 self._blk, self._wall_force, self._flags, self._power, self._prm, stats)
             if status == K.NEED_REBUILD:
@@ -447,14 +460,25 @@ class Simulation(SimulationMeasures):
         """Forces at the current state, outside a step: the tangential histories are
         left as they are (the kernel would advance them by one step)."""
         numba.set_num_threads(self.settings.threads)
-        kept = self._shear.copy(), self._touched.copy(), self.wall_shear.copy()
+        roll, wall_roll = self._rolling_histories()
+        kept = (self._shear.copy(), self._touched.copy(), self.wall_shear.copy(),
+                None if roll is None else (roll.copy(), wall_roll.copy()))
         K.compute_forces(self.x, self.v, self.w, self.radius, self._mass, *self._pairs,
-                         self._shear, self._touched, self.wall_shear, *self._near,
-                         self._chunks, self._defer_j, self._defer_f, self._defer_n,
-                         self._blk_k, self._blk, self._wall_force, self.force, self.torque,
-                         self._prm)
-        self._shear, self._touched, self.wall_shear = kept
+                         self._shear, roll, self._touched, self.wall_shear, wall_roll,
+                         *self._near, self._chunks, self._defer_j, self._defer_f,
+                         self._defer_n, self._blk_k, self._blk, self._wall_force, self.force,
+                         self.torque, self._prm)
+        self._shear, self._touched, self.wall_shear, rolled = kept
+        if rolled is not None:  # (the kernels leave the histories alone without it)
+            self._roll, self.wall_roll = rolled
         self._forces_valid = True
+
+    def _rolling_histories(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The pairs' and walls' rolling histories as the kernels take them: None
+        without rolling resistance (they then compile without it; kernels.py)."""
+        if self._law.rolling_friction > 0.0:
+            return self._roll, self.wall_roll
+        return None, None
 
     def _check_time_step(self) -> None:
         limit = stable_time_step(float(self.radius.min()), self.density, self._law,
@@ -479,7 +503,7 @@ class Simulation(SimulationMeasures):
             time=self.time, next_id=self._next_id, list_reference=self._x_ref.copy(),
             touched=self._touched.copy(), params=self._prm.copy(),
             plate_height=self.plate_height, plate_velocity=self.plate_velocity,
-            quench=self.quench)
+            quench=self.quench, roll=self._roll.copy(), wall_roll=self.wall_roll.copy())
 
     def restore(self, cp: EngineCheckpoint, exact: bool = False) -> None:
         """Continue from ``cp`` (the box, law and settings stay this simulation's).
@@ -499,22 +523,27 @@ class Simulation(SimulationMeasures):
         self.radius = cp.radii.copy()
         self.core_radius = cp.core_radii.copy()
         self.wall_shear = cp.wall_shear.copy()
+        self.wall_roll = np.zeros_like(self.wall_shear) if cp.wall_roll is None \
+            else cp.wall_roll.copy()
         self.force = cp.forces.copy()
         self.torque = cp.torques.copy()
         # the saved list is only read: _install_list copies it (exact), or the new
         # list takes its histories from it (transfer_history)
         self._nbr_start, self._nbr, self._shear = cp.nbr_start, cp.nbr, cp.shear
+        self._roll = np.zeros_like(cp.shear) if cp.roll is None else cp.roll
         self.time = cp.time
         self._next_id = cp.next_id
         if exact:
-            self._install_list(self._nbr_start, self._nbr, self._shear, cp.touched,
-                               cp.list_reference)
+            self._install_list(self._nbr_start, self._nbr, self._shear, self._roll,
+                               cp.touched, cp.list_reference)
             self.plate_height = cp.plate_height
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench
-            self._prm[:] = cp.params
-            # an older checkpoint may hold the box's ceiling in the cohesion's slot
+            self._prm[:len(cp.params)] = cp.params
+            # an older checkpoint may hold the box's ceiling in the cohesion's slot, or
+            # end before the rolling friction's
             self._prm[K.P_PULL] = 4.0 * math.pi * self._law.cohesion
+            self._prm[K.P_MU_ROLL] = self._law.rolling_friction
             self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True
             return

@@ -4,10 +4,14 @@ Array conventions (SI): positions, velocities, angular velocities (N, 3) in m,
 m/s, rad/s; radii (N,) m; masses (N,) kg. The neighbour list is a half list in
 compressed rows: the partners j > i of particle i are ``nbr_j[nbr_start[i]:
 nbr_start[i+1]]`` and ``nbr_i`` repeats each i for its pairs (all three uint64);
-``shear`` (K, 3) holds each listed pair's tangential history (zero where the pair
-does not touch), ``touched`` (K,) uint8 whether it touched.
-Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
-y = Ly) keep a history per particle in ``wall_shear`` (N, 6, 3).
+``shear`` (K, 3) holds each listed pair's tangential history and ``roll`` (K, 3) its
+rolling history (zero where the pair does not touch), ``touched`` (K,) uint8 whether
+it touched. Walls (index: 0 floor z = 0, 1 plate z = h, 2/3 x = 0 / x = Lx, 4/5 y = 0 /
+y = Ly) keep histories per particle in ``wall_shear`` and ``wall_roll`` (N, 6, 3).
+Without rolling resistance ``roll`` and ``wall_roll`` are None: numba then compiles
+the kernels without its code (it prunes a branch on an argument that is None), so
+that the engine without it runs as fast as before it was added (measured with the
+rolling code behind a flag read at run time: x0.96 on the benchmark bed).
 
 Indices read from arrays (the list, the block's pair records, the wall candidates,
 the deferred reactions' targets) and loop counters that start at a value read from
@@ -47,7 +51,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from .contact_force import FASTMATH, hertz_mindlin
+from .contact_force import FASTMATH, hertz_mindlin, rolling_resistance
 
 # indices into the parameter vector ``prm``
 P_DT = 0
@@ -76,7 +80,9 @@ P_FIRE_DT_MIN = 20  # FIRE: the time step stays within [P_FIRE_DT_MIN, P_FIRE_DT
 P_FIRE_DT_MAX = 21  # P_DT is FIRE's current one while it runs
 P_PLATE_REF = 22  # the plate's height when the walls' candidates were chosen
 P_PLATE_SLACK = 23  # how far the plate may move from there before the list is rebuilt
-N_PARAMS = 24
+P_MU_ROLL = 24  # the rolling friction mu_r of every contact; 0: no rolling resistance.
+# Checkpoints saved before this slot was added have 24: the engine sets it from its law
+N_PARAMS = 25
 
 # FIRE (Bitzek et al., PRL 97 (2006) 170201), their parameters
 FIRE_ALPHA_START = 0.1
@@ -99,7 +105,10 @@ x0.99), 128 against 64 x1.00 / x0.89; 512 1.8x slower (benchmarks/HISTORY.md,
 # so that the sums read neither the list nor the radii again)
 (B_DX, B_DY, B_DZ, B_RI, B_RJ, B_MI, B_MJ, B_VX, B_VY, B_VZ, B_WX, B_WY, B_WZ,
  B_SX, B_SY, B_SZ, B_FX, B_FY, B_FZ, B_CX, B_CY, B_CZ, B_NSX, B_NSY, B_NSZ) = range(25)
-BLOCK_FIELDS = 25
+# with rolling resistance, besides: i's angular velocity less j's and the rolling
+# history in, the rolling torque on i and the new history out
+(B_OX, B_OY, B_OZ, B_RX, B_RY, B_RZ, B_MX, B_MY, B_MZ, B_NRX, B_NRY, B_NRZ) = range(25, 37)
+BLOCK_FIELDS = 37
 STRIDE = BLOCK + 8
 """Distance between a block's fields (values): BLOCK padded by one cache line, so
 that the same pair's fields do not lie a multiple of 4 KiB apart (a load then
@@ -110,6 +119,8 @@ bits: "4K aliasing")."""
 # then its results
 (W_DELTA, W_VX, W_VY, W_VZ, W_SX, W_SY, W_SZ, W_R, W_M, W_FX, W_FY, W_FZ, W_CX, W_CY, W_CZ,
  W_NSX, W_NSY, W_NSZ) = range(18)
+# with rolling resistance, as the pairs' (a wall does not turn)
+(W_OX, W_OY, W_OZ, W_RX, W_RY, W_RZ, W_MX, W_MY, W_MZ, W_NRX, W_NRY, W_NRZ) = range(18, 30)
 # unsigned constants for unsigned indices (see the module docstring)
 U0 = np.uint64(0)
 U1 = np.uint64(1)
@@ -171,6 +182,54 @@ def _store_results(b, q, f0, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz):
     b[(f0 + 8) * STRIDE + q] = sz
 
 
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull):
+    """The contact law on pair q of block ``b`` (inputs B_DX ... B_SZ); returns its
+    normal, R* and the law's results (contact_force.hertz_mindlin)."""
+    dx = b[B_DX * STRIDE + q]
+    dy = b[B_DY * STRIDE + q]
+    dz = b[B_DZ * STRIDE + q]
+    ri = b[B_RI * STRIDE + q]
+    rj = b[B_RJ * STRIDE + q]
+    rsum = ri + rj
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    mi = b[B_MI * STRIDE + q]
+    mj = b[B_MJ * STRIDE + q]
+    msum = mi + mj
+    inv_r = 1.0 / r
+    # one division for 1/(Ri + Rj) and 1/(mi + mj), independent of r's square root
+    inv = 1.0 / (rsum * msum)
+    nx = dx * inv_r
+    ny = dy * inv_r
+    nz = dz * inv_r
+    delta = rsum - r
+    # contact-point velocity of i relative to j: v_i - v_j - (R_i w_i + R_j w_j) x n
+    wx = b[B_WX * STRIDE + q]
+    wy = b[B_WY * STRIDE + q]
+    wz = b[B_WZ * STRIDE + q]
+    vrx = b[B_VX * STRIDE + q] - (wy * nz - wz * ny)
+    vry = b[B_VY * STRIDE + q] - (wz * nx - wx * nz)
+    vrz = b[B_VZ * STRIDE + q] - (wx * ny - wy * nx)
+    r_eff = ri * rj * (msum * inv)
+    m_eff = mi * mj * (rsum * inv)
+    return (nx, ny, nz, r_eff) + hertz_mindlin(
+        delta, nx, ny, nz, vrx, vry, vrz,
+        b[B_SX * STRIDE + q], b[B_SY * STRIDE + q], b[B_SZ * STRIDE + q],
+        r_eff, m_eff, e_star, g_star, alpha, mu, dt, pull * r_eff)
+
+
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _store_rolling(b, q, f0, mx, my, mz, rx, ry, rz):
+    """The rolling torque and new history of contact q into block b from field f0
+    (B_MX ... B_NRZ, W_MX ... W_NRZ)."""
+    b[f0 * STRIDE + q] = mx
+    b[(f0 + 1) * STRIDE + q] = my
+    b[(f0 + 2) * STRIDE + q] = mz
+    b[(f0 + 3) * STRIDE + q] = rx
+    b[(f0 + 4) * STRIDE + q] = ry
+    b[(f0 + 5) * STRIDE + q] = rz
+
+
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull):
     """The contact law on the ``nt`` pairs of one block ``b``: field f of pair q at
@@ -178,44 +237,31 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull):
     and writes one array at fixed distances, so the compiler vectorises it (4 pairs
     per instruction with AVX2)."""
     for q in range(nt):
-        dx = b[B_DX * STRIDE + q]
-        dy = b[B_DY * STRIDE + q]
-        dz = b[B_DZ * STRIDE + q]
-        ri = b[B_RI * STRIDE + q]
-        rj = b[B_RJ * STRIDE + q]
-        rsum = ri + rj
-        r = math.sqrt(dx * dx + dy * dy + dz * dz)
-        mi = b[B_MI * STRIDE + q]
-        mj = b[B_MJ * STRIDE + q]
-        msum = mi + mj
-        inv_r = 1.0 / r
-        # one division for 1/(Ri + Rj) and 1/(mi + mj), independent of r's square root
-        inv = 1.0 / (rsum * msum)
-        nx = dx * inv_r
-        ny = dy * inv_r
-        nz = dz * inv_r
-        delta = rsum - r
-        # contact-point velocity of i relative to j: v_i - v_j - (R_i w_i + R_j w_j) x n
-        wx = b[B_WX * STRIDE + q]
-        wy = b[B_WY * STRIDE + q]
-        wz = b[B_WZ * STRIDE + q]
-        vrx = b[B_VX * STRIDE + q] - (wy * nz - wz * ny)
-        vry = b[B_VY * STRIDE + q] - (wz * nx - wx * nz)
-        vrz = b[B_VZ * STRIDE + q] - (wx * ny - wy * nx)
-        r_eff = ri * rj * (msum * inv)
-        m_eff = mi * mj * (rsum * inv)
-        fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
-            delta, nx, ny, nz, vrx, vry, vrz,
-            b[B_SX * STRIDE + q], b[B_SY * STRIDE + q], b[B_SZ * STRIDE + q],
-            r_eff, m_eff, e_star, g_star, alpha, mu, dt, pull * r_eff)
+        nx, ny, nz, r_eff, fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
+            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull)
         # n x F_t: the torque on i is -R_i n x F_t, on j -R_j n x F_t
         _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
-                  wall_shear, near, near_start, chunks, defer_j, defer_f, blk_k, blk,
-                  wall_force, force, torque, prm):
+def _law_rolling_block(b, nt, e_star, g_star, alpha, mu, dt, pull, mu_r):
+    """_law_block with rolling resistance: inputs B_OX ... B_RZ too, results B_MX ...
+    B_NRZ too. A loop of its own, so that the law without it stays as it was."""
+    for q in range(nt):
+        nx, ny, nz, r_eff, fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
+            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull)
+        _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
+        mx, my, mz, rx, ry, rz = rolling_resistance(
+            nx, ny, nz, b[B_OX * STRIDE + q], b[B_OY * STRIDE + q], b[B_OZ * STRIDE + q],
+            b[B_RX * STRIDE + q], b[B_RY * STRIDE + q], b[B_RZ * STRIDE + q],
+            r_eff, kt, eta_t, mu_r, f_bound, dt)
+        _store_rolling(b, q, B_MX, mx, my, mz, rx, ry, rz)
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, roll, touched,
+                  wall_shear, wall_roll, near, near_start, chunks, defer_j, defer_f, blk_k,
+                  blk, wall_force, force, torque, prm):
     """The forces of chunk c (see compute_forces); returns its count of deferred
     reactions."""
     x, v, w, shear = flat(x), flat(v), flat(w), flat(shear)
@@ -226,6 +272,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
     alpha = prm[P_ALPHA]
     mu = prm[P_MU]
     pull = prm[P_PULL]
+    mu_r = prm[P_MU_ROLL]
     b = blk[c]
     bk = blk_k[c]
     lo = chunks[c]
@@ -267,6 +314,8 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 shear[k3] = 0.0
                 shear[k3 + U1] = 0.0
                 shear[k3 + U2] = 0.0
+                if roll is not None:
+                    _clear_rolling(roll, k)
             touched[k] = touch
             k += U1
         # (2) what the law needs, contiguous; each pair's i and j beside it for (4)
@@ -298,7 +347,11 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
             b[B_SY * STRIDE + q] = shear[k3 + U1]
             b[B_SZ * STRIDE + q] = shear[k3 + U2]
         # (3) the law
-        _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull)
+        if roll is not None:
+            _gather_rolling(b, bk, nt, w, roll)
+            _law_rolling_block(b, nt, e_star, g_star, alpha, mu, dt, pull, mu_r)
+        else:
+            _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull)
         # (4) the forces on i, the reactions on j (deferred beyond the chunk)
         for q in range(nt):
             kk = bk[q]
@@ -340,29 +393,111 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touc
                 defer_f[c, nd, 4] = -rj * cy
                 defer_f[c, nd, 5] = -rj * cz
                 nd += U1
-    _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, wall_force,
-                 force, torque, prm)
+        if roll is not None:
+            nd = _scatter_rolling(c, b, bk, nt, hi_u, roll, torque, defer_j, defer_f, nd)
+    _chunk_walls(c, x, v, w, radius, mass, wall_shear, wall_roll, near, near_start, b, bk,
+                 wall_force, force, torque, prm)
+    return nd
+
+
+@numba.njit(cache=True)
+def _clear_rolling(roll, k):
+    roll[k, 0] = 0.0
+    roll[k, 1] = 0.0
+    roll[k, 2] = 0.0
+
+
+@numba.njit(cache=True)
+def _gather_rolling(b, bk, nt, w, roll):
+    """The rolling law's inputs of a block's pairs (their k, i, j in ``bk``): i's
+    angular velocity less j's (``w`` a flat view), the rolling history."""
+    roll = flat(roll)
+    for q in range(nt):
+        i3 = U3 * bk[STRIDE + q]
+        j3 = U3 * bk[2 * STRIDE + q]
+        k3 = U3 * bk[q]
+        b[B_OX * STRIDE + q] = w[i3] - w[j3]
+        b[B_OY * STRIDE + q] = w[i3 + U1] - w[j3 + U1]
+        b[B_OZ * STRIDE + q] = w[i3 + U2] - w[j3 + U2]
+        b[B_RX * STRIDE + q] = roll[k3]
+        b[B_RY * STRIDE + q] = roll[k3 + U1]
+        b[B_RZ * STRIDE + q] = roll[k3 + U2]
+
+
+@numba.njit(cache=True)
+def _scatter_rolling(c, b, bk, nt, hi_u, roll, torque, defer_j, defer_f, nd):
+    """The rolling torques of a block's pairs added (M on i, -M on j: deferred, as a
+    reaction with no force, beyond the chunk) and their histories kept; returns the
+    count of deferred reactions (``torque`` a flat view)."""
+    roll = flat(roll)
+    for q in range(nt):
+        i3 = U3 * bk[STRIDE + q]
+        j = bk[2 * STRIDE + q]
+        j3 = U3 * j
+        k3 = U3 * bk[q]
+        roll[k3] = b[B_NRX * STRIDE + q]
+        roll[k3 + U1] = b[B_NRY * STRIDE + q]
+        roll[k3 + U2] = b[B_NRZ * STRIDE + q]
+        mx = b[B_MX * STRIDE + q]
+        my = b[B_MY * STRIDE + q]
+        mz = b[B_MZ * STRIDE + q]
+        torque[i3] += mx
+        torque[i3 + U1] += my
+        torque[i3 + U2] += mz
+        if j < hi_u:
+            torque[j3] -= mx
+            torque[j3 + U1] -= my
+            torque[j3 + U2] -= mz
+        else:
+            defer_j[c, nd] = j
+            defer_f[c, nd, 0] = 0.0
+            defer_f[c, nd, 1] = 0.0
+            defer_f[c, nd, 2] = 0.0
+            defer_f[c, nd, 3] = -mx
+            defer_f[c, nd, 4] = -my
+            defer_f[c, nd, 5] = -mz
+            nd += U1
     return nd
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt):
+def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt, mu_r):
     """The contact law on the ``nt`` contacts with one wall (inward normal n) of
     block ``b``: fields W_DELTA ... W_M in, W_FX ... W_NSZ out; vectorised as
     _law_block is. A wall is a body of infinite radius and mass: R* and m* are the
-    particle's."""
+    particle's. With rolling resistance (``mu_r`` > 0) a loop of its own, as the
+    pairs', W_OX ... W_RZ in and W_MX ... W_NRZ out too."""
+    if mu_r > 0.0:
+        for q in range(nt):
+            fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
+                _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt)
+            _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
+            mx, my, mz, rx, ry, rz = rolling_resistance(
+                nx, ny, nz, b[W_OX * STRIDE + q], b[W_OY * STRIDE + q], b[W_OZ * STRIDE + q],
+                b[W_RX * STRIDE + q], b[W_RY * STRIDE + q], b[W_RZ * STRIDE + q],
+                b[W_R * STRIDE + q], kt, eta_t, mu_r, f_bound, dt)
+            _store_rolling(b, q, W_MX, mx, my, mz, rx, ry, rz)
+        return
     for q in range(nt):
-        fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz = hertz_mindlin(
-            b[W_DELTA * STRIDE + q], nx, ny, nz,
-            b[W_VX * STRIDE + q], b[W_VY * STRIDE + q], b[W_VZ * STRIDE + q],
-            b[W_SX * STRIDE + q], b[W_SY * STRIDE + q], b[W_SZ * STRIDE + q],
-            b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt, 0.0)
+        fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
+            _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt)
         # n x F_t: the torque on the particle is -R n x F_t
         _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
 
+@numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
+def _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt):
+    """The contact law on wall contact q of block ``b`` (no cohesion: a mould is
+    released)."""
+    return hertz_mindlin(
+        b[W_DELTA * STRIDE + q], nx, ny, nz,
+        b[W_VX * STRIDE + q], b[W_VY * STRIDE + q], b[W_VZ * STRIDE + q],
+        b[W_SX * STRIDE + q], b[W_SY * STRIDE + q], b[W_SZ * STRIDE + q],
+        b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt, 0.0)
+
+
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque):
+def _wall_sums(c, wl, b, bk, nt, wall_shear, wall_roll, wall_force, force, torque):
     """The results of a block of contacts with wall wl (particle ``bk[q]``) added to
     the particles and the wall, in block order."""
     wl3 = U3 * np.uint64(wl)
@@ -386,11 +521,48 @@ def _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque):
         torque[i3] -= ri * b[W_CX * STRIDE + q]
         torque[i3 + U1] -= ri * b[W_CY * STRIDE + q]
         torque[i3 + U2] -= ri * b[W_CZ * STRIDE + q]
+    if wall_roll is not None:
+        _wall_rolling_sums(b, bk, nt, wl3, wall_roll, torque)
+
+
+@numba.njit(cache=True)
+def _wall_rolling_sums(b, bk, nt, wl3, wall_roll, torque):
+    """The rolling torques of a block of contacts with a wall added to the particles,
+    their histories kept (``torque`` a flat view)."""
+    wall_roll = flat(wall_roll)
+    for q in range(nt):
+        i3 = U3 * bk[q]
+        h = U18 * bk[q] + wl3
+        wall_roll[h] = b[W_NRX * STRIDE + q]
+        wall_roll[h + U1] = b[W_NRY * STRIDE + q]
+        wall_roll[h + U2] = b[W_NRZ * STRIDE + q]
+        torque[i3] += b[W_MX * STRIDE + q]
+        torque[i3 + U1] += b[W_MY * STRIDE + q]
+        torque[i3 + U2] += b[W_MZ * STRIDE + q]
+
+
+@numba.njit(cache=True)
+def _gather_wall_rolling(b, nt, i3, h, keep, w, wall_roll):
+    """The rolling law's inputs of a wall contact (``w`` a flat view, ``h`` the flat
+    index of its history); a candidate that does not touch (``keep`` 0) loses it."""
+    wall_roll = flat(wall_roll)
+    rx = wall_roll[h] * keep
+    ry = wall_roll[h + U1] * keep
+    rz = wall_roll[h + U2] * keep
+    wall_roll[h] = rx
+    wall_roll[h + U1] = ry
+    wall_roll[h + U2] = rz
+    b[W_OX * STRIDE + nt] = w[i3]
+    b[W_OY * STRIDE + nt] = w[i3 + U1]
+    b[W_OZ * STRIDE + nt] = w[i3 + U2]
+    b[W_RX * STRIDE + nt] = rx
+    b[W_RY * STRIDE + nt] = ry
+    b[W_RZ * STRIDE + nt] = rz
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, wall_force,
-                 force, torque, prm):
+def _chunk_walls(c, x, v, w, radius, mass, wall_shear, wall_roll, near, near_start, b, bk,
+                 wall_force, force, torque, prm):
     """The forces between chunk c's particles and the walls. Wall wl looks only at
     its candidates ``near[near_start[c * N_WALLS + wl]:near_start[c * N_WALLS + wl +
     1]]``, the particles that can come within R + skin of it before the list is
@@ -408,6 +580,7 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, 
     e_star_w = prm[P_ESTAR_W]
     g_star_w = prm[P_GSTAR_W]
     mu_w = prm[P_MU_W]
+    mu_r = prm[P_MU_ROLL] if wall_roll is not None else 0.0
     plate_v = prm[P_PLATE_V]
     wall_shear = flat(wall_shear)
     for wl in range(N_WALLS):
@@ -451,19 +624,21 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, near, near_start, b, bk, 
             b[W_SZ * STRIDE + nt] = sz
             b[W_R * STRIDE + nt] = ri
             b[W_M * STRIDE + nt] = mass[i]
+            if wall_roll is not None:
+                _gather_wall_rolling(b, nt, i3, h, keep, w, wall_roll)
             nt += np.uint64(touch)
             if nt == U_BLOCK:
-                _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt)
-                _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque)
+                _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt, mu_r)
+                _wall_sums(c, wl, b, bk, nt, wall_shear, wall_roll, wall_force, force, torque)
                 nt = U0
-        _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt)
-        _wall_sums(c, wl, b, bk, nt, wall_shear, wall_force, force, torque)
+        _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt, mu_r)
+        _wall_sums(c, wl, b, bk, nt, wall_shear, wall_roll, wall_force, force, torque)
 
 
 @numba.njit(cache=True, parallel=True)
-def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
-                   wall_shear, near, near_start, chunks, defer_j, defer_f, defer_n, blk_k,
-                   blk, wall_force, force, torque, prm):
+def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, roll, touched,
+                   wall_shear, wall_roll, near, near_start, chunks, defer_j, defer_f, defer_n,
+                   blk_k, blk, wall_force, force, torque, prm):
     """Contact forces and torques on every particle; wall forces per chunk.
 
     Chunk c owns particles chunks[c] <= i < chunks[c+1] and writes their forces
@@ -484,15 +659,15 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
     nchunks = chunks.shape[0] - 1
     if nchunks == 1:  # one thread: no parallel launch (module docstring)
         defer_n[0] = _chunk_forces(0, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
-                                   shear, touched, wall_shear, near, near_start, chunks,
-                                   defer_j, defer_f, blk_k, blk, wall_force, force, torque,
-                                   prm)
+                                   shear, roll, touched, wall_shear, wall_roll, near,
+                                   near_start, chunks, defer_j, defer_f, blk_k, blk,
+                                   wall_force, force, torque, prm)
     else:
         for c in prange(nchunks):
             defer_n[c] = _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j,
-                                       shear, touched, wall_shear, near, near_start, chunks,
-                                       defer_j, defer_f, blk_k, blk, wall_force, force,
-                                       torque, prm)
+                                       shear, roll, touched, wall_shear, wall_roll, near,
+                                       near_start, chunks, defer_j, defer_f, blk_k, blk,
+                                       wall_force, force, torque, prm)
     force, torque = flat(force), flat(torque)
     for c in range(nchunks):
         for q in range(defer_n[c]):
@@ -506,10 +681,11 @@ def compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touche
 
 
 @numba.njit(cache=True)
-def has_history(shear, out):
-    """out[k] = 1 where pair k has a non-zero tangential history, else 0."""
+def has_history(shear, roll, out):
+    """out[k] = 1 where pair k has a non-zero tangential or rolling history, else 0."""
     for k in range(shear.shape[0]):
-        out[k] = (shear[k, 0] != 0.0) | (shear[k, 1] != 0.0) | (shear[k, 2] != 0.0)
+        out[k] = (shear[k, 0] != 0.0) | (shear[k, 1] != 0.0) | (shear[k, 2] != 0.0) \
+            | (roll[k, 0] != 0.0) | (roll[k, 1] != 0.0) | (roll[k, 2] != 0.0)
 
 
 @numba.njit(cache=True)
@@ -718,9 +894,9 @@ def _fire_mix_chunk(c, v, w, force, torque, inv_mass, chunks, gz, a, sv, sw):
 
 @numba.njit(cache=True)
 def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_mass,
-              inv_inertia, x_ref, nbr_start, nbr_i, nbr_j, shear, touched, wall_shear, near,
-              near_start, chunks, defer_j, defer_f, defer_n, blk_k, blk, wall_force, flags,
-              power, prm, stats):
+              inv_inertia, x_ref, nbr_start, nbr_i, nbr_j, shear, roll, touched, wall_shear,
+              wall_roll, near, near_start, chunks, defer_j, defer_f, defer_n, blk_k, blk,
+              wall_force, flags, power, prm, stats):
     """Advance up to ``nsteps`` velocity-Verlet steps.
 
     Returns (status, steps done). On NEED_REBUILD the particles have drifted but
@@ -746,9 +922,9 @@ def run_steps(nsteps, resume_force, x, v, w, force, torque, radius, mass, inv_ma
                 need |= flags[c, 0]
             if need:
                 return NEED_REBUILD, s
-        compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, touched,
-                       wall_shear, near, near_start, chunks, defer_j, defer_f, defer_n, blk_k,
-                       blk, wall_force, force, torque, prm)
+        compute_forces(x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, roll, touched,
+                       wall_shear, wall_roll, near, near_start, chunks, defer_j, defer_f,
+                       defer_n, blk_k, blk, wall_force, force, torque, prm)
         for c in range(nchunks):
             stats[S_PLATE_FZ] += wall_force[c, 1, 2]
             stats[S_FLOOR_FZ] += wall_force[c, 0, 2]

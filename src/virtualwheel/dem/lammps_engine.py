@@ -206,6 +206,10 @@ class LammpsSimulation(SimulationMeasures):
             raise ValueError(f"cohesion {law.cohesion!r} J/m²: the embedded engine's alone "
                              "(LAMMPS' DMT model cannot keep its pull-off and limit its "
                              "damping; docs/lammps.md)")
+        if law.rolling_friction > 0.0:
+            raise ValueError(f"rolling friction {law.rolling_friction!r}: the embedded "
+                             "engine's alone (LAMMPS' rolling sds has a fixed stiffness, "
+                             "not Mindlin's; docs/lammps.md)")
         lammps = _load_lammps()
         self.box = box
         self.side_wall_forces = bool(side_wall_forces)

@@ -304,7 +304,8 @@ def cell_order(x: np.ndarray, radius: np.ndarray, skin: float) -> np.ndarray:
 
 
 @numba.njit(cache=True, parallel=True)
-def _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear, old_of_new):
+def _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear, old_of_new,
+              swapped):
     n = new_start.shape[0] - 1
     for i in prange(n):
         oi = old_of_new[i]
@@ -317,7 +318,7 @@ def _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear, old_
                 continue
             a, b, sign = oi, oj, 1.0
             if b < a:
-                a, b, sign = oj, oi, -1.0  # history of (j, i) is minus that of (i, j)
+                a, b, sign = oj, oi, swapped
             for q in range(old_start[a], old_start[a + 1]):
                 if old_nbr[q] == b:
                     new_shear[k, 0] = sign * old_shear[q, 0]
@@ -328,12 +329,14 @@ def _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear, old_
 
 def transfer_history(old_start: np.ndarray, old_nbr: np.ndarray, old_shear: np.ndarray,
                      new_start: np.ndarray, new_nbr: np.ndarray,
-                     old_of_new: np.ndarray) -> np.ndarray:
-    """Tangential histories of a new list, carried over from the old one.
+                     old_of_new: np.ndarray, odd: bool = True) -> np.ndarray:
+    """Contact histories of a new list, carried over from the old one.
 
     ``old_of_new[i]`` is the old index of new particle i (-1 for a new particle).
+    ``odd``: the history of (j, i) is minus that of (i, j) (the tangential one, of
+    v_i - v_j); else the same (the rolling one, of (w_i - w_j) x n).
     """
     new_shear = np.empty((len(new_nbr), 3))
     _transfer(old_start, old_nbr, old_shear, new_start, new_nbr, new_shear,
-              np.ascontiguousarray(old_of_new, dtype=np.int64))
+              np.ascontiguousarray(old_of_new, dtype=np.int64), -1.0 if odd else 1.0)
     return new_shear

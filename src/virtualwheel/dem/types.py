@@ -157,6 +157,11 @@ class EngineCheckpoint:
     plate_height: float | None = None
     plate_velocity: float = 0.0
     quench: bool = False
+    roll: np.ndarray | None = None
+    """The pairs' rolling histories beside ``shear`` (None: none, a checkpoint of an
+    engine or a version without rolling resistance)."""
+    wall_roll: np.ndarray | None = None
+    """The walls' rolling histories beside ``wall_shear`` (None: none)."""
     native: np.ndarray | None = None
     """The engine's own record of its state, where it keeps one that the arrays above
     cannot carry (LAMMPS: its restart file's bytes, with the contact histories); an
