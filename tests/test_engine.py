@@ -153,6 +153,20 @@ def test_thread_count_gives_same_physics(rng):
     assert np.allclose(a.state().velocities, b.state().velocities, rtol=1e-9, atol=1e-12)
 
 
+def test_thread_count_gives_same_rolling_resistance():
+    """The rolling torques a chunk defers to a later one arrive: the pile under the
+    plate turns the same on one and on two threads, to round-off (and rolling
+    resistance does act on it: without it, it turns otherwise)."""
+    law = replace(make_law(), rolling_friction=0.2)
+    runs = [_walled_pile(threads, law) for threads in (1, 2)] + [_walled_pile(2)]
+    for sim in runs:
+        sim.run(200)
+    w1, w2, w_free = (sim.state().angular_velocities for sim in runs)
+    scale = np.abs(w1).max()
+    assert np.abs(w1 - w2).max() < 1e-12 * scale
+    assert np.abs(w1 - w_free).max() > 1e-3 * scale
+
+
 def test_same_inputs_same_result(rng):
     law = make_law()
     runs = []
