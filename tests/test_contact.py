@@ -8,7 +8,8 @@ import pytest
 from scipy.special import beta
 
 from virtualwheel.dem.contact import (WATER_SURFACE_TENSION, ContactLaw, ContactMaterial,
-                                      effective_moduli, restitution_of_alpha, tsuji_alpha)
+                                      damping_step_factor, effective_moduli,
+                                      restitution_of_alpha, tsuji_alpha)
 
 from conftest import BOND, R, RHO, make_law, make_sim
 
@@ -177,6 +178,35 @@ def test_lammps_refuses_cohesion_in_one_line():
         LammpsSimulation(Box(40 * R, 40 * R, 400 * R), law, RHO, 1e-8, EngineSettings(skin=R))
 
 
+@pytest.mark.parametrize("e", [0.1, 0.5])
+def test_the_damped_step_bound_is_the_edge_of_stability(e):
+    """A mode of frequency 1 and the damping ratio of a contact's tangential mode with
+    the spins, advanced as the force loop does (the damping from the half-step
+    velocity): just inside the bound it decays, just outside it grows."""
+    from virtualwheel.dem.contact import _damped_step_limit
+
+    zeta = tsuji_alpha(e) * math.sqrt(7 / 12)
+    edge = _damped_step_limit(e)
+
+    def amplitude(dt, steps=4000):
+        x, v = 1.0, 0.0
+        for _ in range(steps):
+            x += dt * v
+            v += -dt * (x + 2 * zeta * v)
+        return math.hypot(x, v)
+
+    assert amplitude(0.98 * edge) < 1.0
+    assert amplitude(1.02 * edge) > 1e3
+
+
+def test_a_lower_restitution_shortens_the_step():
+    """At and above the default restitution the step is the verified fraction of the
+    Rayleigh time; at e = 0.1 it is 0.34 of it, the stable bound's ratio."""
+    assert damping_step_factor(0.5) == 1.0 and damping_step_factor(0.9) == 1.0
+    assert damping_step_factor(0.1) == pytest.approx(0.34, abs=0.005)
+    assert damping_step_factor(0.1) < damping_step_factor(0.3) < 1.0
+
+
 ROLLING_DISTANCE_TOL = 1e-3
 """Relative: the stopping distance of a rolling sphere against the rigid-body one.
 What the simulated sphere adds, the rolling spring's take-up mu_r F_n / k_t (1e-10 m
@@ -206,7 +236,7 @@ def test_rolling_friction_stops_a_rolling_sphere_where_rigid_bodies_do():
     rolling spring holds it; a constant torque would rock it). Without rolling
     friction it rolls on at v0."""
     mu_r, v0, g = 0.3, 0.005, 9.81
-    dist, v, rw, _ = _rolled(mu_r, v0, 30_000)  # 4.3 ms; it stops after 2.4 ms
+    dist, v, rw, _ = _rolled(mu_r, v0, 40_000)  # 4.1 ms; it stops after 2.4 ms
     assert dist == pytest.approx(1.4 * v0 ** 2 / (2 * mu_r * g), rel=ROLLING_DISTANCE_TOL)
     assert abs(v) < 1e-12 * v0 and abs(rw) < 1e-12 * v0
     _, v, rw, _ = _rolled(0.0, v0, 10_000)

@@ -39,6 +39,7 @@ __all__ = [
     "tsuji_alpha",
     "restitution_of_alpha",
     "rayleigh_time",
+    "damping_step_factor",
     "effective_moduli",
     "DEFAULT_COHESION",
     "DEFAULT_ROLLING_FRICTION",
@@ -154,6 +155,34 @@ def rayleigh_time(radius: float, density: float, material: ContactMaterial) -> f
     """T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), docs/model.md §4 (s)."""
     nu = material.poisson_ratio
     return math.pi * radius * math.sqrt(density / material.shear_modulus) / (0.1631 * nu + 0.8766)
+
+
+def _damped_step_limit(restitution: float) -> float:
+    """The largest omega dt at which the explicit damping of a contact's stiffest mode
+    stays stable (see damping_step_factor)."""
+    zeta = tsuji_alpha(restitution) * math.sqrt(7.0 / 12.0)
+    return 2.0 * (math.sqrt(zeta * zeta + 1.0) - zeta)
+
+
+def damping_step_factor(restitution: float) -> float:
+    """What the time step's fraction of the Rayleigh time is multiplied by for a
+    restitution below DEFAULT_RESTITUTION (1 at and above it).
+
+    The force loop takes the damping from the half-step velocity, so a mode of
+    frequency omega and damping ratio zeta advances as leapfrog with a lagged
+    damping term, stable (Jury's test on lambda² - (2 - 2 zeta a - a²) lambda +
+    1 - 2 zeta a) for a = omega dt <= 2 (sqrt(zeta² + 1) - zeta). The stiffest and
+    most damped mode of a contact is its tangential one with the spins: the contact
+    point of two spheres moves against an effective mass m/7 (1/m* + R²/I on each,
+    I = 0.4 m R²), where eta_t = alpha sqrt(2/3 m* k_t) gives zeta = alpha sqrt(7/12)
+    (a particle on a wall, m/3.5 against m*: the same zeta). The time step's
+    fractions (DEFAULT_TIME_STEP_FRACTION and the limits) were verified at the
+    default restitution (docs/verification.md); for a lower one the step shrinks
+    with the stable bound, so that its margin stays: at e = 0.1 (zeta 2.12) the
+    bound is 0.34 of e = 0.5's (zeta 0.44). A bed poured at e = 0.1 with the
+    default step did not come to rest in 6 s (n_edge 15, grit 20); at half the step
+    it did, in 27 s of machine time (docs/paper-comparison.md)."""
+    return min(1.0, _damped_step_limit(restitution) / _damped_step_limit(DEFAULT_RESTITUTION))
 
 
 def _rebound(alpha: float) -> tuple[float, float]:

@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from ..units import STANDARD_GRAVITY
-from .contact import ContactLaw, effective_moduli, rayleigh_time
+from .contact import ContactLaw, damping_step_factor, effective_moduli, rayleigh_time
 
 __all__ = ["Box", "Frame", "EngineCheckpoint", "EngineFactory", "EngineSettings",
            "ParticleState", "RunStats", "SimulationMeasures", "stable_time_step",
@@ -310,5 +310,7 @@ class with its interface (dem.lammps_engine.LammpsSimulation); see dem.backends.
 
 def stable_time_step(smallest_radius: float, density: float, law: ContactLaw,
                      fraction: float = DEFAULT_TIME_STEP_FRACTION) -> float:
-    """``fraction`` of the Rayleigh time of a particle of ``smallest_radius`` (s)."""
-    return fraction * rayleigh_time(smallest_radius, density, law.particle)
+    """``fraction`` of the Rayleigh time of a particle of ``smallest_radius`` (s),
+    shortened for a restitution below the default (contact.damping_step_factor)."""
+    return fraction * damping_step_factor(law.restitution) \
+        * rayleigh_time(smallest_radius, density, law.particle)
