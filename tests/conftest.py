@@ -61,6 +61,40 @@ def lattice(n_side: int, spacing: float, origin, rng: np.random.Generator, jitte
     return pts + jitter * spacing * (rng.random(pts.shape) - 0.5)
 
 
+def walled_pile(threads, law=None):
+    """A pile filling a narrow mould from wall to wall, landed, with a plate coming
+    down on it faster than any press (so that the plate itself asks for rebuilds)."""
+    rng = np.random.default_rng(5)
+    sim = make_sim(law or make_law(), box_side=8.2 * R, threads=threads)
+    pts = lattice(4, 2.05 * R, [1.05 * R, 1.05 * R, 1.05 * R], rng, jitter=0.02)
+    sim.add(pts, np.full(len(pts), R), np.full(len(pts), R / 1.06))
+    sim.run(2000)
+    top = float(np.max(sim.x[:, 2] + sim.radius))
+    sim.set_plate(top + 0.37 * R, -4.0)
+    return sim
+
+
+def exact_restore_goes_on_bit_for_bit(threads, law):
+    """Restored exactly into a new simulation, the pile under the moving plate goes on
+    as the one never stopped, through the contacts' histories and the rebuilds after
+    it; returns the last checkpoints of both."""
+    a = walled_pile(threads, law)
+    a.run(100)
+    cp = a.checkpoint()
+    b = make_sim(law, box_side=8.2 * R, threads=threads)
+    b.restore(cp, exact=True)
+    rebuilds = a.rebuild_count
+    for _ in range(10):
+        ra, rb = a.run(25), b.run(25)
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w), "diverged"
+        assert np.array_equal(a.wall_shear, b.wall_shear) and ra == rb
+        assert np.array_equal(a.wall_roll, b.wall_roll)
+    assert a.rebuild_count > rebuilds  # the histories went through a rebuild
+    ca, cb = a.checkpoint(), b.checkpoint()
+    assert np.array_equal(ca.shear, cb.shear) and np.array_equal(ca.roll, cb.roll)
+    return ca, cb
+
+
 KILL_WAIT_S = 300
 """How long a kill test waits for the checkpoint it kills after: a bound, not a timing."""
 
@@ -149,7 +183,8 @@ def pytest_configure(config):
 
 
 SLOW = frozenset(LONGEST_FIRST) | {"test_core_readings.py", "test_api.py", "test_engine.py",
-                                   "test_lammps_files.py", "test_kernel_cache.py"}
+                                   "test_lammps_files.py", "test_kernel_cache.py",
+                                   "test_rolling.py"}
 """Modules marked ``slow``: those that pour, press, run the engine or a command, or
 compile. ``make test-fast`` runs the others (analytic and unit tests, no engine)."""
 

@@ -1,5 +1,5 @@
 """The contact law: Tsuji damping calibration, Hertz contact time, restitution,
-cohesion, rolling resistance."""
+cohesion, the damped time step."""
 
 import math
 from dataclasses import replace
@@ -205,80 +205,3 @@ def test_a_lower_restitution_shortens_the_step():
     assert damping_step_factor(0.5) == 1.0 and damping_step_factor(0.9) == 1.0
     assert damping_step_factor(0.1) == pytest.approx(0.34, abs=0.005)
     assert damping_step_factor(0.1) < damping_step_factor(0.3) < 1.0
-
-
-ROLLING_DISTANCE_TOL = 1e-3
-"""Relative: the stopping distance of a rolling sphere against the rigid-body one.
-What the simulated sphere adds, the rolling spring's take-up mu_r F_n / k_t (1e-10 m
-here) and the settled contact's micro-oscillation, is below 1e-4 of the 6 um; measured
-3e-5."""
-
-
-def _rolled(mu_r, v0, steps):
-    """A sphere settled on the floor (its Hertz overlap under its weight, 5.4e-10 m),
-    set rolling along x at ``v0`` without slip: (distance, v_x, R w_y, sim) after
-    ``steps`` steps."""
-    sim = make_sim(replace(make_law(restitution=0.3), rolling_friction=mu_r))
-    sim.add([[20 * R, 20 * R, R - 5.4e-10]], [R], [R / 1.06])
-    sim.run(5_000)
-    x0 = sim.x[0, 0]
-    sim.v[0] = [v0, 0.0, 0.0]
-    sim.w[0] = [0.0, v0 / R, 0.0]
-    sim._forces_valid = False  # the velocities were set by hand
-    sim.run(steps)
-    return sim.x[0, 0] - x0, sim.v[0, 0], R * sim.w[0, 1], sim
-
-
-def test_rolling_friction_stops_a_rolling_sphere_where_rigid_bodies_do():
-    """A sphere rolling on the floor meets the torque mu_r R m g: with m dv/dt = F and
-    I dw/dt = -F R - mu_r R m g, rolling without slip decelerates at mu_r g / 1.4
-    (I = 0.4 m R²) and stops after 1.4 v0² / (2 mu_r g), where it stays at rest (a
-    rolling spring holds it; a constant torque would rock it). Without rolling
-    friction it rolls on at v0."""
-    mu_r, v0, g = 0.3, 0.005, 9.81
-    dist, v, rw, _ = _rolled(mu_r, v0, 40_000)  # 4.1 ms; it stops after 2.4 ms
-    assert dist == pytest.approx(1.4 * v0 ** 2 / (2 * mu_r * g), rel=ROLLING_DISTANCE_TOL)
-    assert abs(v) < 1e-12 * v0 and abs(rw) < 1e-12 * v0
-    _, v, rw, _ = _rolled(0.0, v0, 10_000)
-    assert v == pytest.approx(v0, rel=1e-12) and rw == pytest.approx(v0, rel=1e-12)
-
-
-def test_rolling_resistance_is_a_couple_and_leaves_twisting():
-    """Two frictionless spheres held together by cohesion, without gravity; one spins
-    about the line of centres and about an axis across it. The rolling resistance
-    brings the spins across the line to one (its torques are equal and opposite: the
-    spins' angular momentum stays, to round-off) and leaves the twist alone (the
-    model resists rolling, not twisting)."""
-    gamma, w0 = WATER_SURFACE_TENSION, 50.0
-    law = replace(make_law(restitution=0.3, friction=0.0, wall_friction=0.0),
-                  cohesion=gamma, rolling_friction=0.2)
-    sim = make_sim(law, gravity=0.0)
-    e_star, _ = effective_moduli(BOND, BOND)
-    delta_eq = (3 * math.pi * gamma * math.sqrt(R / 2) / e_star) ** (2 / 3)
-    c = 20 * R
-    sim.add([[c, c, c - R + delta_eq / 2], [c, c, c + R - delta_eq / 2]], [R, R],
-            [R / 1.06, R / 1.06])
-    sim.run(20_000)
-    sim.w[0] = [w0, 0.0, w0]
-    sim._forces_valid = False
-    sim.run(20_000)
-    assert sim.w[:, 0] == pytest.approx([w0 / 2, w0 / 2], rel=1e-9)
-    assert sim.w[:, 2] == pytest.approx([w0, 0.0], abs=1e-12 * w0)
-    assert abs(sim.w[:, 0].sum() - w0) < 1e-12 * w0
-
-
-@pytest.mark.parametrize("mu_r", [-0.1, math.inf, math.nan])
-def test_rolling_friction_is_checked(mu_r):
-    with pytest.raises(ValueError, match="rolling_friction"):
-        replace(make_law(), rolling_friction=mu_r)
-
-
-def test_lammps_refuses_rolling_friction_in_one_line():
-    """LAMMPS' rolling sds has one fixed stiffness, not Mindlin's: refused before
-    LAMMPS starts."""
-    from virtualwheel.dem.lammps_engine import LammpsSimulation
-    from virtualwheel.dem.types import Box, EngineSettings
-
-    law = replace(make_law(), rolling_friction=0.1)
-    with pytest.raises(ValueError, match="rolling friction 0.1: the embedded engine's alone"):
-        LammpsSimulation(Box(40 * R, 40 * R, 400 * R), law, RHO, 1e-8, EngineSettings(skin=R))

@@ -13,7 +13,8 @@ from virtualwheel.dem.errors import (NeighbourBufferFullError, NonFiniteStateErr
 from virtualwheel.dem import hugepages, kernels as K
 from virtualwheel.dem.neighbours import ROW_SLOTS, build_half_list, cell_order, transfer_history
 
-from conftest import RHO, R, lattice, make_law, make_sim
+from conftest import (RHO, R, exact_restore_goes_on_bit_for_bit, lattice, make_law, make_sim,
+                      walled_pile)
 
 ENERGY_TOL = 2e-3
 """Relative total-energy error of an undamped, frictionless gas of spheres with
@@ -151,20 +152,6 @@ def test_thread_count_gives_same_physics(rng):
     # the chunkings sum forces in other orders: equal to round-off, not bitwise (a
     # long run would let the round-off grow: granular flow is chaotic)
     assert np.allclose(a.state().velocities, b.state().velocities, rtol=1e-9, atol=1e-12)
-
-
-def test_thread_count_gives_same_rolling_resistance():
-    """The rolling torques a chunk defers to a later one arrive: the pile under the
-    plate turns the same on one and on two threads, to round-off (and rolling
-    resistance does act on it: without it, it turns otherwise)."""
-    law = replace(make_law(), rolling_friction=0.2)
-    runs = [_walled_pile(threads, law) for threads in (1, 2)] + [_walled_pile(2)]
-    for sim in runs:
-        sim.run(200)
-    w1, w2, w_free = (sim.state().angular_velocities for sim in runs)
-    scale = np.abs(w1).max()
-    assert np.abs(w1 - w2).max() < 1e-12 * scale
-    assert np.abs(w1 - w_free).max() > 1e-3 * scale
 
 
 def test_same_inputs_same_result(rng):
@@ -321,26 +308,13 @@ def test_fire_step_is_held_by_stiff_contacts():
     assert sim.time - t0 == pytest.approx(500 * sim.dt, rel=1e-12)
 
 
-def _walled_pile(threads, law=None):
-    """A pile filling a narrow mould from wall to wall, landed, with a plate coming
-    down on it faster than any press (so that the plate itself asks for rebuilds)."""
-    rng = np.random.default_rng(5)
-    sim = make_sim(law or make_law(), box_side=8.2 * R, threads=threads)
-    pts = lattice(4, 2.05 * R, [1.05 * R, 1.05 * R, 1.05 * R], rng, jitter=0.02)
-    sim.add(pts, np.full(len(pts), R), np.full(len(pts), R / 1.06))
-    sim.run(2000)
-    top = float(np.max(sim.x[:, 2] + sim.radius))
-    sim.set_plate(top + 0.37 * R, -4.0)
-    return sim
-
-
 @pytest.mark.parametrize("threads", [1, 2])
 def test_wall_candidates_miss_no_wall_contact(threads):
     """The force loop looks for wall contacts only among the particles chosen at each
     rebuild. Looking at every particle instead must give the same run, bit for bit,
     through contacts with the floor, all four sides and the plate, and through
     rebuilds the moving plate asks for."""
-    a, b = _walled_pile(threads), _walled_pile(threads)
+    a, b = walled_pile(threads), walled_pile(threads)
 
     def every_particle(self=b, plate=None):
         type(self)._choose_wall_candidates(self, plate)
@@ -384,7 +358,7 @@ def test_pooled_arrays_are_aligned_and_apart():
 def test_pooled_arrays_give_the_same_run(threads, monkeypatch):
     """The engine's arrays carved from blocks (as a big bed's are) or allocated one by
     one (as this small one's): the same run, bit for bit, through rebuilds."""
-    a, b = _walled_pile(threads), _walled_pile(threads)
+    a, b = walled_pile(threads), walled_pile(threads)
 
     def pooled_run(sim, steps):
         with monkeypatch.context() as m:
@@ -399,34 +373,18 @@ def test_pooled_arrays_give_the_same_run(threads, monkeypatch):
     assert a.x.base is None and a._mass.base is None
 
 
-@pytest.mark.parametrize("threads,mu_r", [(1, 0.0), (2, 0.0), (2, 0.2)])
-def test_an_exact_restore_goes_on_bit_for_bit(threads, mu_r):
-    """A resumed run (tests/test_resume.py, on one thread): restored exactly into a new
-    simulation, the pile under the moving plate goes on as the one never stopped, on
-    each thread count, through the contacts' histories (rolling ones too) and the
-    rebuilds after it."""
-    law = replace(make_law(), rolling_friction=mu_r)
-    a = _walled_pile(threads, law)
-    a.run(100)
-    cp = a.checkpoint()
-    b = make_sim(law, box_side=8.2 * R, threads=threads)
-    b.restore(cp, exact=True)
-    rebuilds = a.rebuild_count
-    for _ in range(10):
-        ra, rb = a.run(25), b.run(25)
-        assert np.array_equal(a.x, b.x) and np.array_equal(a.w, b.w), "diverged"
-        assert np.array_equal(a.wall_shear, b.wall_shear) and ra == rb
-        assert np.array_equal(a.wall_roll, b.wall_roll)
-    assert a.rebuild_count > rebuilds  # the histories went through a rebuild
-    ca, cb = a.checkpoint(), b.checkpoint()
-    assert np.array_equal(ca.shear, cb.shear) and np.array_equal(ca.roll, cb.roll)
-    assert bool(np.any(ca.roll)) == (mu_r > 0) and bool(np.any(ca.wall_roll)) == (mu_r > 0)
+@pytest.mark.parametrize("threads", [1, 2])
+def test_an_exact_restore_goes_on_bit_for_bit(threads):
+    """A resumed run (tests/test_resume.py, on one thread), on each thread count; without
+    rolling resistance the rolling histories stay zero (tests/test_rolling.py with it)."""
+    ca, _ = exact_restore_goes_on_bit_for_bit(threads, make_law())
+    assert not np.any(ca.roll) and not np.any(ca.wall_roll)
 
 
 def test_an_older_checkpoint_restores_without_rolling_histories():
     """A checkpoint saved before the rolling histories and the rolling friction's
     parameter slot (none of the three) restores exactly and goes on as the saved run."""
-    a = _walled_pile(1)
+    a = walled_pile(1)
     a.run(100)
     cp = a.checkpoint()
     old = replace(cp, roll=None, wall_roll=None, params=cp.params[:K.P_MU_ROLL])
