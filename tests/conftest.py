@@ -91,7 +91,8 @@ def exact_restore_goes_on_bit_for_bit(threads, law):
         assert np.array_equal(a.wall_roll, b.wall_roll)
     assert a.rebuild_count > rebuilds  # the histories went through a rebuild
     ca, cb = a.checkpoint(), b.checkpoint()
-    assert np.array_equal(ca.shear, cb.shear) and np.array_equal(ca.roll, cb.roll)
+    assert np.array_equal(ca.shear, cb.shear)
+    assert (ca.roll is None and cb.roll is None) or np.array_equal(ca.roll, cb.roll)
     return ca, cb
 
 

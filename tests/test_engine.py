@@ -378,7 +378,7 @@ def test_an_exact_restore_goes_on_bit_for_bit(threads):
     """A resumed run (tests/test_resume.py, on one thread), on each thread count; without
     rolling resistance the rolling histories stay zero (tests/test_rolling.py with it)."""
     ca, _ = exact_restore_goes_on_bit_for_bit(threads, make_law())
-    assert not np.any(ca.roll) and not np.any(ca.wall_roll)
+    assert ca.roll is None and ca.wall_roll is None  # none kept
 
 
 def test_an_older_checkpoint_restores_without_rolling_histories():

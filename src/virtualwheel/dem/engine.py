@@ -261,7 +261,7 @@ class Simulation(SimulationMeasures):
         shear = transfer_history(self._nbr_start, self._nbr, self._shear, start, nbr,
                                  old_of_new)
         roll = transfer_history(self._nbr_start, self._nbr, self._roll, start, nbr,
-                                old_of_new, odd=False) if self._law.rolling_friction \
+                                old_of_new, odd=False) if self._law.rolling_friction > 0.0 \
             else np.zeros_like(shear)
         # a pair may have touched where it has a history (a touching pair with none
         # needs no clearing when it parts; the force loop sets the flags again)
@@ -399,9 +399,9 @@ class Simulation(SimulationMeasures):
                 remaining, resume, self.x, self.v, self.w, self.force, self.torque,
                 self.radius, self._mass, self._inv_mass, self._inv_inertia, self._x_ref,
                 *self._pairs, self._shear, roll, self._touched, self.wall_shear, wall_roll,
-                *self._near,
-                self._chunks, self._defer_j, self._defer_f, self._defer_n, self._blk_k,
-                self._blk, self._wall_force, self._flags, self._power, self._prm, stats)
+                *self._near, self._chunks, self._defer_j, self._defer_f, self._defer_n,
+                self._blk_k, self._blk, self._wall_force, self._flags, self._power,
+                self._prm, stats)
             if status == K.NEED_REBUILD:
                 remaining -= done
                 rebuilds += 1
@@ -503,7 +503,15 @@ class Simulation(SimulationMeasures):
             time=self.time, next_id=self._next_id, list_reference=self._x_ref.copy(),
             touched=self._touched.copy(), params=self._prm.copy(),
             plate_height=self.plate_height, plate_velocity=self.plate_velocity,
-            quench=self.quench, roll=self._roll.copy(), wall_roll=self.wall_roll.copy())
+            quench=self.quench, **self._rolling_checkpoint())
+
+    def _rolling_checkpoint(self) -> dict:
+        """The rolling histories for a checkpoint: copies with rolling resistance, else
+        left out (all zero; a restore puts zeros back)."""
+        roll, wall_roll = self._rolling_histories()
+        if roll is None:
+            return {}
+        return {"roll": roll.copy(), "wall_roll": wall_roll.copy()}
 
     def restore(self, cp: EngineCheckpoint, exact: bool = False) -> None:
         """Continue from ``cp`` (the box, law and settings stay this simulation's).

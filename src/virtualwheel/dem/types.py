@@ -158,8 +158,9 @@ class EngineCheckpoint:
     plate_velocity: float = 0.0
     quench: bool = False
     roll: np.ndarray | None = None
-    """The pairs' rolling histories beside ``shear`` (None: none, a checkpoint of an
-    engine or a version without rolling resistance)."""
+    """The pairs' rolling histories beside ``shear`` (None: all zero; a run without
+    rolling resistance keeps none, nor does a checkpoint of another engine or of a
+    version before it)."""
     wall_roll: np.ndarray | None = None
     """The walls' rolling histories beside ``wall_shear`` (None: none)."""
     native: np.ndarray | None = None
