@@ -205,3 +205,41 @@ def test_a_lower_restitution_shortens_the_step():
     assert damping_step_factor(0.5) == 1.0 and damping_step_factor(0.9) == 1.0
     assert damping_step_factor(0.1) == pytest.approx(0.34, abs=0.005)
     assert damping_step_factor(0.1) < damping_step_factor(0.3) < 1.0
+
+
+@pytest.mark.parametrize("elastic, force, history", [
+    (False, -1.0, -1.0),  # the whole -0.1 - 2 held to 1, the spring made to match it
+    (True, -2.1, 0.1),    # the spring's 0.1 within the limit: it sticks, damper and all
+])
+def test_the_sliding_rules_by_hand(elastic, force, history):
+    """One step of a spring k = 1 with damping 2 from rest, at u = 1 for dt = 0.1 and the
+    limit 1: the spring stretches to 0.1, the damper gives -2. LAMMPS' rule holds the
+    sum (-2.1) to the limit and sets the spring to -(F + eta u) / k = -1 (it now pushes
+    along the motion); LIGGGHTS' holds the spring alone, which is within it."""
+    from virtualwheel.dem.contact_force import spring_slider
+
+    fx, fy, fz, sx, sy, sz = spring_slider(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                           1.0, 2.0, 1.0, 0.1, elastic)
+    assert (fx, fy, fz) == pytest.approx((force, 0.0, 0.0), abs=1e-15)
+    assert (sx, sy, sz) == pytest.approx((history, 0.0, 0.0), abs=1e-15)
+
+
+def test_the_liggghts_rule_rescales_the_spring_alone():
+    """Stretched to 3 with the limit 1 (k = 1, damping 2, u = 1, dt = 0.1): LIGGGHTS'
+    rule gives the limit along the spring, -1, no damping, and the spring 1."""
+    from virtualwheel.dem.contact_force import spring_slider
+
+    fx, _, _, sx, _, _ = spring_slider(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 2.9, 0.0, 0.0,
+                                       1.0, 2.0, 1.0, 0.1, True)
+    assert fx == pytest.approx(-1.0, abs=1e-15) and sx == pytest.approx(1.0, abs=1e-15)
+
+
+def test_the_sliding_rule_is_checked_and_lammps_refuses_liggghts():
+    from virtualwheel.dem.lammps_engine import LammpsSimulation
+    from virtualwheel.dem.types import Box, EngineSettings
+
+    with pytest.raises(ValueError, match="sliding rule 'coulomb'"):
+        replace(make_law(), sliding_rule="coulomb")
+    law = replace(make_law(), sliding_rule="liggghts")
+    with pytest.raises(ValueError, match="sliding rule 'liggghts': the embedded engine's"):
+        LammpsSimulation(Box(40 * R, 40 * R, 400 * R), law, RHO, 1e-8, EngineSettings(skin=R))

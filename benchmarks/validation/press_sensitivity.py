@@ -25,6 +25,8 @@ floor and mean pressure and body bonding strength. Variants, joined with "+" to 
                R^2; 0.072, water's, is a water bridge's largest force; own pour)
   roll=<x>     rolling friction mu_r = x on every contact (what a sphere lacks of a grain's
                shape; 0.05-0.3 from rounded to angular; own pour)
+  slide=<r>    the sliding rule r: lammps (the default) or liggghts (the spring alone held
+               to the Coulomb limit, as the paper's engine; own pour)
   drop=<x>     the insertion region x mould sides high above the bed (default 1: poured
                from height above 1, gently below; own pour)
   I=<x>        the plate at inertial number x (the plate's speed bound lifted)
@@ -104,8 +106,8 @@ def marking(grit: int) -> str:
     return f"A{grit}K5V"
 
 
-POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "roll", "drop", "tap", "maxpour",
-             "shell", "shellplus", "mould")
+POUR_KEYS = ("bond", "mono", "mu", "muw", "e", "rho", "coh", "roll", "slide", "drop", "tap",
+             "maxpour", "shell", "shellplus", "mould")
 """Variant parts that change the poured bed (each pours its own)."""
 
 
@@ -159,6 +161,8 @@ def _mix_and_pour(variant: str, grit: int) -> tuple[Mix, PackingSettings, str]:
             mix = replace(mix, cohesion=float(value))
         elif key == "roll":
             mix = replace(mix, rolling_friction=float(value))
+        elif key == "slide":
+            mix = replace(mix, sliding_rule=value)
         elif key == "drop":
             pour_settings["batch_height_factor"] = float(value)
         elif key == "tap":

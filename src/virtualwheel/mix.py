@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dem.contact import (DEFAULT_COHESION, DEFAULT_FRICTION, DEFAULT_RESTITUTION,
-                          DEFAULT_ROLLING_FRICTION, ContactLaw, ContactMaterial)
+                          DEFAULT_ROLLING_FRICTION, DEFAULT_SLIDING_RULE, ContactLaw,
+                          ContactMaterial)
 from .grains import GrainSizeDistribution, Recipe, composite_density, grain_distribution
 from .spec import WheelSpec
 
@@ -62,6 +63,8 @@ class Mix:
     """J/m²: the coated grains' surface energy (ContactLaw.cohesion)."""
     rolling_friction: float = DEFAULT_ROLLING_FRICTION
     """-: the contacts' rolling friction mu_r (ContactLaw.rolling_friction)."""
+    sliding_rule: str = DEFAULT_SLIDING_RULE
+    """How a sliding contact is held (ContactLaw.sliding_rule)."""
 
     @property
     def particle_density(self) -> float:
@@ -75,7 +78,8 @@ class Mix:
     @property
     def law(self) -> ContactLaw:
         return ContactLaw(self.bond, self.wall, self.restitution, self.friction,
-                          self.wall_friction, self.cohesion, self.rolling_friction)
+                          self.wall_friction, self.cohesion, self.rolling_friction,
+                          self.sliding_rule)
 
     def sample_radii(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(particle radii, grain radii) of ``n`` particles drawn with ``rng`` (m)."""

@@ -43,6 +43,8 @@ __all__ = [
     "effective_moduli",
     "DEFAULT_COHESION",
     "DEFAULT_ROLLING_FRICTION",
+    "DEFAULT_SLIDING_RULE",
+    "SLIDING_RULES",
     "WATER_SURFACE_TENSION",
 ]
 
@@ -54,6 +56,15 @@ DEFAULT_COHESION = 0.0
 """Surface energy of the particles' contacts (J/m²): none, the paper's model (its
 LIGGGHTS contacts are Hertz-Mindlin without cohesion). WATER_SURFACE_TENSION is the
 wetting agent's scale."""
+SLIDING_RULES = ("lammps", "liggghts")
+"""How a sliding contact's tangential force and history are limited
+(contact_force.spring_slider): "lammps", the spring and the damper together held to
+the Coulomb limit and the history made consistent with the held force (LAMMPS'
+gran/hertz/history and pair granular); "liggghts", the spring alone held and
+rescaled, no damping while sliding (LIGGGHTS' tangential_model_history, the paper's
+engine). They differ where the damping is large against the limit."""
+DEFAULT_SLIDING_RULE = "lammps"
+"""The rule of the model so far (docs/model.md §4, "Decisions")."""
 DEFAULT_ROLLING_FRICTION = 0.0
 """Rolling friction mu_r (-): none, the paper's model (its LIGGGHTS contacts have no
 rolling resistance model; a sphere's rolling then meets no torque but that of
@@ -120,10 +131,15 @@ class ContactLaw:
     """mu_r (-) of every contact, particles and walls: a rolling spring-dashpot with
     Mindlin's tangential stiffness, its torque capped at mu_r R* F_n (docs/model.md
     §4; contact_force.rolling_resistance)."""
+    sliding_rule: str = DEFAULT_SLIDING_RULE
+    """One of SLIDING_RULES: how the Coulomb limit holds a sliding contact."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.restitution <= 1.0:
             raise ValueError(f"restitution {self.restitution!r} must lie in (0, 1]")
+        if self.sliding_rule not in SLIDING_RULES:
+            raise ValueError(f"sliding rule {self.sliding_rule!r}: expected one of "
+                             f"{', '.join(SLIDING_RULES)}")
         for name in ("friction", "wall_friction", "cohesion", "rolling_friction"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):

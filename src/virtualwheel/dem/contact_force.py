@@ -20,16 +20,20 @@ set), so the engine's non-finite checks stay valid."""
 
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def spring_slider(nx, ny, nz, ux, uy, uz, sx, sy, sz, k, eta, fmax, dt):
+def spring_slider(nx, ny, nz, ux, uy, uz, sx, sy, sz, k, eta, fmax, dt, elastic):
     """A tangential spring-dashpot with a Coulomb slider, and its history.
 
     ``u`` is the tangential velocity that stretches the spring, ``s`` the spring's
     extension, kept in the tangent plane of ``n`` (projection, as LAMMPS'
     gran/*/history), ``k`` and ``eta`` its stiffness and damping, ``fmax`` the
-    slider's limit. Returns the force -k s - eta u capped at fmax, and the new
-    extension: where it slides, the one consistent with the capped force
-    (LAMMPS/LIGGGHTS convention). Mindlin's friction and the rolling resistance
-    are both this element (docs/model.md §4).
+    slider's limit. Returns the force and the new extension. ``elastic`` false
+    (LAMMPS' rule, gran/hertz/history and pair granular): the force -k s - eta u
+    capped at fmax, the extension the one consistent with the capped force. True
+    (LIGGGHTS' rule, tangential_model_history): the spring alone is held to fmax and
+    rescaled to it, without damping while it slides; sticking, -k s - eta u. The
+    callers pass ``elastic`` as a constant, so the compiler drops the other rule.
+    Mindlin's friction and the rolling resistance are both this element
+    (docs/model.md §4).
     """
     sn = sx * nx + sy * ny + sz * nz
     sx -= sn * nx
@@ -38,33 +42,42 @@ def spring_slider(nx, ny, nz, ux, uy, uz, sx, sy, sz, k, eta, fmax, dt):
     sx += ux * dt
     sy += uy * dt
     sz += uz * dt
-    fx = -k * sx - eta * ux
-    fy = -k * sy - eta * uy
-    fz = -k * sz - eta * uz
-    f2 = fx * fx + fy * fy + fz * fz
+    fex = -k * sx
+    fey = -k * sy
+    fez = -k * sz
+    fx = fex - eta * ux
+    fy = fey - eta * uy
+    fz = fez - eta * uz
+    # what the slider holds: the whole force (LAMMPS) or the spring's (LIGGGHTS)
+    hx = fex if elastic else fx
+    hy = fey if elastic else fy
+    hz = fez if elastic else fz
+    h2 = hx * hx + hy * hy + hz * hz
     # written as selects, not a branch, so that the compiler can vectorise a loop over
-    # contacts; where it slides, f2 > 0 and k > 0 since delta > 0 (the values where it
+    # contacts; where it slides, h2 > 0 and k > 0 since delta > 0 (the values where it
     # does not slide are discarded)
-    slide = f2 > fmax * fmax
-    scale = fmax / math.sqrt(f2) if slide else 1.0
-    fx *= scale
-    fy *= scale
-    fz *= scale
+    slide = h2 > fmax * fmax
+    scale = fmax / math.sqrt(h2) if slide else 1.0
+    fx = hx * scale if slide else fx
+    fy = hy * scale if slide else fy
+    fz = hz * scale if slide else fz
     inv_k = 1.0 / k
-    sx = -(fx + eta * ux) * inv_k if slide else sx
-    sy = -(fy + eta * uy) * inv_k if slide else sy
-    sz = -(fz + eta * uz) * inv_k if slide else sz
+    damped = 0.0 if elastic else eta  # the damping the history takes back
+    sx = -(fx + damped * ux) * inv_k if slide else sx
+    sy = -(fy + damped * uy) * inv_k if slide else sy
+    sz = -(fz + damped * uz) * inv_k if slide else sz
     return fx, fy, fz, sx, sy, sz
 
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
-                  r_eff, m_eff, e_star, g_star, alpha, mu, dt, f_pull):
+                  r_eff, m_eff, e_star, g_star, alpha, mu, dt, f_pull, elastic):
     """Force of the law on body i for one contact (see module docstring).
 
     ``n`` points from j to i, ``vr`` is the velocity of i's contact point relative
     to j's, ``s`` the tangential displacement history, ``f_pull`` the contact's DMT
-    pull-off force 4 pi gamma R* (0 without cohesion). Returns the force on i
+    pull-off force 4 pi gamma R* (0 without cohesion), ``elastic`` the sliding rule
+    (spring_slider). Returns the force on i
     (fx, fy, fz), its tangential part, the normal force (negative: attraction), the
     updated history, and what the rolling resistance takes from the contact: the
     tangential stiffness and damping and the normal force that bounds friction.
@@ -88,7 +101,7 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
     vty = vry - vn * ny
     vtz = vrz - vn * nz
     ftx, fty, ftz, sx, sy, sz = spring_slider(nx, ny, nz, vtx, vty, vtz, sx, sy, sz,
-                                              kt, eta_t, mu * f_bound, dt)
+                                              kt, eta_t, mu * f_bound, dt, elastic)
     fx = fn * nx + ftx
     fy = fn * ny + fty
     fz = fn * nz + ftz
@@ -97,7 +110,7 @@ def hertz_mindlin(delta, nx, ny, nz, vrx, vry, vrz, sx, sy, sz,
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
 def rolling_resistance(nx, ny, nz, ox, oy, oz, rx, ry, rz, r_eff, kt, eta_t, mu_r,
-                       f_bound, dt):
+                       f_bound, dt, elastic):
     """The rolling resistance's torque on body i for one contact, and its history.
 
     ``o`` is i's angular velocity less j's, ``r`` the rolling displacement: a
@@ -114,7 +127,7 @@ def rolling_resistance(nx, ny, nz, ox, oy, oz, rx, ry, rz, r_eff, kt, eta_t, mu_
     uy = r_eff * (oz * nx - ox * nz)
     uz = r_eff * (ox * ny - oy * nx)
     fx, fy, fz, rx, ry, rz = spring_slider(nx, ny, nz, ux, uy, uz, rx, ry, rz,
-                                           kt, eta_t, mu_r * f_bound, dt)
+                                           kt, eta_t, mu_r * f_bound, dt, elastic)
     mx = r_eff * (ny * fz - nz * fy)
     my = r_eff * (nz * fx - nx * fz)
     mz = r_eff * (nx * fy - ny * fx)

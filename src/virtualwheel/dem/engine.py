@@ -172,6 +172,7 @@ class Simulation(SimulationMeasures):
         p[K.P_MU] = law.friction
         p[K.P_PULL] = 4.0 * math.pi * law.cohesion
         p[K.P_MU_ROLL] = law.rolling_friction
+        p[K.P_SLIDE_ELASTIC] = 1.0 if law.sliding_rule == "liggghts" else 0.0
         p[K.P_ESTAR_W] = e_star_w
         p[K.P_GSTAR_W] = g_star_w
         p[K.P_MU_W] = law.wall_friction
@@ -552,6 +553,7 @@ class Simulation(SimulationMeasures):
             # end before the rolling friction's
             self._prm[K.P_PULL] = 4.0 * math.pi * self._law.cohesion
             self._prm[K.P_MU_ROLL] = self._law.rolling_friction
+            self._prm[K.P_SLIDE_ELASTIC] = 1.0 if self._law.sliding_rule == "liggghts" else 0.0
             self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True
             return

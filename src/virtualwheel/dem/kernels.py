@@ -81,8 +81,10 @@ P_FIRE_DT_MAX = 21  # P_DT is FIRE's current one while it runs
 P_PLATE_REF = 22  # the plate's height when the walls' candidates were chosen
 P_PLATE_SLACK = 23  # how far the plate may move from there before the list is rebuilt
 P_MU_ROLL = 24  # the rolling friction mu_r of every contact; 0: no rolling resistance.
-# Checkpoints saved before this slot was added have 24: the engine sets it from its law
-N_PARAMS = 25
+P_SLIDE_ELASTIC = 25  # 1: LIGGGHTS' sliding rule (the spring alone held), 0: LAMMPS'.
+# Checkpoints saved before these slots were added have 24: the engine sets them from
+# its law
+N_PARAMS = 26
 
 # FIRE (Bitzek et al., PRL 97 (2006) 170201), their parameters
 FIRE_ALPHA_START = 0.1
@@ -183,9 +185,10 @@ def _store_results(b, q, f0, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz):
 
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull):
-    """The contact law on pair q of block ``b`` (inputs B_DX ... B_SZ); returns its
-    normal, R* and the law's results (contact_force.hertz_mindlin)."""
+def _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull, elastic):
+    """The contact law on pair q of block ``b`` (inputs B_DX ... B_SZ) under the
+    sliding rule ``elastic``; returns its normal, R* and the law's results
+    (contact_force.hertz_mindlin)."""
     dx = b[B_DX * STRIDE + q]
     dy = b[B_DY * STRIDE + q]
     dz = b[B_DZ * STRIDE + q]
@@ -215,7 +218,7 @@ def _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull):
     return (nx, ny, nz, r_eff) + hertz_mindlin(
         delta, nx, ny, nz, vrx, vry, vrz,
         b[B_SX * STRIDE + q], b[B_SY * STRIDE + q], b[B_SZ * STRIDE + q],
-        r_eff, m_eff, e_star, g_star, alpha, mu, dt, pull * r_eff)
+        r_eff, m_eff, e_star, g_star, alpha, mu, dt, pull * r_eff, elastic)
 
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -238,23 +241,33 @@ def _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull):
     per instruction with AVX2)."""
     for q in range(nt):
         nx, ny, nz, r_eff, fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
-            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull)
+            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull, False)
         # n x F_t: the torque on i is -R_i n x F_t, on j -R_j n x F_t
         _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _law_rolling_block(b, nt, e_star, g_star, alpha, mu, dt, pull, mu_r):
+def _law_elastic_block(b, nt, e_star, g_star, alpha, mu, dt, pull):
+    """_law_block under LIGGGHTS' sliding rule (a loop of its own: the rule is a
+    constant in each, so that the default's stays as it was)."""
+    for q in range(nt):
+        nx, ny, nz, r_eff, fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
+            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull, True)
+        _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _law_rolling_block(b, nt, e_star, g_star, alpha, mu, dt, pull, mu_r, elastic):
     """_law_block with rolling resistance: inputs B_OX ... B_RZ too, results B_MX ...
     B_NRZ too. A loop of its own, so that the law without it stays as it was."""
     for q in range(nt):
         nx, ny, nz, r_eff, fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
-            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull)
+            _pair_law(b, q, e_star, g_star, alpha, mu, dt, pull, elastic)
         _store_results(b, q, B_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
         mx, my, mz, rx, ry, rz = rolling_resistance(
             nx, ny, nz, b[B_OX * STRIDE + q], b[B_OY * STRIDE + q], b[B_OZ * STRIDE + q],
             b[B_RX * STRIDE + q], b[B_RY * STRIDE + q], b[B_RZ * STRIDE + q],
-            r_eff, kt, eta_t, mu_r, f_bound, dt)
+            r_eff, kt, eta_t, mu_r, f_bound, dt, elastic)
         _store_rolling(b, q, B_MX, mx, my, mz, rx, ry, rz)
 
 
@@ -273,6 +286,7 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, roll
     mu = prm[P_MU]
     pull = prm[P_PULL]
     mu_r = prm[P_MU_ROLL]
+    elastic = prm[P_SLIDE_ELASTIC] != 0.0
     b = blk[c]
     bk = blk_k[c]
     lo = chunks[c]
@@ -349,7 +363,9 @@ def _chunk_forces(c, x, v, w, radius, mass, nbr_start, nbr_i, nbr_j, shear, roll
         # (3) the law
         if roll is not None:
             _gather_rolling(b, bk, nt, w, roll)
-            _law_rolling_block(b, nt, e_star, g_star, alpha, mu, dt, pull, mu_r)
+            _law_rolling_block(b, nt, e_star, g_star, alpha, mu, dt, pull, mu_r, elastic)
+        elif elastic:
+            _law_elastic_block(b, nt, e_star, g_star, alpha, mu, dt, pull)
         else:
             _law_block(b, nt, e_star, g_star, alpha, mu, dt, pull)
         # (4) the forces on i, the reactions on j (deferred beyond the chunk)
@@ -461,39 +477,47 @@ def _scatter_rolling(c, b, bk, nt, hi_u, roll, torque, defer_j, defer_f, nd):
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt, mu_r):
+def _wall_law_block(b, nt, nx, ny, nz, e_star, g_star, alpha, mu, dt, mu_r, elastic):
     """The contact law on the ``nt`` contacts with one wall (inward normal n) of
     block ``b``: fields W_DELTA ... W_M in, W_FX ... W_NSZ out; vectorised as
     _law_block is. A wall is a body of infinite radius and mass: R* and m* are the
     particle's. With rolling resistance (``mu_r`` > 0) a loop of its own, as the
-    pairs', W_OX ... W_RZ in and W_MX ... W_NRZ out too."""
+    pairs', W_OX ... W_RZ in and W_MX ... W_NRZ out too; under LIGGGHTS' sliding rule
+    (``elastic``) another, as the pairs'."""
     if mu_r > 0.0:
         for q in range(nt):
             fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
-                _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt)
+                _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt, elastic)
             _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
             mx, my, mz, rx, ry, rz = rolling_resistance(
                 nx, ny, nz, b[W_OX * STRIDE + q], b[W_OY * STRIDE + q], b[W_OZ * STRIDE + q],
                 b[W_RX * STRIDE + q], b[W_RY * STRIDE + q], b[W_RZ * STRIDE + q],
-                b[W_R * STRIDE + q], kt, eta_t, mu_r, f_bound, dt)
+                b[W_R * STRIDE + q], kt, eta_t, mu_r, f_bound, dt, elastic)
             _store_rolling(b, q, W_MX, mx, my, mz, rx, ry, rz)
+        return
+    if elastic:
+        for q in range(nt):
+            fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
+                _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt, True)
+            _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
         return
     for q in range(nt):
         fx, fy, fz, ftx, fty, ftz, fn, sx, sy, sz, kt, eta_t, f_bound = \
-            _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt)
+            _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt, False)
         # n x F_t: the torque on the particle is -R n x F_t
         _store_results(b, q, W_FX, nx, ny, nz, fx, fy, fz, ftx, fty, ftz, sx, sy, sz)
 
 
 @numba.njit(cache=True, inline="always", fastmath=FASTMATH, error_model="numpy")
-def _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt):
-    """The contact law on wall contact q of block ``b`` (no cohesion: a mould is
-    released)."""
+def _wall_law(b, q, nx, ny, nz, e_star, g_star, alpha, mu, dt, elastic):
+    """The contact law on wall contact q of block ``b`` under the sliding rule
+    ``elastic`` (no cohesion: a mould is released)."""
     return hertz_mindlin(
         b[W_DELTA * STRIDE + q], nx, ny, nz,
         b[W_VX * STRIDE + q], b[W_VY * STRIDE + q], b[W_VZ * STRIDE + q],
         b[W_SX * STRIDE + q], b[W_SY * STRIDE + q], b[W_SZ * STRIDE + q],
-        b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt, 0.0)
+        b[W_R * STRIDE + q], b[W_M * STRIDE + q], e_star, g_star, alpha, mu, dt, 0.0,
+        elastic)
 
 
 @numba.njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -581,6 +605,7 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, wall_roll, near, near_sta
     g_star_w = prm[P_GSTAR_W]
     mu_w = prm[P_MU_W]
     mu_r = prm[P_MU_ROLL] if wall_roll is not None else 0.0
+    elastic = prm[P_SLIDE_ELASTIC] != 0.0
     plate_v = prm[P_PLATE_V]
     wall_shear = flat(wall_shear)
     for wl in range(N_WALLS):
@@ -628,10 +653,12 @@ def _chunk_walls(c, x, v, w, radius, mass, wall_shear, wall_roll, near, near_sta
                 _gather_wall_rolling(b, nt, i3, h, keep, w, wall_roll)
             nt += np.uint64(touch)
             if nt == U_BLOCK:
-                _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt, mu_r)
+                _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt, mu_r,
+                                elastic)
                 _wall_sums(c, wl, b, bk, nt, wall_shear, wall_roll, wall_force, force, torque)
                 nt = U0
-        _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt, mu_r)
+        _wall_law_block(b, nt, nx, ny, nz, e_star_w, g_star_w, alpha, mu_w, dt, mu_r,
+                        elastic)
         _wall_sums(c, wl, b, bk, nt, wall_shear, wall_roll, wall_force, force, torque)
 
 

@@ -210,6 +210,10 @@ class LammpsSimulation(SimulationMeasures):
             raise ValueError(f"rolling friction {law.rolling_friction!r}: the embedded "
                              "engine's alone (LAMMPS' rolling sds has a fixed stiffness, "
                              "not Mindlin's; docs/lammps.md)")
+        if law.sliding_rule != "lammps":
+            raise ValueError(f"sliding rule {law.sliding_rule!r}: the embedded engine's "
+                             "alone (LAMMPS holds spring and damper together; "
+                             "docs/lammps.md)")
         lammps = _load_lammps()
         self.box = box
         self.side_wall_forces = bool(side_wall_forces)
