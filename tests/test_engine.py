@@ -308,6 +308,23 @@ def test_fire_step_is_held_by_stiff_contacts():
     assert sim.time - t0 == pytest.approx(500 * sim.dt, rel=1e-12)
 
 
+def test_a_low_restitution_holds_fire_sooner():
+    """At e = 0.1 the stiffness bound of FIRE's step shrinks with the damping's bound
+    (contact.damping_step_factor): pressed spheres whose omega dt lies between the two
+    bounds keep FIRE at the run's own step, where the undamped bound would have let it
+    lengthen (and the bed chatter: docs/model.md §4)."""
+    from virtualwheel.dem.contact import damping_step_factor
+
+    sim = make_sim(make_law(restitution=0.1), gravity=0.0, fire_time_step_fraction=0.5)
+    sim.add([[20 * R, 20 * R, (20 + 1.5 * k) * R] for k in range(3)], [R] * 3, [R / 1.06] * 3)
+    w_dt = sim.highest_contact_frequency() * sim.dt
+    assert FIRE_STIFFNESS_LIMIT * damping_step_factor(0.1) < w_dt < FIRE_STIFFNESS_LIMIT
+    sim.quench = True
+    t0 = sim.time
+    sim.run(500)
+    assert sim.time - t0 == pytest.approx(500 * sim.dt, rel=1e-12)
+
+
 @pytest.mark.parametrize("threads", [1, 2])
 def test_wall_candidates_miss_no_wall_contact(threads):
     """The force loop looks for wall contacts only among the particles chosen at each

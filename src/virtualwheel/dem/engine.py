@@ -20,7 +20,7 @@ import numpy as np
 
 from .._kernel_cache import ensure_current_kernel_caches
 from . import kernels as K
-from .contact import ContactLaw, effective_moduli
+from .contact import ContactLaw, damping_step_factor, effective_moduli
 from .errors import NonFiniteStateError, ParticleEscapedError, UnsafeTimeStepError
 from .hugepages import pooled
 from .types import (DEFAULT_FIRE_TIME_STEP_FRACTION, DEFAULT_TIME_STEP_FRACTION,
@@ -380,7 +380,10 @@ class Simulation(SimulationMeasures):
             if longest > self._dt:  # the stiffness bound can only shorten it
                 omega = self.highest_contact_frequency()
                 if omega > 0.0:
-                    longest = min(longest, FIRE_STIFFNESS_LIMIT / omega)
+                    # the damping's bound too (contact.damping_step_factor): a low
+                    # restitution's contacts give way sooner
+                    longest = min(longest, FIRE_STIFFNESS_LIMIT
+                                  * damping_step_factor(self._law.restitution) / omega)
             self._prm[K.P_FIRE_DT_MAX] = max(self._dt, longest)
             self._prm[K.P_DT] = min(self._prm[K.P_DT], self._prm[K.P_FIRE_DT_MAX])
         else:
