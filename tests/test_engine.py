@@ -312,7 +312,7 @@ def test_a_low_restitution_holds_fire_sooner():
     """At e = 0.1 the stiffness bound of FIRE's step shrinks with the damping's bound
     (contact.damping_step_factor): pressed spheres whose omega dt lies between the two
     bounds keep FIRE at the run's own step, where the undamped bound would have let it
-    lengthen (and the bed chatter: docs/model.md §4)."""
+    lengthen (under LIGGGHTS' sliding rule a relaxation then blew up: docs/model.md §4)."""
     from virtualwheel.dem.contact import damping_step_factor
 
     sim = make_sim(make_law(restitution=0.1), gravity=0.0, fire_time_step_fraction=0.5)
