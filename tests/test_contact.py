@@ -243,3 +243,21 @@ def test_the_sliding_rule_is_checked_and_lammps_refuses_liggghts():
     law = replace(make_law(), sliding_rule="liggghts")
     with pytest.raises(ValueError, match="sliding rule 'liggghts': the embedded engine's"):
         LammpsSimulation(Box(40 * R, 40 * R, 400 * R), law, RHO, 1e-8, EngineSettings(skin=R))
+
+
+@pytest.mark.parametrize("rule", ["lammps", "liggghts"])
+def test_a_sliding_sphere_rolls_off_at_five_sevenths_of_its_speed(rule):
+    """A sphere set sliding on the floor without spin: friction slows it at mu g and
+    spins it up until it rolls, at 5/7 of its speed (rigid bodies, I = 0.4 m R²), under
+    either sliding rule (they differ only where the damper meets the limit)."""
+    v0 = 0.01
+    sim = make_sim(replace(make_law(), sliding_rule=rule))
+    sim.add([[20 * R, 20 * R, R - 5.4e-10]], [R], [R / 1.06])
+    sim.run(5_000)
+    sim.v[0] = [v0, 0.0, 0.0]
+    sim._forces_valid = False  # the velocity was set by hand
+    sim.run(15_000)  # it rolls after 2 v0 / (7 mu g) = 0.58 ms, 4 000 steps
+    # to 1e-6: the momentum balance about the contact point holds whatever the
+    # contact's compliance; measured 1e-13
+    assert sim.v[0, 0] == pytest.approx(5 / 7 * v0, rel=1e-6)
+    assert R * sim.w[0, 1] == pytest.approx(5 / 7 * v0, rel=1e-6)
