@@ -170,9 +170,7 @@ class Simulation(SimulationMeasures):
         p[K.P_GSTAR] = g_star
         p[K.P_ALPHA] = law.alpha
         p[K.P_MU] = law.friction
-        p[K.P_PULL] = 4.0 * math.pi * law.cohesion
-        p[K.P_MU_ROLL] = law.rolling_friction
-        p[K.P_SLIDE_ELASTIC] = 1.0 if law.sliding_rule == "liggghts" else 0.0
+        self._set_late_law_params()
         p[K.P_ESTAR_W] = e_star_w
         p[K.P_GSTAR_W] = g_star_w
         p[K.P_MU_W] = law.wall_friction
@@ -185,6 +183,15 @@ class Simulation(SimulationMeasures):
         p[K.P_SIDES_ON] = 1.0 if self.box.side_walls else 0.0
         p[K.P_HALF_SKIN] = 0.5 * self.settings.skin
         # P_QUENCH is left to run(), which starts FIRE afresh when it turns on
+
+    def _set_late_law_params(self) -> None:
+        """The law's slots that older checkpoints lack or hold otherwise (the box's
+        ceiling in the cohesion's; no rolling friction's or sliding rule's): set from
+        the law here and again after an exact restore."""
+        law, p = self._law, self._prm
+        p[K.P_PULL] = 4.0 * math.pi * law.cohesion
+        p[K.P_MU_ROLL] = law.rolling_friction
+        p[K.P_SLIDE_ELASTIC] = 1.0 if law.sliding_rule == "liggghts" else 0.0
 
     # ------------------------------------------------------------------ particles
     @property
@@ -552,11 +559,7 @@ class Simulation(SimulationMeasures):
             self.plate_velocity = cp.plate_velocity
             self.quench = cp.quench
             self._prm[:len(cp.params)] = cp.params
-            # an older checkpoint may hold the box's ceiling in the cohesion's slot, or
-            # end before the rolling friction's
-            self._prm[K.P_PULL] = 4.0 * math.pi * self._law.cohesion
-            self._prm[K.P_MU_ROLL] = self._law.rolling_friction
-            self._prm[K.P_SLIDE_ELASTIC] = 1.0 if self._law.sliding_rule == "liggghts" else 0.0
+            self._set_late_law_params()
             self._choose_wall_candidates(plate=float(cp.params[K.P_PLATE_REF]))
             self._forces_valid = True
             return

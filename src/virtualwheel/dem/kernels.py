@@ -11,7 +11,8 @@ y = Ly) keep histories per particle in ``wall_shear`` and ``wall_roll`` (N, 6, 3
 Without rolling resistance ``roll`` and ``wall_roll`` are None: numba then compiles
 the kernels without its code (it prunes a branch on an argument that is None), so
 that the engine without it runs as fast as before it was added (measured with the
-rolling code behind a flag read at run time: x0.96 on the benchmark bed).
+rolling code behind a flag read at run time: x0.95-0.96 on an n_edge 15 bed, against
+0.99 compiled out; benchmarks/RESULTS.md).
 
 Indices read from arrays (the list, the block's pair records, the wall candidates,
 the deferred reactions' targets) and loop counters that start at a value read from
