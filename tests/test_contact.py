@@ -178,15 +178,14 @@ def test_lammps_refuses_cohesion_in_one_line():
         LammpsSimulation(Box(40 * R, 40 * R, 400 * R), law, RHO, 1e-8, EngineSettings(skin=R))
 
 
-@pytest.mark.parametrize("e", [0.1, 0.5])
-def test_the_damped_step_bound_is_the_edge_of_stability(e):
-    """A mode of frequency 1 and the damping ratio of a contact's tangential mode with
-    the spins, advanced as the force loop does (the damping from the half-step
-    velocity): just inside the bound it decays, just outside it grows."""
-    from virtualwheel.dem.contact import _damped_step_limit
-
-    zeta = tsuji_alpha(e) * math.sqrt(7 / 12)
-    edge = _damped_step_limit(e)
+@pytest.mark.parametrize("zeta", [2.0, 5.0, 20.0])
+def test_explicit_damping_grows_past_two_over_dt(zeta):
+    """A heavily damped mode (damping rate D = 2 zeta omega) advanced as the force loop
+    does, the damping from the half-step velocity: its edge of stability approaches
+    D dt = 2 as the damping dominates (2 zeta (sqrt(zeta² + 1) - zeta): 1.89 at zeta
+    2, 1.98 at 5), whatever the stiffness. This is why the step shrinks as 1 / alpha."""
+    edge = 2.0 * (math.sqrt(zeta * zeta + 1.0) - zeta)  # omega dt (Jury's test)
+    assert 2 * zeta * edge == pytest.approx(2.0, rel=0.06)
 
     def amplitude(dt, steps=4000):
         x, v = 1.0, 0.0
@@ -201,9 +200,11 @@ def test_the_damped_step_bound_is_the_edge_of_stability(e):
 
 def test_a_lower_restitution_shortens_the_step():
     """At and above the default restitution the step is the verified fraction of the
-    Rayleigh time; at e = 0.1 it is 0.34 of it, the stable bound's ratio."""
+    Rayleigh time; below it shrinks as the damping grows, alpha(0.5) / alpha(e):
+    0.205 at e = 0.1 (alpha 0.571 and 2.780)."""
     assert damping_step_factor(0.5) == 1.0 and damping_step_factor(0.9) == 1.0
-    assert damping_step_factor(0.1) == pytest.approx(0.34, abs=0.005)
+    assert damping_step_factor(1.0) == 1.0
+    assert damping_step_factor(0.1) == pytest.approx(0.5708 / 2.7799, rel=1e-3)
     assert damping_step_factor(0.1) < damping_step_factor(0.3) < 1.0
 
 

@@ -247,6 +247,23 @@ def test_contact_frequency_by_hand():
     assert sim.highest_contact_frequency() == pytest.approx(np.sqrt((k + k_w) / m), rel=1e-9)
 
 
+def test_damping_rate_by_hand():
+    """The same two spheres: D = (1/m + R²/I) sum eta_t = 3.5 sum eta_t / m on the lower
+    one, eta_t = alpha sqrt(2/3 m* k_t), k_t = 8 G* sqrt(R* delta) (docs/model.md §4),
+    m* = m/2 between the spheres and m against the wall."""
+    law = make_law(restitution=0.3)
+    sim = make_sim(law, gravity=0.0)
+    delta, delta_w = 2e-3 * R, 5e-4 * R
+    z = R - delta_w
+    sim.add([[20 * R, 20 * R, z], [20 * R, 20 * R, z + 2 * R - delta]], [R, R], [R / 1.06] * 2)
+    _, g_star = effective_moduli(law.particle, law.particle)
+    _, g_star_w = effective_moduli(law.particle, law.wall)
+    m = RHO * 4.0 / 3.0 * np.pi * R ** 3
+    eta = law.alpha * np.sqrt(2 / 3 * m / 2 * 8 * g_star * np.sqrt(R / 2 * delta))
+    eta_w = law.alpha * np.sqrt(2 / 3 * m * 8 * g_star_w * np.sqrt(R * delta_w))
+    assert sim.highest_damping_rate() == pytest.approx(3.5 * (eta + eta_w) / m, rel=1e-9)
+
+
 def test_non_affine_kinetic_energy_by_hand():
     """Under a plate at h moving at v_p, a sphere at height z moving with the press's
     uniform compression (v_z = v_p z / h) carries no non-affine energy; one that also

@@ -173,32 +173,30 @@ def rayleigh_time(radius: float, density: float, material: ContactMaterial) -> f
     return math.pi * radius * math.sqrt(density / material.shear_modulus) / (0.1631 * nu + 0.8766)
 
 
-def _damped_step_limit(restitution: float) -> float:
-    """The largest omega dt at which the explicit damping of a contact's stiffest mode
-    stays stable (see damping_step_factor)."""
-    zeta = tsuji_alpha(restitution) * math.sqrt(7.0 / 12.0)
-    return 2.0 * (math.sqrt(zeta * zeta + 1.0) - zeta)
-
-
 def damping_step_factor(restitution: float) -> float:
     """What the time step's fraction of the Rayleigh time is multiplied by for a
-    restitution below DEFAULT_RESTITUTION (1 at and above it).
+    restitution below DEFAULT_RESTITUTION: alpha(DEFAULT_RESTITUTION) / alpha(e)
+    (1 at and above the default; 0.205 at e = 0.1).
 
-    The force loop takes the damping from the half-step velocity, so a mode of
-    frequency omega and damping ratio zeta advances as leapfrog with a lagged
-    damping term, stable (Jury's test on lambda² - (2 - 2 zeta a - a²) lambda +
-    1 - 2 zeta a) for a = omega dt <= 2 (sqrt(zeta² + 1) - zeta). The stiffest and
-    most damped mode of a contact is its tangential one with the spins: the contact
-    point of two spheres moves against an effective mass m/7 (1/m* + R²/I on each,
-    I = 0.4 m R²), where eta_t = alpha sqrt(2/3 m* k_t) gives zeta = alpha sqrt(7/12)
-    (a particle on a wall, m/3.5 against m*: the same zeta). The time step's
-    fractions (DEFAULT_TIME_STEP_FRACTION and the limits) were verified at the
-    default restitution (docs/verification.md); for a lower one the step shrinks
-    with the stable bound, so that its margin stays: at e = 0.1 (zeta 2.12) the
-    bound is 0.34 of e = 0.5's (zeta 0.44). A bed poured at e = 0.1 with the
-    default step did not come to rest in 6 s (n_edge 15, grit 20); at half the step
-    it did, in 27 s of machine time (docs/paper-comparison.md)."""
-    return min(1.0, _damped_step_limit(restitution) / _damped_step_limit(DEFAULT_RESTITUTION))
+    The force loop takes the damping from the half-step velocity, an explicit step:
+    a mode whose damping rate D (damping over mass) exceeds 2 / dt grows whatever its
+    stiffness. In a pressed bed the most damped mode is a particle's tangential
+    motion with its spin against its z contacts, D = (1/m + R²/I) sum eta_t =
+    3.5 sum eta_t / m (Simulation.highest_damping_rate), z times a single contact's
+    and larger again where the neighbours move against it. Measured on pressed beds
+    (n_edge 15, grit 20, docs/verification.md): at the default restitution and step,
+    dt D_max = 2.0 at 8.8 % compression and the bed is still (its spins' energy
+    decays as at half the step); at 1.25x the step the spins heat without end, the
+    0.25 T_R cliff of the press. The damping scales with alpha(e) at a given state
+    (eta = alpha sqrt(m* k)), so the step verified at the default keeps its margin
+    where it shrinks as 1 / alpha. The earlier factor took the damping ratio of one
+    contact between two free spheres (zeta = alpha sqrt(7/12)), 0.34 at e = 0.1:
+    there the press's dt D_max reached 4.0, its spins heated 10^7-fold and the
+    contacts chattered at the Coulomb limit, and the bed pressed to twice the
+    compression (an artefact: at half that step it stopped where e = 0.5 does)."""
+    if restitution >= DEFAULT_RESTITUTION:
+        return 1.0
+    return tsuji_alpha(DEFAULT_RESTITUTION) / tsuji_alpha(restitution)
 
 
 def _rebound(alpha: float) -> tuple[float, float]:
