@@ -247,11 +247,13 @@ def test_contact_frequency_by_hand():
     assert sim.highest_contact_frequency() == pytest.approx(np.sqrt((k + k_w) / m), rel=1e-9)
 
 
-def test_damping_rate_by_hand():
+@pytest.mark.parametrize("rolling", [0.0, 0.1])
+def test_damping_rate_by_hand(rolling):
     """The same two spheres: D = (1/m + R²/I) sum eta_t = 3.5 sum eta_t / m on the lower
     one, eta_t = alpha sqrt(2/3 m* k_t), k_t = 8 G* sqrt(R* delta) (docs/model.md §4),
-    m* = m/2 between the spheres and m against the wall."""
-    law = make_law(restitution=0.3)
+    m* = m/2 between the spheres and m against the wall; rolling resistance's damper
+    adds R*² eta_t / I on the spin (R* = R/2 and R)."""
+    law = replace(make_law(restitution=0.3), rolling_friction=rolling)
     sim = make_sim(law, gravity=0.0)
     delta, delta_w = 2e-3 * R, 5e-4 * R
     z = R - delta_w
@@ -261,7 +263,10 @@ def test_damping_rate_by_hand():
     m = RHO * 4.0 / 3.0 * np.pi * R ** 3
     eta = law.alpha * np.sqrt(2 / 3 * m / 2 * 8 * g_star * np.sqrt(R / 2 * delta))
     eta_w = law.alpha * np.sqrt(2 / 3 * m * 8 * g_star_w * np.sqrt(R * delta_w))
-    assert sim.highest_damping_rate() == pytest.approx(3.5 * (eta + eta_w) / m, rel=1e-9)
+    rate = 3.5 * (eta + eta_w) / m
+    if rolling:
+        rate += ((R / 2) ** 2 * eta + R ** 2 * eta_w) / (0.4 * m * R ** 2)
+    assert sim.highest_damping_rate() == pytest.approx(rate, rel=1e-9)
 
 
 def test_non_affine_kinetic_energy_by_hand():
@@ -326,10 +331,11 @@ def test_fire_step_is_held_by_stiff_contacts():
 
 
 def test_a_low_restitution_holds_fire_sooner():
-    """At e = 0.1 the stiffness bound of FIRE's step shrinks with the damping's bound
+    """At e = 0.1 the stiffness bound of FIRE's step shrinks with the run's step
     (contact.damping_step_factor): pressed spheres whose omega dt lies between the two
     bounds keep FIRE at the run's own step, where the undamped bound would have let it
-    lengthen (under LIGGGHTS' sliding rule a relaxation then blew up: docs/model.md §4)."""
+    lengthen to ~5x the damping's edge (the damping rate D is ~3 omega_max in a
+    pressed bed and 4.9x e = 0.5's: docs/model.md §4)."""
     from virtualwheel.dem.contact import damping_step_factor
 
     sim = make_sim(make_law(restitution=0.1), gravity=0.0, fire_time_step_fraction=0.5)

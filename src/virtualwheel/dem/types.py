@@ -285,21 +285,30 @@ class SimulationMeasures:
     def highest_damping_rate(self) -> float:
         """max_i (1/m_i + R_i²/I_i) sum eta_t (1/s) over the particles: the tangential
         damping of i's contacts (walls included) against its translation and spin
-        together, I = 0.4 m R². The force loop's damping is explicit, so dt times this
-        rate above ~2 heats the spins (contact.damping_step_factor)."""
+        together, I = 0.4 m R², and with rolling resistance its damper's R*² eta_t / I
+        on the spin too. The force loop's damping is explicit, so dt times this rate
+        above ~2 heats the spins (contact.damping_step_factor)."""
         law = self._law
         e_star, g_star = effective_moduli(law.particle, law.particle)
         e_star_w, g_star_w = effective_moduli(law.particle, law.wall)
         i, j, d = self.contact_pairs()
         ri, rj, mi, mj = self.radius[i], self.radius[j], self.mass[i], self.mass[j]
-        k_n = 4.0 / 3.0 * e_star * np.sqrt(ri * rj / (ri + rj) * (ri + rj - d))
+        r_eff = ri * rj / (ri + rj)
+        k_n = 4.0 / 3.0 * e_star * np.sqrt(r_eff * (ri + rj - d))
         eta = law.alpha * np.sqrt(mi * mj / (mi + mj) * k_n) * math.sqrt(4.0 * g_star / e_star)
         p, _, dist = self.wall_contacts()
-        k_w = 4.0 / 3.0 * e_star_w * np.sqrt(self.radius[p] * (self.radius[p] - dist))
+        rp = self.radius[p]
+        k_w = 4.0 / 3.0 * e_star_w * np.sqrt(rp * (rp - dist))
         eta_w = law.alpha * np.sqrt(self.mass[p] * k_w) * math.sqrt(4.0 * g_star_w / e_star_w)
         n = self.count
-        total = np.bincount(i, eta, n) + np.bincount(j, eta, n) + np.bincount(p, eta_w, n)
-        return float(np.max(3.5 * total / self.mass)) if n else 0.0
+        inertia = 0.4 * self.mass * self.radius ** 2
+        rate = 3.5 / self.mass * (np.bincount(i, eta, n) + np.bincount(j, eta, n)
+                                  + np.bincount(p, eta_w, n))
+        if law.rolling_friction > 0.0:
+            spin = r_eff ** 2 * eta
+            rate += (np.bincount(i, spin, n) + np.bincount(j, spin, n)
+                     + np.bincount(p, rp ** 2 * eta_w, n)) / inertia
+        return float(np.max(rate)) if n else 0.0
 
     def wall_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Particle-wall contacts (particle, wall index, distance centre-wall)."""
