@@ -230,18 +230,28 @@ def test_settings_are_checked():
         EngineSettings(skin=1e-5, max_neighbours=MAX_NEIGHBOURS_LIMIT + 1)
 
 
+DELTA, DELTA_WALL = 2e-3 * R, 5e-4 * R
+"""The overlaps of the two spheres of _two_spheres, between them and on the floor."""
+
+
+def _two_spheres(law):
+    """Two equal spheres overlapping by DELTA, the lower one also on the floor by
+    DELTA_WALL; and their mass."""
+    sim = make_sim(law, gravity=0.0)
+    z = R - DELTA_WALL
+    sim.add([[20 * R, 20 * R, z], [20 * R, 20 * R, z + 2 * R - DELTA]], [R, R], [R / 1.06] * 2)
+    return sim, RHO * 4.0 / 3.0 * np.pi * R ** 3
+
+
 def test_contact_frequency_by_hand():
     """Two equal spheres overlapping by delta, one of them also on the floor:
     omega_i = sqrt(sum k_n / m), k_n = 2 E* sqrt(R* delta), R* = R/2 between the
     spheres and R against the wall."""
     law = make_law()
-    sim = make_sim(law, gravity=0.0)
-    delta, delta_w = 2e-3 * R, 5e-4 * R
-    z = R - delta_w
-    sim.add([[20 * R, 20 * R, z], [20 * R, 20 * R, z + 2 * R - delta]], [R, R], [R / 1.06] * 2)
+    sim, m = _two_spheres(law)
+    delta, delta_w = DELTA, DELTA_WALL
     e_star, _ = effective_moduli(law.particle, law.particle)
     e_star_w, _ = effective_moduli(law.particle, law.wall)
-    m = RHO * 4.0 / 3.0 * np.pi * R ** 3
     k = 2 * e_star * np.sqrt(R / 2 * delta)
     k_w = 2 * e_star_w * np.sqrt(R * delta_w)
     assert sim.highest_contact_frequency() == pytest.approx(np.sqrt((k + k_w) / m), rel=1e-9)
@@ -254,13 +264,10 @@ def test_damping_rate_by_hand(rolling):
     m* = m/2 between the spheres and m against the wall; rolling resistance's damper
     adds R*² eta_t / I on the spin (R* = R/2 and R)."""
     law = replace(make_law(restitution=0.3), rolling_friction=rolling)
-    sim = make_sim(law, gravity=0.0)
-    delta, delta_w = 2e-3 * R, 5e-4 * R
-    z = R - delta_w
-    sim.add([[20 * R, 20 * R, z], [20 * R, 20 * R, z + 2 * R - delta]], [R, R], [R / 1.06] * 2)
+    sim, m = _two_spheres(law)
+    delta, delta_w = DELTA, DELTA_WALL
     _, g_star = effective_moduli(law.particle, law.particle)
     _, g_star_w = effective_moduli(law.particle, law.wall)
-    m = RHO * 4.0 / 3.0 * np.pi * R ** 3
     eta = law.alpha * np.sqrt(2 / 3 * m / 2 * 8 * g_star * np.sqrt(R / 2 * delta))
     eta_w = law.alpha * np.sqrt(2 / 3 * m * 8 * g_star_w * np.sqrt(R * delta_w))
     rate = 3.5 * (eta + eta_w) / m
