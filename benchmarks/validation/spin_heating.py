@@ -4,9 +4,9 @@ The force loop takes the damping from the half-step velocity, so a mode whose da
 rate D exceeds ~2 / dt grows (contact.damping_step_factor). A bed of (grit, seed) is
 poured (a pour variant of press_sensitivity.py, --variant; its law) and pressed to
 its densest reading's stop (``contacts-pairs``); that state is put at rest under its
-held plate with restitution e and run for --time at multiples of the engine's own step for e. Printed per run:
-dt x Simulation.highest_damping_rate() and the spins' kinetic energy (J) at the
-first and the last of ten windows. Past the edge the spins heat without end: the
+held plate with restitution e and run for --time at multiples of the engine's own
+step for e. Printed per run: dt x Simulation.highest_damping_rate() and the spins'
+kinetic energy (J) at the first and the last of ten windows. Past the edge the spins heat without end: the
 energy grows or holds orders of magnitude above the still bed's.
 
     python benchmarks/validation/spin_heating.py --grit 20 --seed 0 --n-edge 15 \\
