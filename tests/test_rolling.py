@@ -22,13 +22,18 @@ here) and the settled contact's micro-oscillation, is below 1e-4 of the 6 um; me
 3e-5."""
 
 
-def _rolled(mu_r, v0, steps):
+SETTLE_TIME = 5e-4
+"""Seconds the sphere first rests on the floor (its contact's oscillation dies down)."""
+
+
+def _rolled(mu_r, v0, duration):
     """A sphere settled on the floor (its Hertz overlap under its weight, 5.4e-10 m),
     set rolling along x at ``v0`` without slip: (distance, v_x, R w_y, sim) after
-    ``steps`` steps."""
+    ``duration`` seconds (in whole steps of the restitution's own time step)."""
     sim = make_sim(replace(make_law(restitution=0.3), rolling_friction=mu_r))
     sim.add([[20 * R, 20 * R, R - 5.4e-10]], [R], [R / 1.06])
-    sim.run(5_000)
+    sim.run(round(SETTLE_TIME / sim.dt))
+    steps = round(duration / sim.dt)
     x0 = sim.x[0, 0]
     sim.v[0] = [v0, 0.0, 0.0]
     sim.w[0] = [0.0, v0 / R, 0.0]
@@ -44,10 +49,10 @@ def test_rolling_friction_stops_a_rolling_sphere_where_rigid_bodies_do():
     rolling spring holds it; a constant torque would rock it). Without rolling
     friction it rolls on at v0."""
     mu_r, v0, g = 0.3, 0.005, 9.81
-    dist, v, rw, _ = _rolled(mu_r, v0, 40_000)  # 4.1 ms; it stops after 2.4 ms
+    dist, v, rw, _ = _rolled(mu_r, v0, 4.1e-3)  # it stops after 2.4 ms
     assert dist == pytest.approx(1.4 * v0 ** 2 / (2 * mu_r * g), rel=ROLLING_DISTANCE_TOL)
     assert abs(v) < 1e-12 * v0 and abs(rw) < 1e-12 * v0
-    _, v, rw, _ = _rolled(0.0, v0, 10_000)
+    _, v, rw, _ = _rolled(0.0, v0, 1e-3)
     assert v == pytest.approx(v0, rel=1e-12) and rw == pytest.approx(v0, rel=1e-12)
 
 
