@@ -13,6 +13,8 @@ energy grows or holds orders of magnitude above the still bed's.
         --restitutions 0.5 0.1 --steps 0.5 1 1.25 1.66
 
 (1.66 at e = 0.1 is the step of the two-body factor used before, 0.34 / 0.205.)
+About 1.5 min on one thread for the command above with its bed cached (n_edge 15);
+the results are in benchmarks/RESULTS.md and benchmarks/HISTORY.md.
 """
 
 from __future__ import annotations
